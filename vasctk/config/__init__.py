@@ -1,0 +1,1 @@
+"""Structured config schemas (dataclasses registered in Hydra's ConfigStore)."""

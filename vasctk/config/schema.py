@@ -1,0 +1,157 @@
+"""Schemas of every config group. Each YAML under ``conf/`` starts from one of these, so an
+unknown key or a wrong type fails when the config is composed, naming the key."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+from ..physics.pybullet_backend import WireParams
+
+
+@dataclass
+class PhantomConfig:
+    """``name``: a built-in (fig1, fig8), a generated anatomy (proc<seed>) or ``mask``."""
+
+    name: str = "fig1"
+    target: int = 0
+    depth: float = 3.0
+    # name=mask: a PNG of white vessels on black, with outset and targets in pixels
+    mask_path: str = ""
+    outset_px: list[float] = field(default_factory=list)
+    targets_px: list[list[float]] = field(default_factory=list)
+    plate_width_mm: float = 150.0
+    # name=proc<seed>: generator knobs
+    n_bifurcations: int = 4
+    tortuosity: float = 0.5
+    radius_min: float = 1.5
+    radius_max: float = 2.5
+
+
+@dataclass
+class PyBulletBackendConfig:
+    name: str = "pybullet"
+    wire: WireParams = field(default_factory=WireParams)
+
+
+@dataclass
+class ObsConfig:
+    """``kind``: image (2 × size × size binary vessel and wire) or state (path features)."""
+
+    kind: str = "image"
+    image_size: int = 140
+    future_mm: float = 5.0  # 'future' look-ahead of the path-following state
+
+
+@dataclass
+class ActionConfig:
+    """``kind``: discrete (the paper's 10 actions) or continuous (translation, rotation)."""
+
+    kind: str = "discrete"
+    translation_speed: float = 4.0  # mm/s, forward or backward (discrete)
+    rotation_slow: float = 30.0  # deg/s (discrete)
+    rotation_fast: float = 90.0  # deg/s (discrete)
+    max_translation: float = 3.0  # mm per action (continuous; thesis: 0.3 cm)
+    max_rotation: float = 0.3  # rad per action (continuous; thesis: 0.3 rad)
+
+
+@dataclass
+class RewardConfig:
+    """Which terms are summed and their constants (paper Sec. 2.1; thesis Algorithm 3)."""
+
+    name: str = "full"
+    sparse: bool = True
+    dense: bool = True
+    safe: bool = True
+    path_following: bool = False
+    sparse_bonus: float = 400.0
+    target_radius_px: float = 5.0
+    wrong_branch: float = 20.0
+    out_of_model: float = 50.0
+    safe_penalty: float = 200.0
+    force_threshold: float = 0.5  # N
+    pf_goal: float = 50.0
+    pf_progress_gain: float = 10.0
+    pf_deviation_gain: float = 0.7
+    pf_bend_gain: float = 0.005
+    pf_step_penalty: float = 0.5
+    pf_scale: float = 0.1
+
+
+@dataclass
+class EnvConfig:
+    action_interval: float = 0.5  # s, as in the paper
+    max_steps: int = 300
+    start_min_px: float = 10.0  # episode start: tip 10-15 px past the outset (paper)
+    start_max_px: float = 15.0
+
+
+@dataclass
+class AlgoConfig:
+    """Filled in by the learning issue; Table I of the DSAC-AE paper as defaults."""
+
+    name: str = "dsac_ae"
+    aux_loss: str = "focal"
+    focal_tau: float = 2.0
+    batch_size: int = 512
+    buffer_size: int = 10_000
+    lr_critic: float = 1e-4
+    lr_actor: float = 3e-5
+    lr_encoder: float = 1e-3
+    lr_decoder: float = 1e-3
+    hidden_units: int = 512
+    hidden_layers: int = 2
+    encoder_channels: list[int] = field(default_factory=lambda: [2, 16, 32, 64, 64])
+    decoder_channels: list[int] = field(default_factory=lambda: [64, 64, 32, 16, 2])
+    gamma: float = 0.99
+    init_alpha: float = 1.0
+    target_ema: float = 3e-5
+    target_entropy_ratio: float = 0.98
+    random_steps: int = 2000
+    total_steps: int = 50_000
+
+
+@dataclass
+class EvalConfig:
+    name: str = "paper"
+    episodes: int = 20
+    stochastic: bool = False
+
+
+@dataclass
+class RolloutConfig:
+    """``vasctk rollout``: drive the env with a simple policy (the default job for now)."""
+
+    policy: str = "random"
+    episodes: int = 3
+
+
+@dataclass
+class Config:
+    phantom: PhantomConfig = MISSING
+    backend: Any = MISSING
+    obs: ObsConfig = MISSING
+    action: ActionConfig = MISSING
+    reward: RewardConfig = MISSING
+    algo: AlgoConfig = MISSING
+    eval: EvalConfig = MISSING
+    env: EnvConfig = field(default_factory=EnvConfig)
+    rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    seed: int = 0
+    device: str = "auto"
+    out: str = ""  # output file for `vasctk phantom show` (default: in the run directory)
+
+
+def register_configs() -> None:
+    cs = ConfigStore.instance()
+    cs.store(name="config_schema", node=Config)
+    cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
+    cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
+    cs.store(group="obs", name="obs_schema", node=ObsConfig)
+    cs.store(group="action", name="action_schema", node=ActionConfig)
+    cs.store(group="reward", name="reward_schema", node=RewardConfig)
+    cs.store(group="algo", name="algo_schema", node=AlgoConfig)
+    cs.store(group="eval", name="eval_schema", node=EvalConfig)

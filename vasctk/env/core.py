@@ -1,0 +1,155 @@
+"""The guidewire-navigation environment, independent of any RL framework (numpy in, out)."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config.schema import ActionConfig, EnvConfig, ObsConfig, RewardConfig
+from ..phantoms.tree import PAPER_PX_MM, VesselTree
+from ..physics.backend import Backend, StartState, Telemetry
+from .rewards import DenseReward, PathFollowingReward, Reward, SafeReward, SparseReward
+from .spaces import make_actions, make_observation
+from .tracking import PathTracker, StepInfo
+
+log = logging.getLogger(__name__)
+
+
+def make_reward(cfg: RewardConfig) -> Reward:
+    terms = []
+    if cfg.sparse:
+        terms.append(SparseReward(bonus=cfg.sparse_bonus))
+    if cfg.dense:
+        terms.append(DenseReward(wrong_branch=cfg.wrong_branch, out_of_model=cfg.out_of_model))
+    if cfg.safe:
+        terms.append(SafeReward(penalty=cfg.safe_penalty, threshold=cfg.force_threshold))
+    if cfg.path_following:
+        terms.append(PathFollowingReward(
+            goal=cfg.pf_goal, progress_gain=cfg.pf_progress_gain,
+            deviation_gain=cfg.pf_deviation_gain, bend_gain=cfg.pf_bend_gain,
+            step_penalty=cfg.pf_step_penalty, scale=cfg.pf_scale))
+    return Reward(terms)
+
+
+@dataclass
+class StepResult:
+    observation: np.ndarray
+    reward: float
+    terminated: bool
+    truncated: bool
+    info: dict
+
+
+class GuidewireEnv:
+    """Phantom + backend + tracker + observation + reward + termination.
+
+    Episodes start with the tip 10-15 px past the outset and a random rotation (paper Sec.
+    2.1); they end at the target or out of the model (terminated) or at ``max_steps``
+    (truncated).
+    """
+
+    def __init__(
+        self,
+        phantom: VesselTree,
+        backend: Backend,
+        obs: ObsConfig,
+        action: ActionConfig,
+        reward: RewardConfig,
+        env: EnvConfig,
+        target_index: int = 0,
+    ) -> None:
+        self.phantom, self.backend, self.cfg = phantom, backend, env
+        self.tracker = PathTracker(phantom, target_index, target_radius_px=reward.target_radius_px)
+        self.actions = make_actions(action, env.action_interval)
+        self.observe = make_observation(obs, phantom, self.tracker)
+        self.reward = make_reward(reward)
+        self.rng = np.random.default_rng()
+        self.steps = 0
+        self._info: StepInfo | None = None
+        self._tel: Telemetry | None = None
+        self._prev_action = np.zeros(2)
+        self._best_s = 0.0
+
+    @property
+    def observation_shape(self) -> tuple[int, ...]:
+        return tuple(self.observe.shape)
+
+    def seed(self, seed: int | None) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict]:
+        if seed is not None:
+            self.seed(seed)
+        lo, hi = self.cfg.start_min_px, self.cfg.start_max_px
+        start = StartState(
+            insertion=float(self.rng.uniform(lo, hi)) * PAPER_PX_MM,
+            rotation=float(self.rng.uniform(0.0, 2 * np.pi)),
+        )
+        self._tel = self.backend.reset(start)
+        self.steps = 0
+        self._best_s = 0.0
+        self._prev_action = np.zeros(2)
+        self._info = self.tracker.query(self._tel, 0.0)
+        self._best_s = self._info.path_s if self._info.on_path else 0.0
+        return self.observe(self._tel, self._info, self._prev_action), self._info_dict(
+            self._info, {})
+
+    def step(self, action) -> StepResult:
+        if self._info is None:
+            raise RuntimeError("call reset() before step()")
+        command = self.actions.command(action)
+        prev_tel, prev = self._tel, self._info
+        tel = self.backend.step(command, self.cfg.action_interval)
+        cur = self.tracker.query(tel, self._best_s)
+        cur.tip_movement = float(np.linalg.norm(tel.tip - prev_tel.tip))
+        cur.rotation_change = float(tel.rotation - prev_tel.rotation)
+        if cur.on_path:
+            self._best_s = max(self._best_s, cur.path_s)
+        alignment = float(np.dot(tel.tip_direction, self.tracker.directions[cur.path_index]))
+        radius_cm = float(self.tracker.radius[cur.path_index]) / 10.0
+        total, parts = self.reward(prev, cur, alignment=alignment, radius_cm=radius_cm)
+        self.steps += 1
+        terminated = cur.reached_target or not cur.in_model
+        truncated = (not terminated) and self.steps >= self.cfg.max_steps
+        self._prev_action = self.actions.as_vector(action)
+        obs = self.observe(tel, cur, self._prev_action)
+        self._tel, self._info = tel, cur
+        return StepResult(obs, total, bool(terminated), bool(truncated),
+                          self._info_dict(cur, parts))
+
+    def _info_dict(self, info: StepInfo, parts: dict) -> dict:
+        d = info.as_dict()
+        d.update({f"reward_{k}": v for k, v in parts.items()})
+        d["success"] = float(info.reached_target)
+        return d
+
+    @property
+    def telemetry(self) -> Telemetry | None:
+        return self._tel
+
+    def close(self) -> None:
+        self.backend.close()
+
+
+def make_backend(cfg, phantom: VesselTree) -> Backend:
+    """The backend named by ``cfg.name`` (config group ``backend``)."""
+    if cfg.name == "pybullet":
+        from ..physics.pybullet_backend import PyBulletBackend
+
+        return PyBulletBackend(phantom, cfg.wire)
+    raise ValueError(
+        f"backend '{cfg.name}' is not available: this version has backend=pybullet "
+        "(replay and serial come with the recording and robot features)"
+    )
+
+
+def make_env(cfg) -> GuidewireEnv:
+    """The env a composed :class:`~vasctk.config.schema.Config` describes."""
+    from .. import phantoms
+
+    tree = phantoms.load(cfg.phantom)
+    backend = make_backend(cfg.backend, tree)
+    return GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env,
+                        target_index=cfg.phantom.target)

@@ -1,0 +1,110 @@
+"""Reward terms of the DSAC-AE paper (Sec. 2.1) and the thesis's path-following reward.
+
+Each term maps (previous step, current step) to a number; a :class:`Reward` sums the terms a
+preset names and reports each term, so an ablation can be read off the logs.
+Distances in the paper's terms are in its pixels (140 px across the 15 cm plate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .tracking import StepInfo
+
+
+@dataclass
+class SparseReward:
+    """+bonus when the tip is within the target radius (paper: 400 within 5 px)."""
+
+    bonus: float = 400.0
+    name: str = "sparse"
+
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
+        return self.bonus if cur.reached_target else 0.0
+
+
+@dataclass
+class DenseReward:
+    """Approach along the correct path (paper Sec. 2.1, sub-reward 2).
+
+    On the path at both steps: the decrease in Dijkstra distance to the target (px).
+    Entering a wrong branch: −20; coming back from it to the correct path: +20.
+    Leaving the vascular model: −50.
+    """
+
+    wrong_branch: float = 20.0
+    out_of_model: float = 50.0
+    name: str = "dense"
+
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
+        if not cur.in_model:
+            return -self.out_of_model
+        if prev.on_path and cur.on_path:
+            return prev.distance_to_target_px - cur.distance_to_target_px
+        if prev.on_path and not cur.on_path:
+            return -self.wrong_branch
+        if not prev.on_path and cur.on_path:
+            return self.wrong_branch
+        return 0.0
+
+
+@dataclass
+class SafeReward:
+    """−penalty when the robot-wire force exceeds the safe threshold (paper: −200)."""
+
+    penalty: float = 200.0
+    threshold: float = 0.5  # N
+    name: str = "safe"
+
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
+        return -self.penalty if cur.force > self.threshold else 0.0
+
+
+@dataclass
+class PathFollowingReward:
+    """The thesis's reward (its Algorithm 3) for one device; distances in cm as there.
+
+    r = scale · (r_goal + 10·progress·alignment − 0.7·deviation[>radius] − k_bend·Σψ² − 0.5)
+    """
+
+    goal: float = 50.0
+    goal_radius_cm: float = 0.5
+    progress_gain: float = 10.0
+    progress_clip: float = 4.0
+    deviation_gain: float = 0.7
+    bend_gain: float = 0.005
+    step_penalty: float = 0.5
+    scale: float = 0.1
+    name: str = "path_following"
+
+    def __call__(self, prev: StepInfo, cur: StepInfo, alignment: float = 1.0,
+                 radius_cm: float = 0.2) -> float:
+        r_goal = self.goal if cur.target_distance_euclid / 10.0 < self.goal_radius_cm else 0.0
+        progress = np.clip((cur.path_s - prev.path_s) / 10.0, -self.progress_clip,
+                           self.progress_clip)
+        align = max(1.0 + 0.5 * float(np.clip(alignment, -1.0, 1.0)), 0.8)
+        r_progress = self.progress_gain * progress * align
+        dev_cm = cur.deviation / 10.0
+        r_lat = -self.deviation_gain * dev_cm if dev_cm > radius_cm else 0.0
+        r_bend = -self.bend_gain * cur.bend_energy
+        return self.scale * (r_goal + r_progress + r_lat + r_bend - self.step_penalty)
+
+
+class Reward:
+    """Sum of the named terms; ``__call__`` returns (total, {term: value})."""
+
+    def __init__(self, terms: list) -> None:
+        if not terms:
+            raise ValueError("reward: no terms enabled; enable at least one in reward=...")
+        self.terms = terms
+
+    def __call__(self, prev: StepInfo, cur: StepInfo, **context: float) -> tuple[float, dict]:
+        parts = {}
+        for term in self.terms:
+            if isinstance(term, PathFollowingReward):
+                parts[term.name] = float(term(prev, cur, **context))
+            else:
+                parts[term.name] = float(term(prev, cur))
+        return float(sum(parts.values())), parts

@@ -1,0 +1,135 @@
+"""Action sets (robot commands) and observations (images or path-following features)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..config.schema import ActionConfig, ObsConfig
+from ..phantoms.tree import VesselTree
+from ..physics.backend import RobotCommand, Telemetry
+from .tracking import PathTracker, StepInfo
+
+DISCRETE_ACTION_NAMES = [
+    f"{t}+{r}"
+    for t in ("forward", "backward")
+    for r in ("static", "ccw_slow", "ccw_fast", "cw_slow", "cw_fast")
+]
+
+
+class DiscreteActions:
+    """The paper's 10 actions: {forward, backward} × {static, CCW slow/fast, CW slow/fast}."""
+
+    n = 10
+
+    def __init__(self, cfg: ActionConfig, interval: float) -> None:
+        s, f = np.radians(cfg.rotation_slow), np.radians(cfg.rotation_fast)
+        self.rotations = [0.0, s, f, -s, -f]
+        self.v = cfg.translation_speed
+
+    def command(self, action: int) -> RobotCommand:
+        a = int(action)
+        if not 0 <= a < self.n:
+            raise ValueError(f"discrete action must be in 0..9, got {action}")
+        return RobotCommand(self.v if a < 5 else -self.v, self.rotations[a % 5])
+
+    def as_vector(self, action: int) -> np.ndarray:
+        """(translation, rotation) in [-1, 1], for the previous-action feature."""
+        c = self.command(action)
+        return np.array([np.sign(c.translation_speed), c.rotation_speed / max(self.rotations)])
+
+
+class ContinuousActions:
+    """a ∈ [-1, 1]²: translation and rotation per action, scaled by the configured bounds."""
+
+    def __init__(self, cfg: ActionConfig, interval: float) -> None:
+        self.max_t, self.max_r, self.interval = cfg.max_translation, cfg.max_rotation, interval
+
+    def command(self, action: np.ndarray) -> RobotCommand:
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        return RobotCommand(a[0] * self.max_t / self.interval, a[1] * self.max_r / self.interval)
+
+    def as_vector(self, action: np.ndarray) -> np.ndarray:
+        return np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+
+
+def make_actions(cfg: ActionConfig, interval: float) -> DiscreteActions | ContinuousActions:
+    if cfg.kind == "discrete":
+        return DiscreteActions(cfg, interval)
+    if cfg.kind == "continuous":
+        return ContinuousActions(cfg, interval)
+    raise ValueError(f"action.kind='{cfg.kind}' is unknown: use discrete or continuous")
+
+
+class ImageObservation:
+    """2 × S × S binary images (vessel, guidewire) from a fixed overhead view (paper Fig. 2)."""
+
+    def __init__(self, tree: VesselTree, size: int) -> None:
+        self.tree, self.size = tree, size
+        self.vessel = tree.lumen_mask(size, size)
+        self.sx = size / tree.plate_size[0]
+        self.sy = size / tree.plate_size[1]
+        self.shape = (2, size, size)
+
+    def wire_image(self, tel: Telemetry) -> np.ndarray:
+        img = np.zeros((self.size, self.size), np.uint8)
+        if tel.wire_points is not None:
+            px = self.tree.to_pixels(tel.wire_points, self.sx, self.sy, self.size)
+            pts = np.round(px * 16).astype(np.int32).reshape(-1, 1, 2)
+            cv2.polylines(img, [pts], False, 1, 1, cv2.LINE_8, 4)
+        elif tel.wire_mask is not None:
+            img = cv2.resize(tel.wire_mask.astype(np.uint8), (self.size, self.size),
+                             interpolation=cv2.INTER_NEAREST)
+            img = (img > 0).astype(np.uint8)
+        return img
+
+    def __call__(self, tel: Telemetry, info: StepInfo, prev_action: np.ndarray) -> np.ndarray:
+        return np.stack([self.vessel, self.wire_image(tel)])
+
+
+STATE_FEATURES = [
+    "vessel_radius_near", "curvature_near", "vessel_radius_future", "curvature_future",
+    "alignment", "deviation", "offset_normal", "tip_movement",
+    "rotation_change", "bend_energy", "previous_translation", "previous_rotation",
+]
+
+
+class StateObservation:
+    """Path-following features for one device, after the thesis's Table 3.4 (mm, rad).
+
+    Raw values: normalise them in the learner (the thesis uses a running normaliser).
+    """
+
+    shape = (len(STATE_FEATURES),)
+
+    def __init__(self, tracker: PathTracker, future_mm: float) -> None:
+        self.tracker = tracker
+        self.ahead = max(1, int(round(future_mm / tracker.spacing)))
+
+    def __call__(self, tel: Telemetry, info: StepInfo, prev_action: np.ndarray) -> np.ndarray:
+        tr = self.tracker
+        i = info.path_index
+        j = min(i + self.ahead, len(tr.points) - 1)
+        u = tr.directions[i]
+        u_next = tr.directions[min(i + 1, len(tr.points) - 1)]
+        alignment = float(np.dot(tel.tip_direction, u))
+        d = info.tip - tr.points[i]
+        n = u_next - u
+        n = n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-9 else np.array([-u[1], u[0]])
+        # The thesis's binormal offset is left out: in a planar phantom it is the height in the
+        # channel, which no camera from above sees.
+        return np.array([
+            tr.radius[i], tr.curvature[i], tr.radius[j], tr.curvature[j], alignment,
+            info.deviation, float(np.dot(d, n)), info.tip_movement, info.rotation_change,
+            info.bend_energy, prev_action[0], prev_action[1],
+        ], dtype=np.float32)
+
+
+def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
+    if cfg.kind == "image":
+        if cfg.image_size < 16:
+            raise ValueError("obs.image_size must be at least 16 px")
+        return ImageObservation(tree, cfg.image_size)
+    if cfg.kind == "state":
+        return StateObservation(tracker, cfg.future_mm)
+    raise ValueError(f"obs.kind='{cfg.kind}' is unknown: use image or state")

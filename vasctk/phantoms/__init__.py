@@ -1,0 +1,47 @@
+"""Vessel phantoms: built-in plates, generated anatomies and user masks, with correct paths."""
+
+from __future__ import annotations
+
+import re
+
+from .builtin import BUILTIN
+from .procedural import ANATOMY_SETS, GeneratorParams, anatomy_set, generate
+from .tree import PhantomError, VesselTree
+
+__all__ = ["ANATOMY_SETS", "PhantomError", "VesselTree", "anatomy_set", "available", "load"]
+
+
+def available() -> list[str]:
+    """Names `phantom.name` accepts (besides ``mask``)."""
+    sets = [f"proc{s}" for seeds in ANATOMY_SETS.values() for s in seeds]
+    return [*sorted(BUILTIN), "proc<seed>", *sets]
+
+
+def load(cfg) -> VesselTree:
+    """Build the phantom a :class:`~vasctk.config.schema.PhantomConfig` describes."""
+    name = cfg.name
+    if name in BUILTIN:
+        tree = BUILTIN[name]()
+    elif m := re.fullmatch(r"proc(\d+)", name):
+        params = GeneratorParams(n_bifurcations=cfg.n_bifurcations, tortuosity=cfg.tortuosity,
+                                 radius_min=cfg.radius_min, radius_max=cfg.radius_max)
+        tree = generate(int(m.group(1)), params)
+    elif name == "mask":
+        from .mask import from_mask
+
+        if not cfg.mask_path:
+            raise PhantomError("phantom=mask needs phantom.mask_path=<file.png>")
+        if len(cfg.outset_px) != 2 or not cfg.targets_px:
+            raise PhantomError(
+                "phantom=mask needs phantom.outset_px=[col,row] and "
+                "phantom.targets_px=[[col,row],...] in image pixels"
+            )
+        tree = from_mask(cfg.mask_path, tuple(cfg.outset_px), [tuple(t) for t in cfg.targets_px],
+                         plate_width_mm=cfg.plate_width_mm)
+    else:
+        raise PhantomError(
+            f"unknown phantom '{name}': use one of fig1, fig8, proc<seed> (e.g. proc0) or mask"
+        )
+    tree.depth = cfg.depth
+    tree.correct_path(cfg.target)  # fail now, not mid-episode, on a bad target index
+    return tree

@@ -1,0 +1,133 @@
+"""Phantoms from a binary vessel-mask image (a segmentation or a photo of your own plate).
+
+Skeleton → centerline graph, radius from the distance transform, outset and targets in pixel
+coordinates (column, row; row 0 at the top of the image).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.sparse import coo_matrix
+from skimage.morphology import skeletonize
+
+from .tree import PhantomError, VesselTree
+
+_NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+
+
+def read_mask(path: str | Path) -> np.ndarray:
+    """Binary mask (bool) from a PNG/JPEG; vessels are the bright pixels."""
+    path = Path(path)
+    if not path.is_file():
+        raise PhantomError(f"phantom mask '{path}' does not exist; give the path to a PNG file")
+    img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if img is None:
+        raise PhantomError(f"phantom mask '{path}' is not a readable image; save it as PNG")
+    return img > 127
+
+
+def from_mask(
+    mask: np.ndarray | str | Path,
+    outset_px: tuple[float, float],
+    targets_px: list[tuple[float, float]],
+    plate_width_mm: float = 150.0,
+    name: str | None = None,
+    depth: float = 3.0,
+    smoothing_iterations: int = 20,
+) -> VesselTree:
+    """Build a :class:`VesselTree` from a vessel mask; the image spans ``plate_width_mm``."""
+    label = str(mask) if not isinstance(mask, np.ndarray) else (name or "mask")
+    if not isinstance(mask, np.ndarray):
+        mask = read_mask(mask)
+    mask = np.asarray(mask).astype(bool)
+    if mask.ndim != 2:
+        raise PhantomError(f"phantom mask '{label}' must be a single-channel image")
+    if not mask.any():
+        raise PhantomError(
+            f"phantom mask '{label}' is empty: no vessel pixels (vessels must be white on black)"
+        )
+    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    big = [i for i in range(1, n_lab) if stats[i, cv2.CC_STAT_AREA] >= 20]
+    if len(big) > 1:
+        raise PhantomError(
+            f"phantom mask '{label}' is disconnected: {len(big)} separate vessel regions; a wire "
+            "can only reach one of them, so join them or erase the extra ones"
+        )
+    h_px, w_px = mask.shape
+    mm_per_px = plate_width_mm / w_px
+    dist = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5)
+    skel = skeletonize(mask)
+    rows, cols = np.nonzero(skel)
+    if len(rows) < 2:
+        raise PhantomError(f"phantom mask '{label}': vessels too thin to find a centerline")
+    index = -np.ones(mask.shape, np.int64)
+    index[rows, cols] = np.arange(len(rows))
+    a_list, b_list = [], []
+    for dr, dc in _NEIGHBOURS:
+        rr, cc = rows + dr, cols + dc
+        ok = (rr >= 0) & (rr < h_px) & (cc >= 0) & (cc < w_px)
+        nb = np.full(len(rows), -1)
+        nb[ok] = index[rr[ok], cc[ok]]
+        keep = nb > np.arange(len(rows))
+        a_list.append(np.flatnonzero(keep))
+        b_list.append(nb[keep])
+    edges = np.stack([np.concatenate(a_list), np.concatenate(b_list)], axis=1)
+    # Skeleton pixels form a staircase; Laplacian smoothing of the chain points (ends and
+    # junctions fixed) removes most of the ~8 % length excess a pixel chain has on diagonals.
+    xy = np.stack([cols + 0.5, rows + 0.5], axis=1).astype(np.float64)
+    n = len(xy)
+    adj = coo_matrix((np.ones(2 * len(edges)), (np.r_[edges[:, 0], edges[:, 1]],
+                                                 np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n))
+    adj = adj.tocsr()
+    deg = np.asarray(adj.sum(axis=1)).ravel()
+    movable = deg == 2
+    for _ in range(smoothing_iterations):
+        avg = adj @ xy / np.maximum(deg, 1)[:, None]
+        xy[movable] = 0.5 * xy[movable] + 0.5 * avg[movable]
+    radius_px = dist[rows, cols]
+    nodes_mm = np.stack([xy[:, 0] * mm_per_px, (h_px - xy[:, 1]) * mm_per_px], axis=1)
+
+    def snap(pt_px: tuple[float, float], what: str) -> int:
+        c, r = float(pt_px[0]), float(pt_px[1])
+        # A point on the image edge (an outset at the plate border) rounds onto the last pixel.
+        ri, ci = int(np.clip(round(r), 0, h_px - 1)), int(np.clip(round(c), 0, w_px - 1))
+        inside_image = -1 <= r <= h_px + 1 and -1 <= c <= w_px + 1
+        if not inside_image or not mask[ri, ci]:
+            raise PhantomError(
+                f"phantom mask '{label}': {what} at pixel ({c:.0f}, {r:.0f}) (column, row) lies "
+                "outside every vessel; give a point on a white vessel pixel"
+            )
+        d2 = (cols - c) ** 2 + (rows - r) ** 2
+        return int(np.argmin(d2))
+
+    outset = snap(outset_px, "outset")
+    targets = [snap(t, f"target {i}") for i, t in enumerate(targets_px)]
+    # Direction into the vessel at the outset: towards the centerline points 5 mm further in.
+    d_out = np.linalg.norm(nodes_mm - nodes_mm[outset], axis=1)
+    ahead = (d_out > 3.0) & (d_out < 6.0)
+    direction = (nodes_mm[ahead].mean(axis=0) - nodes_mm[outset]) if ahead.any() else (0.0, 1.0)
+    tree = VesselTree(
+        name=name or Path(label).stem,
+        nodes=nodes_mm,
+        radius=np.maximum(radius_px * mm_per_px, 0.5 * mm_per_px),
+        edges=edges,
+        outset=outset,
+        targets=targets,
+        plate_size=(plate_width_mm, h_px * mm_per_px),
+        depth=depth,
+        outset_direction=direction,
+    )
+    for i in range(len(targets)):
+        tree.correct_path(i)  # raises a clear error if a target is unreachable
+    return tree
+
+
+def write_mask(tree: VesselTree, path: str | Path, width_px: int = 600) -> Path:
+    """Render a phantom's lumen to a PNG (white vessels), e.g. to edit it and load it back."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), tree.lumen_mask(width_px) * 255)
+    return path

@@ -1,0 +1,69 @@
+"""The one interface the environment talks to, whatever moves the wire.
+
+The env sends a :class:`RobotCommand` each action interval and gets :class:`Telemetry` back;
+rewards, observations and terminations read only telemetry, so PyBullet, a replayed recording
+and a serial robot are interchangeable behind it.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..phantoms.tree import VesselTree
+
+
+@dataclass(frozen=True)
+class RobotCommand:
+    """Speeds for one action interval: translation (mm/s, + inserts) and rotation (rad/s, + CCW)."""
+
+    translation_speed: float
+    rotation_speed: float
+
+
+@dataclass(frozen=True)
+class StartState:
+    """Where an episode starts: tip this far past the outset (mm), wire rolled by this (rad)."""
+
+    insertion: float
+    rotation: float
+
+
+@dataclass
+class Telemetry:
+    """What a backend reports after each action (plate coordinates, mm).
+
+    ``wire_points`` is the wire's centerline from proximal to tip, where the backend knows it
+    (simulation, replay); a camera-only backend can give ``wire_mask`` instead.
+    ``force`` is the robot-wire force along the insertion axis (N), the analogue of the paper's
+    motor current.
+    """
+
+    tip: np.ndarray
+    tip_direction: np.ndarray
+    wire_points: np.ndarray | None
+    force: float
+    insertion: float
+    rotation: float
+    time: float
+    wire_mask: np.ndarray | None = None
+    bend_angles: np.ndarray | None = None
+
+
+class Backend(ABC):
+    """Moves the wire in a phantom."""
+
+    phantom: VesselTree
+
+    @abstractmethod
+    def reset(self, start: StartState, seed: int | None = None) -> Telemetry:
+        """Put the wire at ``start`` and report where it is."""
+
+    @abstractmethod
+    def step(self, command: RobotCommand, duration: float) -> Telemetry:
+        """Drive the robot with ``command`` for ``duration`` seconds and report."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Release the simulator, file or port."""

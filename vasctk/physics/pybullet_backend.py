@@ -1,0 +1,281 @@
+"""PyBullet backend: a chained-link guidewire driven at its proximal end by a 2-DOF robot.
+
+The wire is one Featherstone multibody. A fixed base (the robot) carries a prismatic joint
+(insertion); the shaft links follow, joined by revolute joints about the plate normal whose
+position motors pull each joint back to straight. The shaft lies flat in the channel, which is
+how a wire rests between the floor and ceiling of a planar phantom (and it keeps the chain within
+Bullet's 128 degrees of freedom per multibody).
+
+The distal end is three-dimensional: a roll joint about the wire's axis, then pre-bent joints.
+The robot's axial rotation reaches the roll joint through a torque-limited coupling (the wire's
+torsional stiffness, with lag and stall when the tip is pinned). Rolled, the bent tip tilts out
+of the plate, the floor and ceiling flatten it, and its heading in the plane changes: that is
+how the robot steers into a branch.
+
+Units inside the simulation: mm, g, s. Forces are reported in newtons.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+from pybullet_utils.bullet_client import BulletClient
+
+from ..phantoms.tree import VesselTree
+from .backend import Backend, RobotCommand, StartState, Telemetry
+from .walls import wall_mesh, wall_outline
+
+N_PER_UNIT = 1e-6  # g·mm/s² in newtons
+MAX_DOF = 128  # Bullet's limit for one multibody
+
+
+@dataclass
+class WireParams:
+    """Guidewire and solver parameters (mm, g, s; torques in g·mm²/s²)."""
+
+    link_length: float = 4.0  # shaft links
+    tip_link_length: float = 1.5  # the rolling segment and the pre-bent links
+    wire_radius: float = 0.45  # 0.035 inch wire
+    n_links: int = 0  # 0: long enough for every target of the phantom
+    tip_angle_deg: float = 45.0
+    tip_links: int = 2  # pre-bent joints at the distal end
+    link_mass: float = 0.5
+    bend_max_torque: float = 1.0e5
+    bend_position_gain: float = 0.5
+    bend_velocity_gain: float = 1.0
+    tip_max_torque: float = 1.0e4
+    friction: float = 0.1
+    robot_max_force: float = 2.0e6  # 2 N
+    substeps: int = 5
+    solver_iterations: int = 10
+    # The plate lies flat and the wire floats in the fluid-filled channel; gravity on the
+    # light tip links, against the planar shaft, made the tip whip when rolled.
+    gravity: float = 0.0
+    linear_damping: float = 0.5
+    angular_damping: float = 0.5
+    channel_clearance: float = 0.3  # introducer: half-width = wire radius + clearance
+
+
+class PyBulletBackend(Backend):
+    """Simulated wire in a phantom; deterministic for a given start and command sequence."""
+
+    def __init__(self, phantom: VesselTree, params: WireParams | None = None) -> None:
+        self.phantom = phantom
+        self.params = prm = params or WireParams()
+        if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
+            raise ValueError("backend: need tip_links >= 1, link_length > 0 and substeps >= 1")
+        longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
+        tip_len = (prm.tip_links + 1) * prm.tip_link_length
+        needed = longest + 10.0 - tip_len
+        self.n_shaft = prm.n_links or int(np.ceil(needed / prm.link_length))
+        if self.n_shaft + prm.tip_links + 2 > MAX_DOF:
+            raise ValueError(
+                f"backend: a wire of {self.n_shaft} shaft links of {prm.link_length} mm exceeds "
+                f"Bullet's {MAX_DOF} joints per body; raise backend.wire.link_length to at "
+                f"least {needed / (MAX_DOF - prm.tip_links - 2):.2f} mm"
+            )
+        self.n_links = self.n_shaft + prm.tip_links + 1
+        self.wire_length = self.n_shaft * prm.link_length + tip_len
+        self.client = BulletClient(connection_mode=p.DIRECT)
+        c = self.client
+        c.setGravity(0, 0, -prm.gravity)
+        c.setPhysicsEngineParameter(numSolverIterations=prm.solver_iterations,
+                                    deterministicOverlappingPairs=1)
+        self._time = 0.0
+        self._build_phantom()
+        self._build_wire()
+        self._insertion_target = 0.0
+        self._rotation_target = 0.0
+
+    # ------------------------------------------------------------------ construction
+    def _build_phantom(self) -> None:
+        c, prm, tree = self.client, self.params, self.phantom
+        intro_len = self.wire_length + 10.0
+        polylines, _ = wall_outline(tree, intro_len, prm.wire_radius + prm.channel_clearance)
+        verts, tris = wall_mesh(polylines, tree.depth)
+        walls = c.createCollisionShape(p.GEOM_MESH, vertices=verts.tolist(),
+                                       indices=tris.ravel().tolist(),
+                                       flags=p.GEOM_FORCE_CONCAVE_TRIMESH)
+        self.walls = c.createMultiBody(0, walls)
+        w, h = tree.plate_size
+        extent = max(w, h) + 2 * intro_len
+        half = [extent, extent, 1.0]
+        slab = c.createCollisionShape(p.GEOM_BOX, halfExtents=half)
+        centre = [w / 2, h / 2]
+        self.floor = c.createMultiBody(0, slab, basePosition=[*centre, -1.0])
+        self.ceiling = c.createMultiBody(0, slab, basePosition=[*centre, tree.depth + 1.0])
+        for body in (self.walls, self.floor, self.ceiling):
+            c.changeDynamics(body, -1, lateralFriction=prm.friction)
+
+    def _build_wire(self) -> None:
+        c, prm, tree = self.client, self.params, self.phantom
+        u = np.array([*tree.outset_direction, 0.0])
+        zw = np.array([0.0, 0.0, 1.0])
+        # Base frame: local z along the insertion axis, local x along the plate normal, so a
+        # bend about local x lies in the plate while the tip is not rolled.
+        rot = np.stack([zw, np.cross(u, zw), u], axis=1)
+        self._base_quat = _matrix_to_quat(rot)
+        self._axis_world = u
+        height = 0.5 * tree.depth
+        outset = np.array([*tree.nodes[tree.outset], height])
+        # With the prismatic joint at q, the tip of the straight wire lies q mm past the outset.
+        self._base_pos = outset - self.wire_length * u
+        L, Lt, r = prm.link_length, prm.tip_link_length, prm.wire_radius
+        shaft_capsule = c.createCollisionShape(p.GEOM_CAPSULE, radius=r, height=L - 2 * r,
+                                               collisionFramePosition=[0, 0, L / 2])
+        tip_capsule = c.createCollisionShape(p.GEOM_CAPSULE, radius=r,
+                                             height=max(Lt - 2 * r, 1e-3),
+                                             collisionFramePosition=[0, 0, Lt / 2])
+        n, k, n_shaft = self.n_links, prm.tip_links, self.n_shaft
+        # link 0: insertion carriage; 1..n_shaft: shaft; then the roll segment and k bent links
+        types = [p.JOINT_PRISMATIC, p.JOINT_FIXED] + [p.JOINT_REVOLUTE] * (n_shaft - 1)
+        axes = [[0, 0, 1], [1, 0, 0]] + [[1, 0, 0]] * (n_shaft - 1)
+        types += [p.JOINT_REVOLUTE] + [p.JOINT_REVOLUTE] * k
+        axes += [[0, 0, 1]] + [[1, 0, 0]] * k
+        masses = [1e-3] + [prm.link_mass] * n_shaft + [prm.link_mass * Lt / L] * (k + 1)
+        shapes = [-1] + [shaft_capsule] * n_shaft + [tip_capsule] * (k + 1)
+        self._lengths = np.array([L] * n_shaft + [Lt] * (k + 1))
+        positions = [[0, 0, 0], [0, 0, 0]] + [[0, 0, float(x)] for x in self._lengths[:-1]]
+        self.wire = c.createMultiBody(
+            baseMass=0,
+            basePosition=self._base_pos.tolist(),
+            baseOrientation=self._base_quat,
+            linkMasses=masses,
+            linkCollisionShapeIndices=shapes,
+            linkVisualShapeIndices=[-1] * len(masses),
+            linkPositions=positions,
+            linkOrientations=[[0, 0, 0, 1]] * len(masses),
+            linkInertialFramePositions=[[0, 0, 0]] + [[0, 0, float(x) / 2] for x in self._lengths],
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * len(masses),
+            linkParentIndices=list(range(len(masses))),
+            linkJointTypes=types,
+            linkJointAxis=axes,
+        )
+        self.insert_joint = 0
+        self.wire_links = list(range(1, 1 + n))
+        self.shaft_joints = list(range(2, 1 + n_shaft))
+        self.roll_joint = 1 + n_shaft
+        self.tip_joints = list(range(2 + n_shaft, 2 + n_shaft + k))
+        c.changeDynamics(self.wire, 0, localInertiaDiagonal=[1e-3, 1e-3, 1e-3])
+        for j in self.wire_links:
+            c.changeDynamics(self.wire, j, lateralFriction=prm.friction,
+                             linearDamping=prm.linear_damping, angularDamping=prm.angular_damping,
+                             jointLowerLimit=-np.pi, jointUpperLimit=np.pi)
+        c.changeDynamics(self.wire, self.insert_joint, jointLowerLimit=-20.0,
+                         jointUpperLimit=self.wire_length - 5.0)
+        # wire links never collide with each other: the chain is one elastic body
+        for a in self.wire_links:
+            for b in self.wire_links:
+                if a < b:
+                    c.setCollisionFilterPair(self.wire, self.wire, a, b, 0)
+        self._tip_rest = np.radians(prm.tip_angle_deg) / k
+        self._bend_joints = self.shaft_joints + self.tip_joints
+        self._bend_rest = [0.0] * len(self.shaft_joints) + [self._tip_rest] * k
+        self._bend_forces = [prm.bend_max_torque] * len(self.shaft_joints) + \
+            [prm.tip_max_torque] * k
+
+    # ------------------------------------------------------------------ control
+    def _apply_motors(self, insert_speed: float) -> None:
+        c, prm = self.client, self.params
+        c.setJointMotorControl2(self.wire, self.insert_joint, p.VELOCITY_CONTROL,
+                                targetVelocity=insert_speed, force=prm.robot_max_force)
+        n = len(self._bend_joints)
+        c.setJointMotorControlArray(
+            self.wire, self._bend_joints, p.POSITION_CONTROL,
+            targetPositions=self._bend_rest,
+            positionGains=[prm.bend_position_gain] * n,
+            velocityGains=[prm.bend_velocity_gain] * n,
+            forces=self._bend_forces,
+        )
+
+    def reset(self, start: StartState, seed: int | None = None) -> Telemetry:
+        c = self.client
+        c.resetJointState(self.wire, self.insert_joint, start.insertion, 0.0)
+        # Start straight: a pre-bent tip placed in a narrow vessel would start inside the wall.
+        # The motors bend it to its rest shape during the settling steps below.
+        for j in self._bend_joints:
+            c.resetJointState(self.wire, j, 0.0, 0.0)
+        # the roll joint's range is ±pi; the robot's rotation is unbounded, so wrap it there
+        self._rotation = float(start.rotation)
+        c.resetJointState(self.wire, self.roll_joint, _wrap(self._rotation), 0.0)
+        self._time = 0.0
+        self._apply_motors(0.0)
+        self._apply_torsion_wrapped()
+        c.setTimeStep(0.02)
+        for _ in range(10):  # let the tip take its rest shape against floor, ceiling and walls
+            c.stepSimulation()
+        return self._telemetry(0.0)
+
+    def _apply_torsion_wrapped(self) -> None:
+        # Torsion is transmitted 1:1 (a torque-responsive wire): the distal roll joint follows
+        # the robot's angle kinematically, in small increments per substep; the tip's bend
+        # joints and contacts then respond dynamically. A torque-limited motor here made the
+        # pinned tip wind up and snap at these time steps.
+        self.client.resetJointState(self.wire, self.roll_joint, _wrap(self._rotation), 0.0)
+
+    def step(self, command: RobotCommand, duration: float) -> Telemetry:
+        c, prm = self.client, self.params
+        dt = duration / prm.substeps
+        c.setTimeStep(dt)
+        self._apply_motors(command.translation_speed)
+        forces = np.empty(prm.substeps)
+        for i in range(prm.substeps):
+            self._rotation += command.rotation_speed * dt
+            self._apply_torsion_wrapped()
+            c.stepSimulation()
+            forces[i] = c.getJointState(self.wire, self.insert_joint)[3]
+        self._time += duration
+        return self._telemetry(float(np.mean(np.abs(forces))) * N_PER_UNIT)
+
+    def _telemetry(self, force: float) -> Telemetry:
+        c, prm = self.client, self.params
+        states = c.getLinkStates(self.wire, self.wire_links, computeForwardKinematics=1)
+        origins = np.array([s[4] for s in states])  # link frames: proximal end of each link
+        quats = [s[5] for s in states]
+        tip_axis = np.array(c.getMatrixFromQuaternion(quats[-1])).reshape(3, 3)[:, 2]
+        tip = origins[-1] + prm.tip_link_length * tip_axis
+        pts = np.vstack([origins, tip])
+        seg = np.diff(pts, axis=0)
+        seg /= np.linalg.norm(seg, axis=1, keepdims=True)
+        cosang = np.clip(np.sum(seg[1:] * seg[:-1], axis=1), -1.0, 1.0)
+        ins = c.getJointState(self.wire, self.insert_joint)[0]
+        rot = self._rotation
+        d2 = tip_axis[:2] / (np.linalg.norm(tip_axis[:2]) + 1e-12)
+        return Telemetry(
+            tip=tip[:2].copy(), tip_direction=d2, wire_points=pts[:, :2].copy(), force=force,
+            insertion=float(ins), rotation=float(rot), time=self._time,
+            bend_angles=np.arccos(cosang),
+        )
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _matrix_to_quat(m: np.ndarray) -> list[float]:
+    """Rotation matrix → quaternion (x, y, z, w)."""
+    t = np.trace(m)
+    if t > 0:
+        s = np.sqrt(t + 1.0) * 2
+        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
+        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        w, x = (m[2, 1] - m[1, 2]) / s, 0.25 * s
+        y, z = (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        w, x = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s
+        y, z = 0.25 * s, (m[1, 2] + m[2, 1]) / s
+    else:
+        s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        w, x = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s
+        y, z = (m[0, 1] + m[1, 0]) / s, 0.25 * s
+    return [float(x), float(y), float(z), float(w)]
