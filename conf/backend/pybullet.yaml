@@ -1,0 +1,4 @@
+defaults:
+  - pybullet_schema
+
+name: pybullet

@@ -1,0 +1,22 @@
+# Composed by every vasctk command; pick one option per group on the command line,
+# e.g. `vasctk train algo=dsac_ae reward=dense phantom=fig8 seed=3`.
+defaults:
+  - config_schema
+  - phantom: fig1
+  - backend: pybullet
+  - obs: image
+  - action: discrete
+  - reward: full
+  - algo: dsac_ae
+  - eval: paper
+  - optional experiment: null
+  - _self_
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,5 @@
+defaults:
+  - eval_schema
+
+name: paper
+episodes: 20

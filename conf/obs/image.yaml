@@ -1,0 +1,6 @@
+# 2 x 140 x 140 binary vessel and guidewire images (DSAC-AE paper, Fig. 2)
+defaults:
+  - obs_schema
+
+kind: image
+image_size: 140

@@ -1,0 +1,4 @@
+defaults:
+  - phantom_schema
+
+name: fig8

@@ -1,0 +1,8 @@
+# sparse + safe (ablation, paper Fig. 7b)
+defaults:
+  - reward_schema
+
+name: sparse
+sparse: true
+dense: false
+safe: true

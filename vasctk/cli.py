@@ -1,0 +1,121 @@
+"""`vasctk <command> [hydra overrides]`: one entry point, composed by the configs in ``conf/``."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from .config.schema import register_configs
+
+log = logging.getLogger("vasctk")
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+
+USAGE = """usage: vasctk <command> [key=value ...] [-m] [--cfg job]
+
+commands:
+  phantom show|list   draw a phantom with its correct path (PNG) / list phantoms
+  rollout             run the env with a random or forward policy (trajectory PNG + CSV)
+  train               train an agent            (not available yet: learning issue)
+  eval                evaluate a run            (not available yet: evaluation issue)
+  report              report on runs            (not available yet: evaluation issue)
+  record              record episodes           (not available yet: recordings issue)
+  robot               drive a serial robot      (not available yet: real-robot issue)
+
+Config groups: phantom, backend, obs, action, reward, algo, eval, experiment.
+Examples: vasctk phantom show phantom=fig8
+          vasctk rollout obs=state action=continuous rollout.episodes=5
+          vasctk train --cfg job algo=dsac_ae reward=dense
+"""
+
+NOT_YET = {
+    "train": "training (DSAC-AE, SAC-Discrete, SAC) lands with the learning issue",
+    "eval": "evaluation protocols land with the evaluation issue",
+    "report": "reports land with the evaluation issue",
+    "record": "recordings and the replay backend land with the recordings issue",
+    "robot": "the serial robot driver lands with the real-robot issue",
+}
+
+
+def _typed(cfg: DictConfig):
+    return OmegaConf.to_object(cfg)
+
+
+def _run_dir() -> Path:
+    return Path(HydraConfig.get().runtime.output_dir)
+
+
+def _phantom_show(cfg: DictConfig) -> None:
+    from . import phantoms
+    from .phantoms.render import show_phantom
+
+    c = _typed(cfg)
+    tree = phantoms.load(c.phantom)
+    out = Path(c.out) if c.out else _run_dir() / f"phantom_{tree.name}.png"
+    show_phantom(tree, out, target_index=c.phantom.target)
+    log.info("phantom %s: correct path %.1f mm, %d targets -> %s", tree.name,
+             tree.correct_path(c.phantom.target).length, len(tree.targets), out)
+
+
+def _phantom_list(cfg: DictConfig) -> None:
+    from .phantoms import ANATOMY_SETS, available
+
+    log.info("phantoms: %s, mask", ", ".join(available()))
+    for name, seeds in ANATOMY_SETS.items():
+        log.info("anatomy set %-5s: %s", name, ", ".join(f"proc{s}" for s in seeds))
+
+
+def _rollout(cfg: DictConfig) -> None:
+    from .rollout import run_rollout
+
+    run_rollout(_typed(cfg), _run_dir())
+
+
+def _not_yet(name: str) -> Callable[[DictConfig], None]:
+    def task(cfg: DictConfig) -> None:
+        log.error("`vasctk %s` is not available yet: %s.", name, NOT_YET[name])
+        raise SystemExit(2)
+
+    return task
+
+
+def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> int:
+    register_configs()
+    sys.argv = [prog, *args]
+    try:
+        hydra.main(version_base=None, config_path=str(CONF_DIR), config_name="config")(task)()
+    except SystemExit as e:
+        return int(e.code or 0)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        sys.stdout.write(USAGE)
+        return 0
+    cmd, rest = argv[0], argv[1:]
+    if cmd == "phantom":
+        action = "show"
+        if rest and "=" not in rest[0] and not rest[0].startswith("-"):
+            action, rest = rest[0], rest[1:]
+        tasks = {"show": _phantom_show, "list": _phantom_list}
+        if action not in tasks:
+            sys.stderr.write(f"vasctk phantom: unknown action '{action}' (use show or list)\n")
+            return 2
+        return _hydra(tasks[action], f"vasctk-phantom-{action}", rest)
+    if cmd == "rollout":
+        return _hydra(_rollout, "vasctk-rollout", rest)
+    if cmd in NOT_YET:
+        return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
+    sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")
+    return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

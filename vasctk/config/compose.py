@@ -1,0 +1,21 @@
+"""Compose the config tree from Python (tests, notebooks, the Gymnasium entry point)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
+from omegaconf import OmegaConf
+
+from .schema import Config, register_configs
+
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
+
+
+def compose(overrides: list[str] | None = None) -> Config:
+    """The typed config `vasctk` would build from these overrides."""
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
+    return OmegaConf.to_object(cfg)

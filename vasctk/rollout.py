@@ -1,0 +1,64 @@
+"""Drive the env with a simple policy: a look at the simulated world, and the default job."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from .env.core import make_env
+from .phantoms.render import show_phantom
+
+log = logging.getLogger(__name__)
+
+
+def _policy(name: str, env, rng: np.random.Generator):
+    discrete = env.actions.__class__.__name__ == "DiscreteActions"
+    if name == "random":
+        if discrete:
+            return lambda: int(rng.integers(10))
+        return lambda: rng.uniform(-1.0, 1.0, size=2)
+    if name == "forward":
+        # insert while turning slowly: sweeps the tip's heading and shows steering
+        return (lambda: 1) if discrete else (lambda: np.array([1.0, 0.3]))
+    raise ValueError(f"rollout.policy='{name}' is unknown: use random or forward")
+
+
+def run_rollout(cfg, out_dir: Path) -> pd.DataFrame:
+    """Run ``cfg.rollout.episodes`` episodes; writes rollout.csv and a trajectory PNG."""
+    env = make_env(cfg)
+    rng = np.random.default_rng(cfg.seed)
+    act = _policy(cfg.rollout.policy, env, rng)
+    rows = []
+    total = cfg.rollout.episodes * cfg.env.max_steps
+    with tqdm(total=total, desc="rollout", unit="step", leave=False) as bar:
+        for ep in range(cfg.rollout.episodes):
+            env.reset(seed=cfg.seed + ep)
+            ep_return, steps = 0.0, 0
+            while True:
+                res = env.step(act())
+                ep_return += res.reward
+                steps += 1
+                bar.update(1)
+                if res.terminated or res.truncated:
+                    break
+            bar.update(cfg.env.max_steps - steps)
+            rows.append({"episode": ep, "steps": steps, "return": ep_return,
+                         "success": res.info["success"], "progress": res.info["progress"],
+                         "terminated": res.terminated, "truncated": res.truncated,
+                         "max_force": res.info["force"]})
+            bar.set_postfix(ret=f"{ep_return:.0f}", prog=f"{res.info['progress']:.2f}")
+    df = pd.DataFrame(rows)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out_dir / "rollout.csv", index=False)
+    png = show_phantom(env.phantom, out_dir / "rollout.png", target_index=cfg.phantom.target,
+                       wire_xy=env.telemetry.wire_points,
+                       title=f"{env.phantom.name}: last episode, wire at its end")
+    log.info("%d episodes: return %.1f ± %.1f, progress %.2f, success %d -> %s, %s",
+             len(df), df["return"].mean(), df["return"].std(ddof=0), df["progress"].mean(),
+             int(df["success"].sum()), out_dir / "rollout.csv", png)
+    env.close()
+    return df
