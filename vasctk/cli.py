@@ -58,8 +58,13 @@ def _phantom_show(cfg: DictConfig) -> None:
     tree = phantoms.load(c.phantom)
     out = Path(c.out) if c.out else _run_dir() / f"phantom_{tree.name}.png"
     show_phantom(tree, out, target_index=c.phantom.target)
-    log.info("phantom %s: correct path %.1f mm, %d targets -> %s", tree.name,
-             tree.correct_path(c.phantom.target).length, len(tree.targets), out)
+    log.info(
+        "phantom %s: correct path %.1f mm, %d targets -> %s",
+        tree.name,
+        tree.correct_path(c.phantom.target).length,
+        len(tree.targets),
+        out,
+    )
 
 
 def _phantom_list(cfg: DictConfig) -> None:

@@ -46,19 +46,38 @@ def run_rollout(cfg, out_dir: Path) -> pd.DataFrame:
                 if res.terminated or res.truncated:
                     break
             bar.update(cfg.env.max_steps - steps)
-            rows.append({"episode": ep, "steps": steps, "return": ep_return,
-                         "success": res.info["success"], "progress": res.info["progress"],
-                         "terminated": res.terminated, "truncated": res.truncated,
-                         "max_force": res.info["force"]})
+            rows.append(
+                {
+                    "episode": ep,
+                    "steps": steps,
+                    "return": ep_return,
+                    "success": res.info["success"],
+                    "progress": res.info["progress"],
+                    "terminated": res.terminated,
+                    "truncated": res.truncated,
+                    "max_force": res.info["force"],
+                }
+            )
             bar.set_postfix(ret=f"{ep_return:.0f}", prog=f"{res.info['progress']:.2f}")
     df = pd.DataFrame(rows)
     out_dir.mkdir(parents=True, exist_ok=True)
     df.to_csv(out_dir / "rollout.csv", index=False)
-    png = show_phantom(env.phantom, out_dir / "rollout.png", target_index=cfg.phantom.target,
-                       wire_xy=env.telemetry.wire_points,
-                       title=f"{env.phantom.name}: last episode, wire at its end")
-    log.info("%d episodes: return %.1f ± %.1f, progress %.2f, success %d -> %s, %s",
-             len(df), df["return"].mean(), df["return"].std(ddof=0), df["progress"].mean(),
-             int(df["success"].sum()), out_dir / "rollout.csv", png)
+    png = show_phantom(
+        env.phantom,
+        out_dir / "rollout.png",
+        target_index=cfg.phantom.target,
+        wire_xy=env.telemetry.wire_points,
+        title=f"{env.phantom.name}: last episode, wire at its end",
+    )
+    log.info(
+        "%d episodes: return %.1f ± %.1f, progress %.2f, success %d -> %s, %s",
+        len(df),
+        df["return"].mean(),
+        df["return"].std(ddof=0),
+        df["progress"].mean(),
+        int(df["success"].sum()),
+        out_dir / "rollout.csv",
+        png,
+    )
     env.close()
     return df

@@ -52,8 +52,8 @@ class ActionConfig:
 
     kind: str = "discrete"
     translation_speed: float = 4.0  # mm/s, forward or backward (discrete)
-    rotation_slow: float = 30.0  # deg/s (discrete)
-    rotation_fast: float = 90.0  # deg/s (discrete)
+    rotation_slow: float = 20.0  # deg/s (discrete)
+    rotation_fast: float = 60.0  # deg/s (discrete)
     max_translation: float = 3.0  # mm per action (continuous; thesis: 0.3 cm)
     max_rotation: float = 0.3  # rad per action (continuous; thesis: 0.3 rad)
 
@@ -72,7 +72,7 @@ class RewardConfig:
     wrong_branch: float = 20.0
     out_of_model: float = 50.0
     safe_penalty: float = 200.0
-    force_threshold: float = 0.5  # N
+    force_threshold: float = 5e-4  # N; free insertion reads ~1e-4 N, a jammed tip ~1e-3 N
     pf_goal: float = 50.0
     pf_progress_gain: float = 10.0
     pf_deviation_gain: float = 0.7

@@ -26,10 +26,16 @@ def make_reward(cfg: RewardConfig) -> Reward:
     if cfg.safe:
         terms.append(SafeReward(penalty=cfg.safe_penalty, threshold=cfg.force_threshold))
     if cfg.path_following:
-        terms.append(PathFollowingReward(
-            goal=cfg.pf_goal, progress_gain=cfg.pf_progress_gain,
-            deviation_gain=cfg.pf_deviation_gain, bend_gain=cfg.pf_bend_gain,
-            step_penalty=cfg.pf_step_penalty, scale=cfg.pf_scale))
+        terms.append(
+            PathFollowingReward(
+                goal=cfg.pf_goal,
+                progress_gain=cfg.pf_progress_gain,
+                deviation_gain=cfg.pf_deviation_gain,
+                bend_gain=cfg.pf_bend_gain,
+                step_penalty=cfg.pf_step_penalty,
+                scale=cfg.pf_scale,
+            )
+        )
     return Reward(terms)
 
 
@@ -94,7 +100,8 @@ class GuidewireEnv:
         self._info = self.tracker.query(self._tel, 0.0)
         self._best_s = self._info.path_s if self._info.on_path else 0.0
         return self.observe(self._tel, self._info, self._prev_action), self._info_dict(
-            self._info, {})
+            self._info, {}
+        )
 
     def step(self, action) -> StepResult:
         if self._info is None:
@@ -116,8 +123,9 @@ class GuidewireEnv:
         self._prev_action = self.actions.as_vector(action)
         obs = self.observe(tel, cur, self._prev_action)
         self._tel, self._info = tel, cur
-        return StepResult(obs, total, bool(terminated), bool(truncated),
-                          self._info_dict(cur, parts))
+        return StepResult(
+            obs, total, bool(terminated), bool(truncated), self._info_dict(cur, parts)
+        )
 
     def _info_dict(self, info: StepInfo, parts: dict) -> dict:
         d = info.as_dict()
@@ -151,5 +159,6 @@ def make_env(cfg) -> GuidewireEnv:
 
     tree = phantoms.load(cfg.phantom)
     backend = make_backend(cfg.backend, tree)
-    return GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env,
-                        target_index=cfg.phantom.target)
+    return GuidewireEnv(
+        tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env, target_index=cfg.phantom.target
+    )

@@ -16,10 +16,11 @@ ENV_ID = "vasctk/GuidewireNav-v0"
 
 
 class GuidewireGymEnv(gym.Env):
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"]}  # noqa: RUF012 - gymnasium API
 
-    def __init__(self, core: GuidewireEnv | None = None, cfg: Any = None,
-                 render_mode: str | None = None) -> None:
+    def __init__(
+        self, core: GuidewireEnv | None = None, cfg: Any = None, render_mode: str | None = None
+    ) -> None:
         if core is None:
             from ..config.compose import compose
             from .core import make_env
@@ -54,8 +55,11 @@ class GuidewireGymEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array" or self._last_obs is None:
             return None
-        img = self.core.observe.wire_image(self.core.telemetry) if hasattr(
-            self.core.observe, "wire_image") else None
+        img = (
+            self.core.observe.wire_image(self.core.telemetry)
+            if hasattr(self.core.observe, "wire_image")
+            else None
+        )
         vessel = getattr(self.core.observe, "vessel", None)
         if img is None or vessel is None:
             return None

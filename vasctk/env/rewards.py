@@ -79,11 +79,13 @@ class PathFollowingReward:
     scale: float = 0.1
     name: str = "path_following"
 
-    def __call__(self, prev: StepInfo, cur: StepInfo, alignment: float = 1.0,
-                 radius_cm: float = 0.2) -> float:
+    def __call__(
+        self, prev: StepInfo, cur: StepInfo, alignment: float = 1.0, radius_cm: float = 0.2
+    ) -> float:
         r_goal = self.goal if cur.target_distance_euclid / 10.0 < self.goal_radius_cm else 0.0
-        progress = np.clip((cur.path_s - prev.path_s) / 10.0, -self.progress_clip,
-                           self.progress_clip)
+        progress = np.clip(
+            (cur.path_s - prev.path_s) / 10.0, -self.progress_clip, self.progress_clip
+        )
         align = max(1.0 + 0.5 * float(np.clip(alignment, -1.0, 1.0)), 0.8)
         r_progress = self.progress_gain * progress * align
         dev_cm = cur.deviation / 10.0

@@ -78,8 +78,11 @@ class ImageObservation:
             pts = np.round(px * 16).astype(np.int32).reshape(-1, 1, 2)
             cv2.polylines(img, [pts], False, 1, 1, cv2.LINE_8, 4)
         elif tel.wire_mask is not None:
-            img = cv2.resize(tel.wire_mask.astype(np.uint8), (self.size, self.size),
-                             interpolation=cv2.INTER_NEAREST)
+            img = cv2.resize(
+                tel.wire_mask.astype(np.uint8),
+                (self.size, self.size),
+                interpolation=cv2.INTER_NEAREST,
+            )
             img = (img > 0).astype(np.uint8)
         return img
 
@@ -88,9 +91,18 @@ class ImageObservation:
 
 
 STATE_FEATURES = [
-    "vessel_radius_near", "curvature_near", "vessel_radius_future", "curvature_future",
-    "alignment", "deviation", "offset_normal", "tip_movement",
-    "rotation_change", "bend_energy", "previous_translation", "previous_rotation",
+    "vessel_radius_near",
+    "curvature_near",
+    "vessel_radius_future",
+    "curvature_future",
+    "alignment",
+    "deviation",
+    "offset_normal",
+    "tip_movement",
+    "rotation_change",
+    "bend_energy",
+    "previous_translation",
+    "previous_rotation",
 ]
 
 
@@ -118,11 +130,23 @@ class StateObservation:
         n = n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-9 else np.array([-u[1], u[0]])
         # The thesis's binormal offset is left out: in a planar phantom it is the height in the
         # channel, which no camera from above sees.
-        return np.array([
-            tr.radius[i], tr.curvature[i], tr.radius[j], tr.curvature[j], alignment,
-            info.deviation, float(np.dot(d, n)), info.tip_movement, info.rotation_change,
-            info.bend_energy, prev_action[0], prev_action[1],
-        ], dtype=np.float32)
+        return np.array(
+            [
+                tr.radius[i],
+                tr.curvature[i],
+                tr.radius[j],
+                tr.curvature[j],
+                alignment,
+                info.deviation,
+                float(np.dot(d, n)),
+                info.tip_movement,
+                info.rotation_change,
+                info.bend_energy,
+                prev_action[0],
+                prev_action[1],
+            ],
+            dtype=np.float32,
+        )
 
 
 def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):

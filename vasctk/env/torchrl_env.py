@@ -30,12 +30,14 @@ class GuidewireTorchEnv(EnvBase):
         if self.discrete:
             self.action_spec = OneHot(n=core.actions.n, dtype=torch.int64, device=device)
         else:
-            self.action_spec = Bounded(low=-1.0, high=1.0, shape=(2,), dtype=torch.float32,
-                                       device=device)
+            self.action_spec = Bounded(
+                low=-1.0, high=1.0, shape=(2,), dtype=torch.float32, device=device
+            )
         self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32, device=device)
         flag = Categorical(n=2, shape=(1,), dtype=torch.bool, device=device)
-        self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(),
-                                   shape=())
+        self.done_spec = Composite(
+            done=flag, terminated=flag.clone(), truncated=flag.clone(), shape=()
+        )
         self._seed: int | None = None
 
     def _obs(self, obs: np.ndarray) -> torch.Tensor:
@@ -45,9 +47,16 @@ class GuidewireTorchEnv(EnvBase):
         obs, _ = self.core.reset(seed=self._seed)
         self._seed = None
         false = torch.zeros(1, dtype=torch.bool, device=self.device)
-        return TensorDict({"observation": self._obs(obs), "done": false,
-                           "terminated": false.clone(), "truncated": false.clone()},
-                          batch_size=(), device=self.device)
+        return TensorDict(
+            {
+                "observation": self._obs(obs),
+                "done": false,
+                "terminated": false.clone(),
+                "truncated": false.clone(),
+            },
+            batch_size=(),
+            device=self.device,
+        )
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         a = tensordict["action"]
@@ -56,11 +65,17 @@ class GuidewireTorchEnv(EnvBase):
         dev = self.device
         term = torch.tensor([res.terminated], device=dev)
         trunc = torch.tensor([res.truncated], device=dev)
-        return TensorDict({
-            "observation": self._obs(res.observation),
-            "reward": torch.tensor([res.reward], dtype=torch.float32, device=dev),
-            "done": term | trunc, "terminated": term, "truncated": trunc,
-        }, batch_size=(), device=dev)
+        return TensorDict(
+            {
+                "observation": self._obs(res.observation),
+                "reward": torch.tensor([res.reward], dtype=torch.float32, device=dev),
+                "done": term | trunc,
+                "terminated": term,
+                "truncated": trunc,
+            },
+            batch_size=(),
+            device=dev,
+        )
 
     def _set_seed(self, seed: int | None) -> None:
         self._seed = seed

@@ -68,8 +68,9 @@ class PathTracker:
         seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
         self.s = np.concatenate([[0.0], np.cumsum(seg)])
         self.length = float(self.s[-1])
-        self.radius = np.interp(self.s, self.path.arclength * self.length / self.path.length,
-                                self.path.radius)
+        self.radius = np.interp(
+            self.s, self.path.arclength * self.length / self.path.length, self.path.radius
+        )
         d = np.gradient(self.points, axis=0)
         self.directions = d / np.linalg.norm(d, axis=1, keepdims=True)
         du = np.gradient(self.directions, axis=0)

@@ -23,8 +23,12 @@ def load(cfg) -> VesselTree:
     if name in BUILTIN:
         tree = BUILTIN[name]()
     elif m := re.fullmatch(r"proc(\d+)", name):
-        params = GeneratorParams(n_bifurcations=cfg.n_bifurcations, tortuosity=cfg.tortuosity,
-                                 radius_min=cfg.radius_min, radius_max=cfg.radius_max)
+        params = GeneratorParams(
+            n_bifurcations=cfg.n_bifurcations,
+            tortuosity=cfg.tortuosity,
+            radius_min=cfg.radius_min,
+            radius_max=cfg.radius_max,
+        )
         tree = generate(int(m.group(1)), params)
     elif name == "mask":
         from .mask import from_mask
@@ -36,8 +40,12 @@ def load(cfg) -> VesselTree:
                 "phantom=mask needs phantom.outset_px=[col,row] and "
                 "phantom.targets_px=[[col,row],...] in image pixels"
             )
-        tree = from_mask(cfg.mask_path, tuple(cfg.outset_px), [tuple(t) for t in cfg.targets_px],
-                         plate_width_mm=cfg.plate_width_mm)
+        tree = from_mask(
+            cfg.mask_path,
+            tuple(cfg.outset_px),
+            [tuple(t) for t in cfg.targets_px],
+            plate_width_mm=cfg.plate_width_mm,
+        )
     else:
         raise PhantomError(
             f"unknown phantom '{name}': use one of fig1, fig8, proc<seed> (e.g. proc0) or mask"

@@ -20,8 +20,12 @@ def fig1() -> VesselTree:
     """
     branches = [
         # 0: trunk, bottom edge → top edge (open at both plate edges)
-        _branch([(78, 0), (77, 18), (72, 38), (68, 58), (72, 80), (82, 102), (86, 126), (84, 150)],
-                2.3, 1.9, None),
+        _branch(
+            [(78, 0), (77, 18), (72, 38), (68, 58), (72, 80), (82, 102), (86, 126), (84, 150)],
+            2.3,
+            1.9,
+            None,
+        ),
         # 1: left turn-off, leaves the plate at the left edge
         _branch([(71, 42), (55, 52), (38, 56), (20, 66), (0, 72)], 1.9, 1.7, 0),
         # 2: right turn-off towards the target region
@@ -38,14 +42,35 @@ def fig8() -> VesselTree:
     """A more tortuous tree with more branches, like the paper's Fig. 8 test phantom."""
     branches = [
         # 0: tortuous trunk
-        _branch([(40, 0), (44, 14), (34, 28), (46, 42), (36, 58), (50, 72), (42, 88), (56, 104),
-                 (48, 120), (60, 136), (58, 150)], 2.4, 1.9, None),
+        _branch(
+            [
+                (40, 0),
+                (44, 14),
+                (34, 28),
+                (46, 42),
+                (36, 58),
+                (50, 72),
+                (42, 88),
+                (56, 104),
+                (48, 120),
+                (60, 136),
+                (58, 150),
+            ],
+            2.4,
+            1.9,
+            None,
+        ),
         # 1: right loop-like turn-off, winding to the right edge
-        _branch([(42, 40), (58, 38), (70, 46), (84, 38), (98, 46), (112, 38), (128, 46),
-                 (150, 42)], 2.0, 1.7, 0),
+        _branch(
+            [(42, 40), (58, 38), (70, 46), (84, 38), (98, 46), (112, 38), (128, 46), (150, 42)],
+            2.0,
+            1.7,
+            0,
+        ),
         # 2: upper right turn-off → target branch
-        _branch([(47, 90), (64, 92), (76, 84), (90, 94), (104, 86), (116, 96), (126, 110)],
-                2.0, 1.7, 0),
+        _branch(
+            [(47, 90), (64, 92), (76, 84), (90, 94), (104, 86), (116, 96), (126, 110)], 2.0, 1.7, 0
+        ),
         # 3: fork from 2 going down (wrong branch)
         _branch([(91, 93), (96, 78), (104, 68), (118, 64), (130, 70)], 1.7, 1.6, 2),
         # 4: fork from 2 going up (wrong branch)

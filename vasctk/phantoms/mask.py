@@ -49,7 +49,7 @@ def from_mask(
         raise PhantomError(
             f"phantom mask '{label}' is empty: no vessel pixels (vessels must be white on black)"
         )
-    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    n_lab, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     big = [i for i in range(1, n_lab) if stats[i, cv2.CC_STAT_AREA] >= 20]
     if len(big) > 1:
         raise PhantomError(
@@ -79,8 +79,13 @@ def from_mask(
     # junctions fixed) removes most of the ~8 % length excess a pixel chain has on diagonals.
     xy = np.stack([cols + 0.5, rows + 0.5], axis=1).astype(np.float64)
     n = len(xy)
-    adj = coo_matrix((np.ones(2 * len(edges)), (np.r_[edges[:, 0], edges[:, 1]],
-                                                 np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n))
+    adj = coo_matrix(
+        (
+            np.ones(2 * len(edges)),
+            (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]]),
+        ),
+        shape=(n, n),
+    )
     adj = adj.tocsr()
     deg = np.asarray(adj.sum(axis=1)).ravel()
     movable = deg == 2

@@ -50,7 +50,12 @@ class _Grower:
         return 0.0 <= pt[0] <= w and 0.0 <= pt[1] <= h
 
     def grow(
-        self, start: np.ndarray, heading: float, radius: float, max_len: float, branch: int,
+        self,
+        start: np.ndarray,
+        heading: float,
+        radius: float,
+        max_len: float,
+        branch: int,
         ignore: set[int],
     ) -> tuple[np.ndarray, bool]:
         """Random-walk a centerline; returns points and whether it left the plate (open end).
@@ -99,12 +104,13 @@ def generate(seed: int, params: GeneratorParams | None = None) -> VesselTree:
         g = _Grower(p, rng)
         x0 = rng.uniform(0.3 * w, 0.7 * w)
         r_trunk = rng.uniform(0.8 * p.radius_max, p.radius_max)
-        trunk, _ = g.grow(np.array([x0, 0.0]), np.pi / 2 + rng.normal(0, 0.15), r_trunk,
-                          1.4 * h, 0, set())
+        trunk, _ = g.grow(
+            np.array([x0, 0.0]), np.pi / 2 + rng.normal(0, 0.15), r_trunk, 1.4 * h, 0, set()
+        )
         if len(trunk) < 0.5 * h / p.step:
             continue
         branches = [Branch(trunk, r_trunk, None)]
-        for i, q in enumerate(trunk):
+        for q in trunk:
             g.occupied.append((q, r_trunk, 0))
         tries = 0
         while len(branches) - 1 < p.n_bifurcations and tries < 200:
@@ -155,7 +161,8 @@ def _pick_targets(
     for b in branches[1:]:
         pts = b.points
         inside = [
-            k for k in range(len(pts))
+            k
+            for k in range(len(pts))
             if min(pts[k, 0], pts[k, 1], w - pts[k, 0], h - pts[k, 1]) > 8.0
         ]
         if len(inside) < 6:

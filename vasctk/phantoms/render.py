@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .tree import VesselTree  # noqa: E402
+from .tree import VesselTree
 
 
 def show_phantom(
@@ -29,16 +29,31 @@ def show_phantom(
     remaining = path.length - path.arclength
     fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
     ax.imshow(mask, cmap="Greys", vmin=0, vmax=2.5, extent=(0, w, 0, h), origin="upper")
-    sc = ax.scatter(path.points[:, 0], path.points[:, 1], c=remaining, cmap="viridis_r", s=4,
-                    zorder=3)
+    sc = ax.scatter(
+        path.points[:, 0], path.points[:, 1], c=remaining, cmap="viridis_r", s=4, zorder=3
+    )
     fig.colorbar(sc, ax=ax, fraction=0.046, pad=0.04, label="distance to target along path (mm)")
-    ax.plot(*tree.nodes[tree.outset], marker="o", ms=9, color="tab:blue", ls="", label="outset",
-            zorder=4)
+    ax.plot(
+        *tree.nodes[tree.outset],
+        marker="o",
+        ms=9,
+        color="tab:blue",
+        ls="",
+        label="outset",
+        zorder=4,
+    )
     for i, t in enumerate(tree.targets):
-        ax.plot(*tree.nodes[t], marker="*", ms=16 if i == target_index else 10,
-                color="tab:red" if i == target_index else "tab:orange", ls="", zorder=4,
-                label="target" if i == target_index else ("other targets" if i == 0 or
-                                                          (i == 1 and target_index == 0) else None))
+        ax.plot(
+            *tree.nodes[t],
+            marker="*",
+            ms=16 if i == target_index else 10,
+            color="tab:red" if i == target_index else "tab:orange",
+            ls="",
+            zorder=4,
+            label="target"
+            if i == target_index
+            else ("other targets" if i == 0 or (i == 1 and target_index == 0) else None),
+        )
     if wire_xy is not None and len(wire_xy):
         ax.plot(wire_xy[:, 0], wire_xy[:, 1], color="tab:red", lw=1.2, zorder=5, label="wire")
     ax.set_xlim(0, w)
@@ -46,8 +61,11 @@ def show_phantom(
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(title or f"{tree.name}: correct path {path.length:.0f} mm, "
-                 f"{len(tree.branch_points())} bifurcations")
+    ax.set_title(
+        title
+        or f"{tree.name}: correct path {path.length:.0f} mm, "
+        f"{len(tree.branch_points())} bifurcations"
+    )
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(out)

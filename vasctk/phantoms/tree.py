@@ -259,16 +259,24 @@ class VesselTree:
         shift = 4  # sub-pixel precision for cv2 drawing
         px = self.to_pixels(self.nodes, sx * k, sy * k, height_px * k)
         fp = np.round(px * (1 << shift)).astype(np.int32)
-        for (a, b) in self.edges:
+        for a, b in self.edges:
             r = 0.5 * (self.radius[a] + self.radius[b])
             t = max(1, int(round(2 * r * sx * k)))
             cv2.line(img, tuple(fp[a]), tuple(fp[b]), 1, t, cv2.LINE_8, shift)
         for i in range(len(self.nodes)):
-            cv2.circle(img, tuple(fp[i]), int(round(self.radius[i] * sx * k * (1 << shift))), 1,
-                       -1, cv2.LINE_8, shift)
+            cv2.circle(
+                img,
+                tuple(fp[i]),
+                int(round(self.radius[i] * sx * k * (1 << shift))),
+                1,
+                -1,
+                cv2.LINE_8,
+                shift,
+            )
         if k > 1:
-            img = cv2.resize(img.astype(np.float32), (width_px, height_px),
-                             interpolation=cv2.INTER_AREA)
+            img = cv2.resize(
+                img.astype(np.float32), (width_px, height_px), interpolation=cv2.INTER_AREA
+            )
             img = (img >= 0.5).astype(np.uint8)
         return img
 

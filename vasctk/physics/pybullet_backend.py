@@ -47,8 +47,10 @@ class WireParams:
     bend_velocity_gain: float = 1.0
     tip_max_torque: float = 1.0e4
     friction: float = 0.1
-    robot_max_force: float = 2.0e6  # 2 N
-    substeps: int = 5
+    robot_max_force: float = (
+        5.0e5  # 0.5 N: the robot stalls rather than push the tip through a wall
+    )
+    substeps: int = 8
     solver_iterations: int = 10
     # The plate lies flat and the wire floats in the fluid-filled channel; gravity on the
     # light tip links, against the planar shaft, made the tip whip when rolled.
@@ -81,8 +83,9 @@ class PyBulletBackend(Backend):
         self.client = BulletClient(connection_mode=p.DIRECT)
         c = self.client
         c.setGravity(0, 0, -prm.gravity)
-        c.setPhysicsEngineParameter(numSolverIterations=prm.solver_iterations,
-                                    deterministicOverlappingPairs=1)
+        c.setPhysicsEngineParameter(
+            numSolverIterations=prm.solver_iterations, deterministicOverlappingPairs=1
+        )
         self._time = 0.0
         self._build_phantom()
         self._build_wire()
@@ -95,9 +98,12 @@ class PyBulletBackend(Backend):
         intro_len = self.wire_length + 10.0
         polylines, _ = wall_outline(tree, intro_len, prm.wire_radius + prm.channel_clearance)
         verts, tris = wall_mesh(polylines, tree.depth)
-        walls = c.createCollisionShape(p.GEOM_MESH, vertices=verts.tolist(),
-                                       indices=tris.ravel().tolist(),
-                                       flags=p.GEOM_FORCE_CONCAVE_TRIMESH)
+        walls = c.createCollisionShape(
+            p.GEOM_MESH,
+            vertices=verts.tolist(),
+            indices=tris.ravel().tolist(),
+            flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+        )
         self.walls = c.createMultiBody(0, walls)
         w, h = tree.plate_size
         extent = max(w, h) + 2 * intro_len
@@ -123,11 +129,15 @@ class PyBulletBackend(Backend):
         # With the prismatic joint at q, the tip of the straight wire lies q mm past the outset.
         self._base_pos = outset - self.wire_length * u
         L, Lt, r = prm.link_length, prm.tip_link_length, prm.wire_radius
-        shaft_capsule = c.createCollisionShape(p.GEOM_CAPSULE, radius=r, height=L - 2 * r,
-                                               collisionFramePosition=[0, 0, L / 2])
-        tip_capsule = c.createCollisionShape(p.GEOM_CAPSULE, radius=r,
-                                             height=max(Lt - 2 * r, 1e-3),
-                                             collisionFramePosition=[0, 0, Lt / 2])
+        shaft_capsule = c.createCollisionShape(
+            p.GEOM_CAPSULE, radius=r, height=L - 2 * r, collisionFramePosition=[0, 0, L / 2]
+        )
+        tip_capsule = c.createCollisionShape(
+            p.GEOM_CAPSULE,
+            radius=r,
+            height=max(Lt - 2 * r, 1e-3),
+            collisionFramePosition=[0, 0, Lt / 2],
+        )
         n, k, n_shaft = self.n_links, prm.tip_links, self.n_shaft
         # link 0: insertion carriage; 1..n_shaft: shaft; then the roll segment and k bent links
         types = [p.JOINT_PRISMATIC, p.JOINT_FIXED] + [p.JOINT_REVOLUTE] * (n_shaft - 1)
@@ -160,11 +170,21 @@ class PyBulletBackend(Backend):
         self.tip_joints = list(range(2 + n_shaft, 2 + n_shaft + k))
         c.changeDynamics(self.wire, 0, localInertiaDiagonal=[1e-3, 1e-3, 1e-3])
         for j in self.wire_links:
-            c.changeDynamics(self.wire, j, lateralFriction=prm.friction,
-                             linearDamping=prm.linear_damping, angularDamping=prm.angular_damping,
-                             jointLowerLimit=-np.pi, jointUpperLimit=np.pi)
-        c.changeDynamics(self.wire, self.insert_joint, jointLowerLimit=-20.0,
-                         jointUpperLimit=self.wire_length - 5.0)
+            c.changeDynamics(
+                self.wire,
+                j,
+                lateralFriction=prm.friction,
+                linearDamping=prm.linear_damping,
+                angularDamping=prm.angular_damping,
+                jointLowerLimit=-np.pi,
+                jointUpperLimit=np.pi,
+            )
+        c.changeDynamics(
+            self.wire,
+            self.insert_joint,
+            jointLowerLimit=-20.0,
+            jointUpperLimit=self.wire_length - 5.0,
+        )
         # wire links never collide with each other: the chain is one elastic body
         for a in self.wire_links:
             for b in self.wire_links:
@@ -173,17 +193,25 @@ class PyBulletBackend(Backend):
         self._tip_rest = np.radians(prm.tip_angle_deg) / k
         self._bend_joints = self.shaft_joints + self.tip_joints
         self._bend_rest = [0.0] * len(self.shaft_joints) + [self._tip_rest] * k
-        self._bend_forces = [prm.bend_max_torque] * len(self.shaft_joints) + \
-            [prm.tip_max_torque] * k
+        self._bend_forces = [prm.bend_max_torque] * len(self.shaft_joints) + [
+            prm.tip_max_torque
+        ] * k
 
     # ------------------------------------------------------------------ control
     def _apply_motors(self, insert_speed: float) -> None:
         c, prm = self.client, self.params
-        c.setJointMotorControl2(self.wire, self.insert_joint, p.VELOCITY_CONTROL,
-                                targetVelocity=insert_speed, force=prm.robot_max_force)
+        c.setJointMotorControl2(
+            self.wire,
+            self.insert_joint,
+            p.VELOCITY_CONTROL,
+            targetVelocity=insert_speed,
+            force=prm.robot_max_force,
+        )
         n = len(self._bend_joints)
         c.setJointMotorControlArray(
-            self.wire, self._bend_joints, p.POSITION_CONTROL,
+            self.wire,
+            self._bend_joints,
+            p.POSITION_CONTROL,
             targetPositions=self._bend_rest,
             positionGains=[prm.bend_position_gain] * n,
             velocityGains=[prm.bend_velocity_gain] * n,
@@ -244,8 +272,13 @@ class PyBulletBackend(Backend):
         rot = self._rotation
         d2 = tip_axis[:2] / (np.linalg.norm(tip_axis[:2]) + 1e-12)
         return Telemetry(
-            tip=tip[:2].copy(), tip_direction=d2, wire_points=pts[:, :2].copy(), force=force,
-            insertion=float(ins), rotation=float(rot), time=self._time,
+            tip=tip[:2].copy(),
+            tip_direction=d2,
+            wire_points=pts[:, :2].copy(),
+            force=force,
+            insertion=float(ins),
+            rotation=float(rot),
+            time=self._time,
             bend_angles=np.arccos(cosang),
         )
 

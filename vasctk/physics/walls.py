@@ -55,22 +55,47 @@ def wall_outline(
 
     for a, b in tree.edges:
         r = 0.5 * (tree.radius[a] + tree.radius[b])
-        cv2.line(img, px(tree.nodes[a]), px(tree.nodes[b]), 255, max(1, round(2 * r * s)),
-                 cv2.LINE_8, shift)
+        cv2.line(
+            img,
+            px(tree.nodes[a]),
+            px(tree.nodes[b]),
+            255,
+            max(1, round(2 * r * s)),
+            cv2.LINE_8,
+            shift,
+        )
     for i in range(len(tree.nodes)):
-        cv2.circle(img, px(tree.nodes[i]), round(tree.radius[i] * s * (1 << shift)), 255, -1,
-                   cv2.LINE_8, shift)
+        cv2.circle(
+            img,
+            px(tree.nodes[i]),
+            round(tree.radius[i] * s * (1 << shift)),
+            255,
+            -1,
+            cv2.LINE_8,
+            shift,
+        )
     for i, d in open_ends(tree):
         r = tree.radius[i]
-        cv2.line(img, px(tree.nodes[i]), px(tree.nodes[i] + EXTENSION_MM * d), 255,
-                 max(1, round(2 * r * s)), cv2.LINE_8, shift)
+        cv2.line(
+            img,
+            px(tree.nodes[i]),
+            px(tree.nodes[i] + EXTENSION_MM * d),
+            255,
+            max(1, round(2 * r * s)),
+            cv2.LINE_8,
+            shift,
+        )
     o = tree.nodes[tree.outset]
     u = tree.outset_direction
     n = np.array([-u[1], u[0]])
     hw = introducer_half_width
     # the introducer overlaps 2 mm with the vessel so the join has no lip
-    corners = [o + 2 * u + hw * n, o + 2 * u - hw * n,
-               o - introducer_length * u - hw * n, o - introducer_length * u + hw * n]
+    corners = [
+        o + 2 * u + hw * n,
+        o + 2 * u - hw * n,
+        o - introducer_length * u - hw * n,
+        o - introducer_length * u + hw * n,
+    ]
     cv2.fillPoly(img, [np.array([px(c) for c in corners], np.int32)], 255, cv2.LINE_8, shift)
     contours, _ = cv2.findContours(img, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
     polylines = []
@@ -90,8 +115,9 @@ def wall_mesh(polylines: list[np.ndarray], height: float) -> tuple[np.ndarray, n
     for poly in polylines:
         nxt = np.roll(poly, -1, axis=0)
         for p, q in zip(poly, nxt, strict=True):
-            verts.extend([(p[0], p[1], 0.0), (q[0], q[1], 0.0), (q[0], q[1], height),
-                          (p[0], p[1], height)])
+            verts.extend(
+                [(p[0], p[1], 0.0), (q[0], q[1], 0.0), (q[0], q[1], height), (p[0], p[1], height)]
+            )
             tris.extend([(count, count + 1, count + 2), (count, count + 2, count + 3)])
             count += 4
     return np.asarray(verts, np.float64), np.asarray(tris, np.int64)

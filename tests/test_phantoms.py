@@ -1,0 +1,110 @@
+import numpy as np
+import pytest
+
+from vasctk import phantoms
+from vasctk.config.schema import PhantomConfig
+from vasctk.env.tracking import PathTracker
+from vasctk.phantoms.builtin import fig1, fig8
+from vasctk.phantoms.mask import from_mask, write_mask
+from vasctk.phantoms.procedural import ANATOMY_SETS, generate
+from vasctk.phantoms.tree import Branch, PhantomError, VesselTree
+
+from .conftest import telemetry_at
+
+
+def t_phantom() -> VesselTree:
+    """A T: trunk up the middle, a left and a right arm at y = 50; target on the right."""
+    branches = [
+        Branch(np.array([[50, 0], [50, 50]]), 2.0, None),
+        Branch(np.array([[50, 50], [20, 50]]), 2.0, 0),
+        Branch(np.array([[50, 50], [80, 50]]), 2.0, 0),
+    ]
+    return VesselTree.from_branches("T", branches, targets_mm=[(80, 50)], plate_size=(100.0, 100.0))
+
+
+def test_dijkstra_on_known_graph():
+    tree = t_phantom()
+    path = tree.correct_path()
+    assert path.length == pytest.approx(80.0, abs=0.6)
+    d = tree.distance_to_target()
+    _, left_end = tree.kdtree.query([20, 50])
+    _, outset = tree.kdtree.query([50, 0])
+    assert d[outset] == pytest.approx(80.0, abs=0.6)
+    assert d[left_end] == pytest.approx(60.0, abs=0.6)  # back to the junction, then right
+
+
+def test_on_path_and_wrong_branch():
+    tracker = PathTracker(t_phantom())
+    on = tracker.query(telemetry_at([50, 30]), 0.0)
+    junction = tracker.query(telemetry_at([50.5, 50]), 0.0)
+    wrong = tracker.query(telemetry_at([30, 50]), 0.0)
+    outside = tracker.query(telemetry_at([10, 10]), 0.0)
+    assert on.on_path and on.in_model
+    assert on.distance_to_target == pytest.approx(50.0, abs=0.7)
+    assert junction.on_path
+    assert not wrong.on_path and wrong.in_model
+    assert not outside.in_model
+
+
+@pytest.mark.parametrize("make", [fig1, fig8])
+def test_builtin_phantoms_are_connected_with_bifurcations(make):
+    tree = make()
+    assert tree.n_components() == 1
+    assert len(tree.branch_points()) >= 3
+    assert 100.0 < tree.correct_path().length < 300.0
+
+
+def test_mask_round_trip_keeps_path_length(tmp_path):
+    for tree in (fig1(), fig8()):
+        png = write_mask(tree, tmp_path / f"{tree.name}.png", width_px=600)
+        s = 600 / tree.plate_size[0]
+        px = tree.to_pixels(tree.nodes[[tree.outset, *tree.targets]], s, s, 600)
+        loaded = from_mask(png, tuple(px[0]), [tuple(p) for p in px[1:]])
+        ratio = loaded.correct_path().length / tree.correct_path().length
+        assert abs(ratio - 1.0) < 0.05, (tree.name, ratio)
+
+
+def test_procedural_is_seeded_and_sets_are_disjoint():
+    a, b, c = generate(0), generate(0), generate(1)
+    np.testing.assert_array_equal(a.nodes, b.nodes)
+    assert a.nodes.shape != c.nodes.shape or not np.allclose(a.nodes, c.nodes)
+    seeds = [set(v) for v in ANATOMY_SETS.values()]
+    assert not (seeds[0] & seeds[1]) and not (seeds[0] & seeds[2]) and not (seeds[1] & seeds[2])
+    assert len(ANATOMY_SETS["train"]) == 4 and len(ANATOMY_SETS["val"]) == 2
+    for name in phantoms.anatomy_set("test"):
+        tree = phantoms.load(PhantomConfig(name=name))
+        assert tree.n_components() == 1 and tree.correct_path().length > 20
+
+
+def test_bad_inputs_raise_clear_errors(tmp_path):
+    with pytest.raises(PhantomError, match="empty"):
+        from_mask(np.zeros((50, 50), bool), (0, 0), [(1, 1)])
+    two = np.zeros((100, 100), bool)
+    two[10:90, 10:15] = True
+    two[10:90, 60:65] = True
+    with pytest.raises(PhantomError, match="disconnected: 2"):
+        from_mask(two, (12, 89), [(62, 12)])
+    one = np.zeros((100, 100), bool)
+    one[10:90, 10:15] = True
+    with pytest.raises(PhantomError, match=r"target 0 at pixel .* outside every vessel"):
+        from_mask(one, (12, 89), [(50, 50)])
+    with pytest.raises(PhantomError, match="does not exist"):
+        from_mask(tmp_path / "missing.png", (0, 0), [(1, 1)])
+    (tmp_path / "junk.png").write_bytes(b"not a png")
+    with pytest.raises(PhantomError, match="not a readable image"):
+        from_mask(tmp_path / "junk.png", (0, 0), [(1, 1)])
+    detached = [
+        Branch(np.array([[50, 0], [50, 50]]), 2.0, None),
+        Branch(np.array([[80, 60], [80, 90]]), 2.0, None),
+    ]
+    tree = VesselTree.from_branches(
+        "detached", detached, targets_mm=[(80, 80)], plate_size=(100.0, 100.0)
+    )
+    with pytest.raises(PhantomError, match="not reachable from the outset"):
+        tree.correct_path()
+    with pytest.raises(PhantomError, match="outside every vessel"):
+        VesselTree.from_branches("T", detached[:1], targets_mm=[(10, 10)])
+    with pytest.raises(PhantomError, match="unknown phantom 'fig9'"):
+        phantoms.load(PhantomConfig(name="fig9"))
+    with pytest.raises(PhantomError, match="target index 3 does not exist"):
+        phantoms.load(PhantomConfig(name="fig1", target=3))

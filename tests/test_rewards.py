@@ -1,0 +1,76 @@
+import numpy as np
+import pytest
+
+from vasctk.config.schema import RewardConfig
+from vasctk.env.core import make_reward
+from vasctk.env.rewards import DenseReward, PathFollowingReward, SafeReward, SparseReward
+from vasctk.env.tracking import StepInfo
+
+
+def info(
+    d_px=100.0,
+    on_path=True,
+    in_model=True,
+    reached=False,
+    force=0.0,
+    path_s=0.0,
+    deviation=0.0,
+    bend=0.0,
+    euclid=50.0,
+) -> StepInfo:
+    return StepInfo(
+        tip=np.zeros(2),
+        on_path=on_path,
+        in_model=in_model,
+        reached_target=reached,
+        distance_to_target=d_px * 150 / 140,
+        distance_to_target_px=d_px,
+        target_distance_euclid=euclid,
+        path_s=path_s,
+        progress=0.0,
+        deviation=deviation,
+        path_index=0,
+        force=force,
+        bend_energy=bend,
+    )
+
+
+def test_sparse():
+    assert SparseReward()(info(), info(reached=True)) == 400.0
+    assert SparseReward()(info(), info()) == 0.0
+
+
+def test_dense_cases():
+    r = DenseReward()
+    assert r(info(100.0), info(97.5)) == pytest.approx(2.5)  # approach on the path
+    assert r(info(97.5), info(100.0)) == pytest.approx(-2.5)  # retreat on the path
+    assert r(info(), info(on_path=False)) == -20.0  # enters a wrong branch
+    assert r(info(on_path=False), info(on_path=False)) == 0.0  # stays in it
+    assert r(info(on_path=False), info()) == 20.0  # back to the correct path
+    assert r(info(), info(on_path=False, in_model=False)) == -50.0  # leaves the model
+
+
+def test_safe():
+    s = SafeReward(threshold=0.5)
+    assert s(info(), info(force=0.6)) == -200.0
+    assert s(info(), info(force=0.4)) == 0.0
+
+
+def test_presets_sum_their_terms():
+    prev, cur = info(100.0), info(90.0, reached=True, force=1.0)
+    full, parts = make_reward(RewardConfig())(prev, cur)
+    assert parts == {"sparse": 400.0, "dense": pytest.approx(10.0), "safe": -200.0}
+    assert full == pytest.approx(210.0)
+    dense, _ = make_reward(RewardConfig(sparse=False))(prev, cur)
+    sparse, _ = make_reward(RewardConfig(dense=False))(prev, cur)
+    assert dense == pytest.approx(-190.0) and sparse == pytest.approx(200.0)
+
+
+def test_path_following_algorithm3():
+    r = PathFollowingReward()
+    # 3 mm progress, aligned (alignment 1 -> factor 1.5), small deviation, no bend, no goal
+    v = r(info(path_s=0.0), info(path_s=3.0, deviation=1.0), alignment=1.0, radius_cm=0.2)
+    assert v == pytest.approx(0.1 * (10 * 0.3 * 1.5 - 0.5))
+    # deviation 4 mm beyond a 2 mm radius is penalised, bend energy too, goal within 0.5 cm
+    v = r(info(), info(deviation=4.0, bend=2.0, euclid=3.0), alignment=-1.0, radius_cm=0.2)
+    assert v == pytest.approx(0.1 * (50 - 0.7 * 0.4 - 0.005 * 2.0 - 0.5))
