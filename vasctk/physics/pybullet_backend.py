@@ -7,8 +7,8 @@ how a wire rests between the floor and ceiling of a planar phantom (and it keeps
 Bullet's 128 degrees of freedom per multibody).
 
 The distal end is three-dimensional: a roll joint about the wire's axis, then pre-bent joints.
-The robot's axial rotation reaches the roll joint through a torque-limited coupling (the wire's
-torsional stiffness, with lag and stall when the tip is pinned). Rolled, the bent tip tilts out
+The robot's axial rotation reaches the roll joint 1:1 (a torque-responsive wire; torsion does
+not yet propagate through the shaft). Rolled, the bent tip tilts out
 of the plate, the floor and ceiling flatten it, and its heading in the plane changes: that is
 how the robot steers into a branch.
 
@@ -123,7 +123,6 @@ class PyBulletBackend(Backend):
         # bend about local x lies in the plate while the tip is not rolled.
         rot = np.stack([zw, np.cross(u, zw), u], axis=1)
         self._base_quat = _matrix_to_quat(rot)
-        self._axis_world = u
         height = 0.5 * tree.depth
         outset = np.array([*tree.nodes[tree.outset], height])
         # With the prismatic joint at q, the tip of the straight wire lies q mm past the outset.
@@ -190,9 +189,9 @@ class PyBulletBackend(Backend):
             for b in self.wire_links:
                 if a < b:
                     c.setCollisionFilterPair(self.wire, self.wire, a, b, 0)
-        self._tip_rest = np.radians(prm.tip_angle_deg) / k
+        tip_rest = np.radians(prm.tip_angle_deg) / k
         self._bend_joints = self.shaft_joints + self.tip_joints
-        self._bend_rest = [0.0] * len(self.shaft_joints) + [self._tip_rest] * k
+        self._bend_rest = [0.0] * len(self.shaft_joints) + [tip_rest] * k
         self._bend_forces = [prm.bend_max_torque] * len(self.shaft_joints) + [
             prm.tip_max_torque
         ] * k
@@ -230,13 +229,13 @@ class PyBulletBackend(Backend):
         c.resetJointState(self.wire, self.roll_joint, _wrap(self._rotation), 0.0)
         self._time = 0.0
         self._apply_motors(0.0)
-        self._apply_torsion_wrapped()
+        self._set_roll()
         c.setTimeStep(0.02)
         for _ in range(10):  # let the tip take its rest shape against floor, ceiling and walls
             c.stepSimulation()
         return self._telemetry(0.0)
 
-    def _apply_torsion_wrapped(self) -> None:
+    def _set_roll(self) -> None:
         # Torsion is transmitted 1:1 (a torque-responsive wire): the distal roll joint follows
         # the robot's angle kinematically, in small increments per substep; the tip's bend
         # joints and contacts then respond dynamically. A torque-limited motor here made the
@@ -251,7 +250,7 @@ class PyBulletBackend(Backend):
         forces = np.empty(prm.substeps)
         for i in range(prm.substeps):
             self._rotation += command.rotation_speed * dt
-            self._apply_torsion_wrapped()
+            self._set_roll()
             c.stepSimulation()
             forces[i] = c.getJointState(self.wire, self.insert_joint)[3]
         self._time += duration
