@@ -21,7 +21,7 @@ USAGE = """usage: vasctk <command> [key=value ...] [-m] [--cfg job]
 commands:
   phantom show|list   draw a phantom with its correct path (PNG) / list phantoms
   rollout             run the env with a random or forward policy (trajectory PNG + CSV)
-  train               train an agent            (not available yet: learning issue)
+  train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
   eval                evaluate a run            (not available yet: evaluation issue)
   report              report on runs            (not available yet: evaluation issue)
   record              record episodes           (not available yet: recordings issue)
@@ -34,7 +34,6 @@ Examples: vasctk phantom show phantom=fig8
 """
 
 NOT_YET = {
-    "train": "training (DSAC-AE, SAC-Discrete, SAC) lands with the learning issue",
     "eval": "evaluation protocols land with the evaluation issue",
     "report": "reports land with the evaluation issue",
     "record": "recordings and the replay backend land with the recordings issue",
@@ -81,6 +80,50 @@ def _rollout(cfg: DictConfig) -> None:
     run_rollout(_typed(cfg), _run_dir())
 
 
+RESUMABLE = ("train.", "device=")
+
+
+def _resume_config(run_dir: Path):
+    """The run's own config (its saved overrides), plus this command's ``train.*`` and
+    ``device`` overrides, so a resumed run can be given more steps or another device."""
+    import yaml
+
+    from .config.compose import compose
+
+    saved = run_dir / ".hydra" / "overrides.yaml"
+    if not saved.is_file():
+        raise SystemExit(f"resume={run_dir}: no {saved}; is this a vasctk train run directory?")
+    overrides = [o for o in yaml.safe_load(saved.read_text()) or [] if not o.startswith("resume=")]
+    extra = [o for o in HydraConfig.get().overrides.task if o.startswith(RESUMABLE)]
+    return compose(overrides + extra)
+
+
+def _train(cfg: DictConfig) -> None:
+    from .phantoms import PhantomError
+    from .train.checkpoint import CheckpointError
+    from .train.trainer import Trainer, TrainingError
+
+    resume = bool(cfg.resume)
+    try:
+        if resume:
+            run_dir = Path(cfg.resume)
+            if not (run_dir / "checkpoints" / "last.pt").is_file():
+                raise CheckpointError(
+                    f"resume={run_dir}: no checkpoints/last.pt there; give the directory of a "
+                    "run that was started with `vasctk train`"
+                )
+            c = _resume_config(run_dir)
+        else:
+            run_dir, c = _run_dir(), _typed(cfg)
+        trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
+        if not resume:
+            (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+        trainer.run()
+    except (TrainingError, CheckpointError, PhantomError, ValueError) as e:
+        log.error("%s", e)
+        raise SystemExit(2) from e
+
+
 def _not_yet(name: str) -> Callable[[DictConfig], None]:
     def task(cfg: DictConfig) -> None:
         log.error("`vasctk %s` is not available yet: %s.", name, NOT_YET[name])
@@ -116,6 +159,12 @@ def main(argv: list[str] | None = None) -> int:
         return _hydra(tasks[action], f"vasctk-phantom-{action}", rest)
     if cmd == "rollout":
         return _hydra(_rollout, "vasctk-rollout", rest)
+    if cmd == "train":
+        resume = [a.split("=", 1)[1] for a in rest if a.startswith("resume=")]
+        if resume and resume[0]:
+            # log into the resumed run's directory, keeping its own .hydra/ untouched
+            rest = [*rest, f"hydra.run.dir={resume[0]}", "hydra.output_subdir=.hydra_resume"]
+        return _hydra(_train, "vasctk-train", rest)
     if cmd in NOT_YET:
         return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")

@@ -1,6 +1,7 @@
-# DSAC-AE, Table I of the paper (the learner itself lands with the learning issue)
+# DSAC-AE (Li et al., Sec. 2.2): SAC-Discrete + auto-encoder; Table I hyperparameters.
+# algo.aux_loss=focal (Eq. 8) or ce (binary cross-entropy, the paper's Fig. 7a comparison).
 defaults:
-  - algo_schema
+  - discrete_sac_schema
 
 name: dsac_ae
 aux_loss: focal

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 from .schema import Config, register_configs
@@ -16,6 +17,9 @@ CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 def compose(overrides: list[str] | None = None) -> Config:
     """The typed config `vasctk` would build from these overrides."""
     register_configs()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+    if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
         cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
+    else:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+            cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
     return OmegaConf.to_object(cfg)

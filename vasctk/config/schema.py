@@ -90,28 +90,77 @@ class EnvConfig:
 
 
 @dataclass
-class AlgoConfig:
-    """Filled in by the learning issue; Table I of the DSAC-AE paper as defaults."""
+class DiscreteSACConfig:
+    """``algo=dsac_ae`` / ``algo=sac_discrete``. Defaults are Table I of the DSAC-AE paper."""
 
     name: str = "dsac_ae"
-    aux_loss: str = "focal"
+    aux_loss: str = "focal"  # focal (Eq. 8) | ce (binary cross-entropy) | none (sac_discrete)
     focal_tau: float = 2.0
+    aux_weight: float = 1.0  # weight of the reconstruction loss next to J(Q) on the encoder
+    feature_dim: int = 50
     batch_size: int = 512
     buffer_size: int = 10_000
     lr_critic: float = 1e-4
     lr_actor: float = 3e-5
     lr_encoder: float = 1e-3
     lr_decoder: float = 1e-3
+    lr_alpha: float = 1e-4  # not in Table I: the critic's rate
     hidden_units: int = 512
     hidden_layers: int = 2
     encoder_channels: list[int] = field(default_factory=lambda: [2, 16, 32, 64, 64])
     decoder_channels: list[int] = field(default_factory=lambda: [64, 64, 32, 16, 2])
     gamma: float = 0.99
     init_alpha: float = 1.0
-    target_ema: float = 3e-5
-    target_entropy_ratio: float = 0.98
-    random_steps: int = 2000
+    target_ema: float = 3e-5  # as printed in Table I; the CPU presets use 5e-3
+    target_entropy_ratio: float = 0.98  # H̄ = ratio · ln|A|
+    random_steps: int = 2000  # uniform random actions first (paper Sec. 3.1)
+    learning_starts: int = 512  # updates begin once the buffer holds this many
+    updates_per_step: float = 1.0
+
+
+@dataclass
+class ContinuousSACConfig:
+    """``algo=sac``: the thesis's SAC (Table 3.5), CleanRL defaults elsewhere."""
+
+    name: str = "sac"
+    feature_dim: int = 50
+    batch_size: int = 256
+    buffer_size: int = 100_000
+    lr_actor: float = 3e-4
+    lr_critic: float = 1e-3
+    lr_encoder: float = 1e-3
+    lr_alpha: float = 1e-3
+    hidden_units: int = 256
+    hidden_layers: int = 2
+    encoder_channels: list[int] = field(default_factory=lambda: [2, 16, 32, 64, 64])
+    gamma: float = 0.99
+    target_ema: float = 0.005  # Polyak τ
+    init_alpha: float = 0.2
+    target_entropy: float | None = None  # None: −dim(A)
+    policy_every: int = 2
+    random_steps: int = 5000
+    learning_starts: int = 5000
+    forward_bias: float = 0.5  # random phase: P(translation forced forward) (thesis Sec. 3.7)
+    updates_per_step: float = 1.0
+
+
+@dataclass
+class TrainConfig:
+    """The training runtime. ``mode``: async (actor and learner processes, paper Sec. 2.3),
+    sync (collect, then update; for debugging) or ray (actors on a Ray cluster)."""
+
     total_steps: int = 50_000
+    mode: str = "async"
+    num_collectors: int = 1
+    sync_every: int = 50  # env steps between weight copies learner → actor
+    eval_every: int = 5000  # env steps; 0 = never
+    eval_episodes: int = 10
+    checkpoint_every: int = 10_000  # env steps; 0 = only last and best
+    log_every: int = 500  # env steps between metric rows
+    buffer_storage: str = "memmap"  # memmap (on disk, under the run dir) | memory
+    tensorboard: bool = False
+    progress: bool = True
+    ray_address: str = ""  # "" = start a local Ray instance
 
 
 @dataclass
@@ -136,10 +185,12 @@ class Config:
     obs: ObsConfig = MISSING
     action: ActionConfig = MISSING
     reward: RewardConfig = MISSING
-    algo: AlgoConfig = MISSING
+    algo: Any = MISSING
     eval: EvalConfig = MISSING
     env: EnvConfig = field(default_factory=EnvConfig)
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    resume: str = ""  # `vasctk train resume=<run dir>` continues that run
     seed: int = 0
     device: str = "auto"
     out: str = ""  # output file for `vasctk phantom show` (default: in the run directory)
@@ -153,5 +204,6 @@ def register_configs() -> None:
     cs.store(group="obs", name="obs_schema", node=ObsConfig)
     cs.store(group="action", name="action_schema", node=ActionConfig)
     cs.store(group="reward", name="reward_schema", node=RewardConfig)
-    cs.store(group="algo", name="algo_schema", node=AlgoConfig)
+    cs.store(group="algo", name="discrete_sac_schema", node=DiscreteSACConfig)
+    cs.store(group="algo", name="continuous_sac_schema", node=ContinuousSACConfig)
     cs.store(group="eval", name="eval_schema", node=EvalConfig)

@@ -25,7 +25,13 @@ class GuidewireTorchEnv(EnvBase):
             obs_spec = Bounded(low=0, high=1, shape=shape, dtype=torch.uint8, device=device)
         else:
             obs_spec = Unbounded(shape=shape, dtype=torch.float32, device=device)
-        self.observation_spec = Composite(observation=obs_spec, shape=())
+        # success and progress ride along for episode metrics; policies read "observation" only
+        self.observation_spec = Composite(
+            observation=obs_spec,
+            success=Categorical(n=2, shape=(1,), dtype=torch.bool, device=device),
+            progress=Unbounded(shape=(1,), dtype=torch.float32, device=device),
+            shape=(),
+        )
         self.discrete = isinstance(core.actions, DiscreteActions)
         if self.discrete:
             self.action_spec = OneHot(n=core.actions.n, dtype=torch.int64, device=device)
@@ -44,12 +50,16 @@ class GuidewireTorchEnv(EnvBase):
         return torch.as_tensor(obs, device=self.device)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
-        obs, _ = self.core.reset(seed=self._seed)
+        obs, info = self.core.reset(seed=self._seed)
         self._seed = None
         false = torch.zeros(1, dtype=torch.bool, device=self.device)
         return TensorDict(
             {
                 "observation": self._obs(obs),
+                "success": false.clone(),
+                "progress": torch.tensor(
+                    [info["progress"]], dtype=torch.float32, device=self.device
+                ),
                 "done": false,
                 "terminated": false.clone(),
                 "truncated": false.clone(),
@@ -68,6 +78,8 @@ class GuidewireTorchEnv(EnvBase):
         return TensorDict(
             {
                 "observation": self._obs(res.observation),
+                "success": torch.tensor([bool(res.info["success"])], device=dev),
+                "progress": torch.tensor([res.info["progress"]], dtype=torch.float32, device=dev),
                 "reward": torch.tensor([res.reward], dtype=torch.float32, device=dev),
                 "done": term | trunc,
                 "terminated": term,
@@ -80,3 +92,30 @@ class GuidewireTorchEnv(EnvBase):
     def _set_seed(self, seed: int | None) -> None:
         self._seed = seed
         self.core.seed(seed)
+
+
+class EnvFactory:
+    """A picklable ``create_env_fn`` for TorchRL collectors, in this process or in workers.
+
+    In a worker process it pins torch to one thread (several workers on few cores would
+    otherwise oversubscribe them) and leaves Ctrl-C to the learner, which stops the
+    collector and saves a checkpoint.
+    """
+
+    def __init__(self, cfg, seed: int, main_pid: int | None = None) -> None:
+        self.cfg, self.seed, self.main_pid = cfg, seed, main_pid
+
+    def __call__(self) -> EnvBase:
+        import os
+        import signal
+
+        from torchrl.envs import Compose, RewardSum, StepCounter, TransformedEnv
+
+        from .core import make_env
+
+        if self.main_pid is not None and os.getpid() != self.main_pid:
+            torch.set_num_threads(1)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        env = GuidewireTorchEnv(make_env(self.cfg))
+        env.set_seed(self.seed)
+        return TransformedEnv(env, Compose(StepCounter(), RewardSum()))

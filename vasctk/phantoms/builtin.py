@@ -83,4 +83,13 @@ def fig8() -> VesselTree:
     return VesselTree.from_branches("fig8", branches, targets_mm=[(124, 106)])
 
 
-BUILTIN = {"fig1": fig1, "fig8": fig8}
+def straight() -> VesselTree:
+    """A short, nearly straight vessel with the target 45 mm ahead: the easy case on which a
+    learner must succeed quickly (the learning smoke test and a sanity check for new ideas).
+    The vessel ends closed past the target, so the only failure modes are stalling,
+    retracting out, and jamming against the end."""
+    branches = [_branch([(75, 0), (76, 20), (78, 40), (78, 62)], 2.2, 2.0, None)]
+    return VesselTree.from_branches("straight", branches, targets_mm=[(78, 48)])
+
+
+BUILTIN = {"fig1": fig1, "fig8": fig8, "straight": straight}

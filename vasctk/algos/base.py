@@ -1,0 +1,97 @@
+"""What every agent shares: the batch layout, the EMA target update, save/load."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+
+
+@dataclass
+class Batch:
+    """One sampled minibatch, unpacked from the replay buffer's TensorDict.
+
+    ``not_terminal`` is 1 − terminated, not 1 − done: a step-limit truncation still
+    bootstraps from V(o_{t+1}).
+    """
+
+    obs: torch.Tensor
+    action: torch.Tensor
+    reward: torch.Tensor
+    next_obs: torch.Tensor
+    not_terminal: torch.Tensor
+
+    @classmethod
+    def from_tensordict(cls, td: TensorDictBase, device: torch.device) -> Batch:
+        td = td.to(device, non_blocking=True)
+        return cls(
+            obs=td["observation"],
+            action=td["action"],
+            reward=td["next", "reward"].reshape(-1).float(),
+            next_obs=td["next", "observation"],
+            not_terminal=1.0 - td["next", "terminated"].reshape(-1).float(),
+        )
+
+
+@torch.no_grad()
+def ema_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ)."""
+    for p_target, p in zip(target.parameters(), source.parameters(), strict=True):
+        p_target.lerp_(p, tau)
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` → the GPU when one is present, else the CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    dev = torch.device(name)
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device={name} was asked for but no CUDA GPU is visible: use device=cpu")
+    return dev
+
+
+class Agent:
+    """Holds the networks, optimisers and temperature; subclasses define ``update``."""
+
+    name: str
+    actor: nn.Module
+    modules: dict[str, nn.Module]
+    optimizers: dict[str, torch.optim.Optimizer]
+    log_alpha: torch.Tensor
+    updates: int
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        return self.log_alpha.exp()
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        raise NotImplementedError
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, deterministic: bool = True) -> torch.Tensor:
+        raise NotImplementedError
+
+    def state_dict(self) -> dict:
+        return {
+            "modules": {k: m.state_dict() for k, m in self.modules.items()},
+            "optimizers": {k: o.state_dict() for k, o in self.optimizers.items()},
+            "log_alpha": self.log_alpha.detach().cpu(),
+            "updates": self.updates,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        missing = set(self.modules) ^ set(state["modules"])
+        if missing:
+            raise ValueError(
+                f"checkpoint holds networks {sorted(state['modules'])}, this agent has "
+                f"{sorted(self.modules)}: it was written by another algorithm"
+            )
+        for k, m in self.modules.items():
+            m.load_state_dict(state["modules"][k])
+        for k, o in self.optimizers.items():
+            o.load_state_dict(state["optimizers"][k])
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])
+        self.updates = int(state["updates"])

@@ -1,0 +1,146 @@
+"""Continuous SAC as in the thesis (Sec. 2.2, Table 3.5), after CleanRL's ``sac_continuous``.
+
+Twin critics Q(s, a) and a tanh-Gaussian actor; the temperature is tuned to a target entropy;
+the actor and α are updated every ``policy_every`` critic updates; target critics follow by
+Polyak averaging with τ = 0.005. With ``obs=image`` a pixel encoder feeds both and follows the
+DSAC-AE gradient rule: trained by the critic loss, read detached by the actor.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import torch
+import torch.nn.functional as F
+
+from .base import Agent, Batch, ema_update
+from .networks import FlatEncoder, GaussianActor, PixelEncoder, TwinQ
+
+# ----------------------------------------------------------------------------- the equations
+
+
+def td_target(
+    reward: torch.Tensor,
+    not_terminal: torch.Tensor,
+    q_next_min: torch.Tensor,
+    log_pi_next: torch.Tensor,
+    alpha: torch.Tensor,
+    gamma: float,
+) -> torch.Tensor:
+    """Eq. 2.10: y = r + γ (1 − d) (min_j Q̄_j(s', ã') − α log π(ã'|s')), ã' ~ π(·|s')."""
+    return reward + gamma * not_terminal * (q_next_min - alpha * log_pi_next)
+
+
+def critic_loss(q: tuple[torch.Tensor, torch.Tensor], y: torch.Tensor) -> torch.Tensor:
+    """Eq. 2.9: Σ_i mean_B (Q_θi(s, a) − y)²."""
+    return sum(F.mse_loss(qi, y) for qi in q)
+
+
+def actor_loss(log_pi: torch.Tensor, q_min: torch.Tensor, alpha: torch.Tensor) -> torch.Tensor:
+    """Eq. 2.12: mean_B [α log π(ã|s) − min_j Q_θj(s, ã)], ã reparameterised."""
+    return (alpha * log_pi - q_min).mean()
+
+
+def temperature_loss(
+    log_alpha: torch.Tensor, log_pi: torch.Tensor, target_entropy: float
+) -> torch.Tensor:
+    """Eq. 2.7: mean_B [−α log π(ã|s) − α H̄] (log π held fixed)."""
+    alpha = log_alpha.exp()
+    return (-alpha * log_pi - alpha * target_entropy).mean()
+
+
+# ----------------------------------------------------------------------------- the agent
+
+
+class ContinuousSAC(Agent):
+    """``algo=sac``: actions in [-1, 1]^d, scaled to robot commands by ``action=continuous``."""
+
+    def __init__(self, cfg, obs_shape: tuple[int, ...], action_dim: int, device: torch.device):
+        self.name, self.cfg, self.device = cfg.name, cfg, device
+        self.action_dim = action_dim
+        if len(obs_shape) == 3:
+            encoder = PixelEncoder(obs_shape[-1], list(cfg.encoder_channels), cfg.feature_dim)
+        else:
+            encoder = FlatEncoder(obs_shape[0])
+        self.encoder = encoder
+        self.actor = GaussianActor(encoder, action_dim, cfg.hidden_units, cfg.hidden_layers)
+        n_in = encoder.feature_dim + action_dim
+        self.critic = TwinQ(n_in, 1, cfg.hidden_units, cfg.hidden_layers)
+        self.target_encoder = copy.deepcopy(encoder).requires_grad_(False)
+        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
+        self.modules = {
+            "actor": self.actor,
+            "critic": self.critic,
+            "target_encoder": self.target_encoder,
+            "target_critic": self.target_critic,
+        }
+        for m in self.modules.values():
+            m.to(device)
+        self.log_alpha = torch.tensor(math.log(cfg.init_alpha), device=device, requires_grad=True)
+        self.target_entropy = (
+            -float(action_dim) if cfg.target_entropy is None else float(cfg.target_entropy)
+        )
+        groups = [{"params": self.critic.parameters(), "lr": cfg.lr_critic}]
+        enc_params = list(encoder.parameters())
+        if enc_params:
+            groups.append({"params": enc_params, "lr": cfg.lr_encoder})
+        self.optimizers = {
+            "critic": torch.optim.Adam(groups),
+            "actor": torch.optim.Adam(self.actor.trunk.parameters(), lr=cfg.lr_actor),
+            "alpha": torch.optim.Adam([self.log_alpha], lr=cfg.lr_alpha),
+        }
+        self.updates = 0
+
+    def critic_losses(self, b: Batch) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        alpha = self.alpha.detach()
+        h = self.encoder(b.obs)
+        with torch.no_grad():
+            a_next, log_pi_next, _ = self.actor.sample(self.encoder(b.next_obs))
+            x_next = torch.cat([self.target_encoder(b.next_obs), a_next], -1)
+            q1_t, q2_t = self.target_critic(x_next)
+            q_next = torch.min(q1_t, q2_t).squeeze(-1)
+            y = td_target(b.reward, b.not_terminal, q_next, log_pi_next, alpha, self.cfg.gamma)
+        q1, q2 = self.critic(torch.cat([h, b.action.float()], -1))
+        q = (q1.squeeze(-1), q2.squeeze(-1))
+        return {"critic": critic_loss(q, y), "q_mean": q[0].detach().mean()}, h
+
+    def actor_losses(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
+        h = h.detach()  # the actor never trains the encoder
+        a, log_pi, _ = self.actor.sample(h)
+        q1, q2 = self.critic(torch.cat([h, a], -1))
+        return {
+            "policy": actor_loss(log_pi, torch.min(q1, q2).squeeze(-1), self.alpha.detach()),
+            "alpha_loss": temperature_loss(self.log_alpha, log_pi.detach(), self.target_entropy),
+            "entropy": -log_pi.detach().mean(),
+        }
+
+    def update(self, b: Batch) -> dict[str, float]:
+        c = self.cfg
+        losses, h = self.critic_losses(b)
+        opt = self.optimizers["critic"]
+        opt.zero_grad(set_to_none=True)
+        losses["critic"].backward()
+        opt.step()
+        out = {k: float(v.detach()) for k, v in losses.items()}
+
+        # delayed actor and temperature updates (thesis Table 3.5: every other step)
+        if self.updates % c.policy_every == 0:
+            a_losses = self.actor_losses(h)
+            for key, loss_key in (("actor", "policy"), ("alpha", "alpha_loss")):
+                self.optimizers[key].zero_grad(set_to_none=True)
+                a_losses[loss_key].backward()
+                self.optimizers[key].step()
+            out.update({k: float(v.detach()) for k, v in a_losses.items()})
+
+        ema_update(self.target_encoder, self.encoder, c.target_ema)
+        ema_update(self.target_critic, self.critic, c.target_ema)
+        self.updates += 1
+        out["alpha"] = float(self.alpha.detach())
+        return out
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, deterministic: bool = True) -> torch.Tensor:
+        h = self.encoder(obs.to(self.device))
+        a, _, mean_action = self.actor.sample(h)
+        return mean_action if deterministic else a

@@ -1,0 +1,198 @@
+"""DSAC-AE and SAC-Discrete (Li et al., Sec. 2.2), losses written out as in the paper.
+
+Notation: π(o) and Q(o) are |A|-vectors; expectations over actions are exact sums
+(SAC-Discrete), no sampling. Twin Q heads with the elementwise minimum fight
+over-estimation, as in SAC-Discrete.
+
+Gradient routing (the point of SAC-AE): the encoder is trained by J(Q) (Eq. 1) and by the
+reconstruction loss (Eq. 8), never by J(π) (Eq. 6): the policy reads a detached embedding.
+The losses are computed here, not by TorchRL's ``DiscreteSACLoss``, because that class
+deep-copies the modules handed to it, so an encoder shared by actor and critic would stop
+being shared.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import torch
+import torch.nn.functional as F
+
+from .base import Agent, Batch, ema_update
+from .networks import DiscreteActor, FlatEncoder, PixelDecoder, PixelEncoder, TwinQ
+
+# ----------------------------------------------------------------------------- the equations
+
+
+def soft_value(
+    pi: torch.Tensor, log_pi: torch.Tensor, q_target: torch.Tensor, alpha: torch.Tensor
+) -> torch.Tensor:
+    """Eq. 5: V(o) = π(o)ᵀ [Q̄(o) − α log π(o)]."""
+    return (pi * (q_target - alpha * log_pi)).sum(-1)
+
+
+def critic_loss(
+    q_taken: tuple[torch.Tensor, torch.Tensor],
+    reward: torch.Tensor,
+    not_terminal: torch.Tensor,
+    v_next: torch.Tensor,
+    gamma: float,
+) -> torch.Tensor:
+    """Eq. 1 for each twin: E[(Q(o_t, a_t) − r_t − γ V(o_{t+1}))²], summed over the twins."""
+    y = reward + gamma * not_terminal * v_next
+    return sum(F.mse_loss(q, y) for q in q_taken)
+
+
+def policy_loss(
+    pi: torch.Tensor, log_pi: torch.Tensor, q: torch.Tensor, alpha: torch.Tensor
+) -> torch.Tensor:
+    """Eq. 6: J(π) = E_o{ π(o)ᵀ [α log π(o) − Q(o)] }."""
+    return (pi * (alpha * log_pi - q)).sum(-1).mean()
+
+
+def alpha_loss(
+    log_alpha: torch.Tensor, pi: torch.Tensor, log_pi: torch.Tensor, target_entropy: float
+) -> torch.Tensor:
+    """Eq. 7: J(α) = E_o{ −α π(o)ᵀ log π(o) − α H̄ } (π held fixed)."""
+    alpha = log_alpha.exp()
+    return (-alpha * (pi * log_pi).sum(-1) - alpha * target_entropy).mean()
+
+
+def focal_loss(logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.Tensor:
+    """Eq. 8, per pixel: −o (1 − ô)^τ log ô − (1 − o) ô^τ log(1 − ô), with ô = σ(logits).
+
+    Averaged over pixels (the paper writes a sum), so its scale matches the paper's Fig. 6a
+    and does not change with the image size. τ = 0 gives binary cross-entropy.
+    """
+    p = torch.sigmoid(logits)
+    log_p, log_not_p = F.logsigmoid(logits), F.logsigmoid(-logits)
+    loss = -target * (1 - p).pow(tau) * log_p - (1 - target) * p.pow(tau) * log_not_p
+    return loss.mean()
+
+
+def cross_entropy_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Binary cross-entropy per pixel, the paper's comparison for Eq. 8 (Fig. 6, 7a)."""
+    return F.binary_cross_entropy_with_logits(logits, target)
+
+
+# ----------------------------------------------------------------------------- the agent
+
+
+class DiscreteSAC(Agent):
+    """``algo=dsac_ae`` (with decoder and reconstruction loss) or ``algo=sac_discrete``."""
+
+    def __init__(self, cfg, obs_shape: tuple[int, ...], n_actions: int, device: torch.device):
+        self.name, self.cfg, self.device = cfg.name, cfg, device
+        self.n_actions = n_actions
+        if len(obs_shape) == 3:
+            encoder = PixelEncoder(obs_shape[-1], list(cfg.encoder_channels), cfg.feature_dim)
+        else:
+            encoder = FlatEncoder(obs_shape[0])
+        self.encoder = encoder
+        self.actor = DiscreteActor(encoder, n_actions, cfg.hidden_units, cfg.hidden_layers)
+        self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)
+        self.decoder = None
+        if cfg.aux_loss != "none":
+            if len(obs_shape) != 3:
+                raise ValueError(f"algo={cfg.name} reconstructs images: it needs obs=image")
+            self.decoder = PixelDecoder(encoder, list(cfg.decoder_channels))
+        self.target_encoder = copy.deepcopy(encoder).requires_grad_(False)
+        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
+        self.modules = {
+            "actor": self.actor,  # includes the shared encoder
+            "critic": self.critic,
+            "target_encoder": self.target_encoder,
+            "target_critic": self.target_critic,
+        }
+        if self.decoder is not None:
+            self.modules["decoder"] = self.decoder
+        for m in self.modules.values():
+            m.to(device)
+        self.log_alpha = torch.tensor(math.log(cfg.init_alpha), device=device, requires_grad=True)
+        self.target_entropy = cfg.target_entropy_ratio * math.log(n_actions)
+        # Adam per parameter group = one Adam per network with its own learning rate
+        groups = [
+            {"params": self.critic.parameters(), "lr": cfg.lr_critic},
+            {"params": list(encoder.parameters()), "lr": cfg.lr_encoder},
+        ]
+        if self.decoder is not None:
+            groups.append({"params": self.decoder.parameters(), "lr": cfg.lr_decoder})
+        self.optimizers = {
+            "critic": torch.optim.Adam(groups),
+            # only the policy head: J(π) never moves the encoder
+            "actor": torch.optim.Adam(self.actor.policy.parameters(), lr=cfg.lr_actor),
+            "alpha": torch.optim.Adam([self.log_alpha], lr=cfg.lr_alpha),
+        }
+        self.updates = 0
+
+    # the two halves of one update, apart so tests can follow each gradient
+
+    def critic_losses(self, b: Batch) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """J(Q) and the reconstruction loss; returns them and the embedding h(o_t)."""
+        alpha = self.alpha.detach()
+        h = self.encoder(b.obs)  # critic path: gradients reach the encoder
+        with torch.no_grad():
+            logits_next = self.actor.policy(self.encoder(b.next_obs))
+            pi_next, log_pi_next = logits_next.softmax(-1), logits_next.log_softmax(-1)
+            q1_t, q2_t = self.target_critic(self.target_encoder(b.next_obs))
+            v_next = soft_value(pi_next, log_pi_next, torch.min(q1_t, q2_t), alpha)
+        a = b.action.argmax(-1, keepdim=True)
+        q1, q2 = self.critic(h)
+        taken = (q1.gather(-1, a).squeeze(-1), q2.gather(-1, a).squeeze(-1))
+        losses = {"critic": critic_loss(taken, b.reward, b.not_terminal, v_next, self.cfg.gamma)}
+        losses["q_mean"] = taken[0].detach().mean()
+        if self.decoder is not None:
+            logits = self.decoder(h)
+            target = b.obs.float()
+            if self.cfg.aux_loss == "focal":
+                losses["reconstruction"] = focal_loss(logits, target, self.cfg.focal_tau)
+            else:
+                losses["reconstruction"] = cross_entropy_loss(logits, target)
+        return losses, h
+
+    def actor_losses(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
+        """J(π) on the detached embedding, and J(α)."""
+        h = h.detach()  # policy path: J(π) must not reach the encoder (paper Sec. 2.2)
+        logits = self.actor.policy(h)
+        pi, log_pi = logits.softmax(-1), logits.log_softmax(-1)
+        with torch.no_grad():
+            q1, q2 = self.critic(h)
+        return {
+            "policy": policy_loss(pi, log_pi, torch.min(q1, q2), self.alpha.detach()),
+            "alpha_loss": alpha_loss(
+                self.log_alpha, pi.detach(), log_pi.detach(), self.target_entropy
+            ),
+            "entropy": -(pi * log_pi).sum(-1).mean().detach(),
+        }
+
+    def update(self, b: Batch) -> dict[str, float]:
+        c = self.cfg
+        losses, h = self.critic_losses(b)
+        total = losses["critic"]
+        if "reconstruction" in losses:
+            total = total + c.aux_weight * losses["reconstruction"]
+        opt = self.optimizers["critic"]
+        opt.zero_grad(set_to_none=True)
+        total.backward()
+        opt.step()
+
+        a_losses = self.actor_losses(h)
+        for key, loss_key in (("actor", "policy"), ("alpha", "alpha_loss")):
+            self.optimizers[key].zero_grad(set_to_none=True)
+            a_losses[loss_key].backward()
+            self.optimizers[key].step()
+
+        ema_update(self.target_encoder, self.encoder, c.target_ema)
+        ema_update(self.target_critic, self.critic, c.target_ema)
+        self.updates += 1
+        out = {k: float(v.detach()) for k, v in {**losses, **a_losses}.items()}
+        out["alpha"] = float(self.alpha.detach())
+        return out
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, deterministic: bool = True) -> torch.Tensor:
+        logits = self.actor(obs.to(self.device))
+        if deterministic:
+            return logits.argmax(-1)
+        return torch.distributions.Categorical(logits=logits).sample()

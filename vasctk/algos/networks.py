@@ -1,0 +1,165 @@
+"""Networks of the agents: the DSAC-AE pixel encoder/decoder and the MLP heads.
+
+Shapes follow the DSAC-AE paper (Table I, Fig. 3): encoder channels 2→16→32→64→64, decoder
+64→64→32→16→2, MLP heads of 2 × 512. The continuous SAC heads follow CleanRL (2 × 256).
+"""
+
+from __future__ import annotations
+
+import math
+from itertools import pairwise
+
+import torch
+from torch import nn
+
+
+def mlp(n_in: int, n_out: int, hidden: int, layers: int) -> nn.Sequential:
+    dims = [n_in] + [hidden] * layers
+    mods: list[nn.Module] = []
+    for a, b in pairwise(dims):
+        mods += [nn.Linear(a, b), nn.ReLU()]
+    mods.append(nn.Linear(dims[-1], n_out))
+    return nn.Sequential(*mods)
+
+
+def _conv_out(size: int, stride: int) -> int:
+    return (size - 3) // stride + 1
+
+
+class PixelEncoder(nn.Module):
+    """2 × H × W binary images → an embedding of ``feature_dim`` (SAC-AE style).
+
+    3 × 3 convolutions with stride 2 (so a 140 px image is 7 × 7 after four layers), then a
+    linear layer, LayerNorm and tanh: the bounded embedding SAC-AE found stable to share
+    between critic and decoder.
+    """
+
+    def __init__(self, image_size: int, channels: list[int], feature_dim: int) -> None:
+        super().__init__()
+        if len(channels) < 2:
+            raise ValueError("algo.encoder_channels needs at least [in, out]")
+        convs: list[nn.Module] = []
+        self.sizes = [image_size]
+        for c_in, c_out in pairwise(channels):
+            convs += [nn.Conv2d(c_in, c_out, 3, stride=2), nn.ReLU()]
+            self.sizes.append(_conv_out(self.sizes[-1], 2))
+        if self.sizes[-1] < 1:
+            raise ValueError(
+                f"obs.image_size={image_size} is too small for {len(channels) - 1} stride-2 "
+                "convolutions: use at least 32 px"
+            )
+        self.convs = nn.Sequential(*convs)
+        self.out_channels = channels[-1]
+        n_flat = channels[-1] * self.sizes[-1] ** 2
+        self.head = nn.Sequential(
+            nn.Linear(n_flat, feature_dim), nn.LayerNorm(feature_dim), nn.Tanh()
+        )
+        self.feature_dim = feature_dim
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        # observations are {0, 1} uint8 images; the float cast happens here, on the device
+        h = self.convs(obs.float())
+        return self.head(h.flatten(1))
+
+
+class PixelDecoder(nn.Module):
+    """Embedding → logits of the 2 × H × W images (sigmoid gives the reconstruction ô)."""
+
+    def __init__(self, encoder: PixelEncoder, channels: list[int]) -> None:
+        super().__init__()
+        if len(channels) != len(encoder.sizes):
+            raise ValueError(
+                f"algo.decoder_channels needs {len(encoder.sizes)} entries, one per encoder "
+                f"layer boundary (the mirror of encoder_channels), got {len(channels)}"
+            )
+        if channels[0] != encoder.out_channels:
+            raise ValueError(
+                f"algo.decoder_channels must start with the encoder's last channel count "
+                f"({encoder.out_channels}), got {channels[0]}"
+            )
+        self.start = (channels[0], encoder.sizes[-1], encoder.sizes[-1])
+        self.fc = nn.Linear(encoder.feature_dim, math.prod(self.start))
+        sizes = encoder.sizes[::-1]  # the spatial sizes to climb back through
+        layers: list[nn.Module] = []
+        n = len(channels) - 1
+        for i, (c_in, c_out) in enumerate(pairwise(channels)):
+            src, dst = sizes[i], sizes[i + 1]
+            pad = dst - ((src - 1) * 2 + 3)
+            layers.append(nn.ConvTranspose2d(c_in, c_out, 3, stride=2, output_padding=pad))
+            if i < n - 1:
+                layers.append(nn.ReLU())
+        self.deconvs = nn.Sequential(*layers)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        x = torch.relu(self.fc(h)).view(-1, *self.start)
+        return self.deconvs(x)
+
+
+class FlatEncoder(nn.Module):
+    """The identity for feature-vector observations (``obs=state``): no encoder to learn."""
+
+    def __init__(self, n_features: int) -> None:
+        super().__init__()
+        self.feature_dim = n_features
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs.float()
+
+
+class DiscreteActor(nn.Module):
+    """Encoder + policy head: what the actor process holds (paper Sec. 2.3)."""
+
+    def __init__(self, encoder: nn.Module, n_actions: int, hidden: int, layers: int) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.policy = mlp(encoder.feature_dim, n_actions, hidden, layers)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Logits of π(·|o)."""
+        return self.policy(self.encoder(obs))
+
+
+LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
+
+
+class GaussianActor(nn.Module):
+    """Encoder + tanh-Gaussian policy (CleanRL's SAC actor); actions in [-1, 1]^d."""
+
+    def __init__(self, encoder: nn.Module, action_dim: int, hidden: int, layers: int) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.trunk = mlp(encoder.feature_dim, 2 * action_dim, hidden, layers)
+        self.action_dim = action_dim
+
+    def dist_params(self, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mean, log_std = self.trunk(h).chunk(2, dim=-1)
+        log_std = torch.tanh(log_std)
+        log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (log_std + 1)
+        return mean, log_std
+
+    def sample(self, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Reparameterised ã = tanh(μ + σξ), log π(ã|s) with the tanh correction, tanh(μ)."""
+        mean, log_std = self.dist_params(h)
+        std = log_std.exp()
+        u = mean + std * torch.randn_like(mean)
+        a = torch.tanh(u)
+        normal_logp = -0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)
+        log_prob = (normal_logp - torch.log(1 - a.pow(2) + 1e-6)).sum(-1)
+        return a, log_prob, torch.tanh(mean)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """The deterministic action tanh(μ)."""
+        mean, _ = self.dist_params(self.encoder(obs))
+        return torch.tanh(mean)
+
+
+class TwinQ(nn.Module):
+    """Two Q heads on the same input. Discrete: h → Q(o, ·) ∈ R^|A|; continuous: [h, a] → Q."""
+
+    def __init__(self, n_in: int, n_out: int, hidden: int, layers: int) -> None:
+        super().__init__()
+        self.q1 = mlp(n_in, n_out, hidden, layers)
+        self.q2 = mlp(n_in, n_out, hidden, layers)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.q1(x), self.q2(x)

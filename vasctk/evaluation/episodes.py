@@ -1,0 +1,109 @@
+"""Run a policy for whole episodes on the numpy env and measure each one.
+
+Used by periodic evaluation during training and by ``vasctk eval``; any callable
+``obs -> action`` is a policy here, so scripted policies are measured by the same code.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..env.core import GuidewireEnv
+
+
+@dataclass
+class EpisodeRecord:
+    seed: int
+    success: bool
+    progress: float  # furthest point reached on the correct path ÷ its length
+    steps: int
+    total_reward: float
+    reward_per_step: float
+    wall_time: float
+    max_force: float
+    mean_force: float
+    safety_violations: int  # steps with the force over the safe threshold
+    wrong_branch_entries: int
+    tip_path_length: float  # mm
+    bend_energy: float  # mean Σψ² over the episode's steps
+    terminated: bool
+    truncated: bool
+
+
+def run_episode(
+    env: GuidewireEnv, policy: Callable[[np.ndarray], object], seed: int, force_threshold: float
+) -> EpisodeRecord:
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=seed)
+    tip = np.array([info["tip_x"], info["tip_y"]])
+    on_path = bool(info["on_path"])
+    total, steps, path_len, wrong = 0.0, 0, 0.0, 0
+    forces, bends = [], []
+    while True:
+        res = env.step(policy(obs))
+        obs, i = res.observation, res.info
+        total += res.reward
+        steps += 1
+        new_tip = np.array([i["tip_x"], i["tip_y"]])
+        path_len += float(np.linalg.norm(new_tip - tip))
+        tip = new_tip
+        if on_path and not i["on_path"] and i["in_model"]:
+            wrong += 1
+        on_path = bool(i["on_path"])
+        forces.append(i["force"])
+        bends.append(i["bend_energy"])
+        if res.terminated or res.truncated:
+            break
+    f = np.asarray(forces)
+    return EpisodeRecord(
+        seed=seed,
+        success=bool(i["success"]),
+        progress=float(i["progress"]),
+        steps=steps,
+        total_reward=total,
+        reward_per_step=total / steps,
+        wall_time=time.perf_counter() - t0,
+        max_force=float(f.max()),
+        mean_force=float(f.mean()),
+        safety_violations=int((f > force_threshold).sum()),
+        wrong_branch_entries=wrong,
+        tip_path_length=path_len,
+        bend_energy=float(np.mean(bends)),
+        terminated=res.terminated,
+        truncated=res.truncated,
+    )
+
+
+def run_episodes(
+    env: GuidewireEnv,
+    policy: Callable[[np.ndarray], object],
+    seeds: list[int],
+    force_threshold: float,
+) -> pd.DataFrame:
+    return pd.DataFrame([asdict(run_episode(env, policy, s, force_threshold)) for s in seeds])
+
+
+def summarize(episodes: pd.DataFrame) -> dict[str, float]:
+    """Means of the per-episode metrics (success as a rate), plus the episode count."""
+    out = {
+        "success_rate": float(episodes["success"].mean()),
+        "episodes": float(len(episodes)),
+    }
+    for col in (
+        "progress",
+        "steps",
+        "total_reward",
+        "reward_per_step",
+        "max_force",
+        "safety_violations",
+        "wrong_branch_entries",
+        "tip_path_length",
+        "bend_energy",
+    ):
+        out[col] = float(episodes[col].mean())
+    return out

@@ -1,0 +1,95 @@
+"""Tidy metrics: one row per (step, phase, metric) in ``metrics.parquet``, tagged per run."""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+import pandas as pd
+
+log = logging.getLogger(__name__)
+
+COLUMNS = ["step", "wall_time", "phase", "metric", "value"]
+
+
+def run_tags(cfg) -> dict[str, str | int]:
+    """The config choices a report groups runs by."""
+    return {
+        "algo": cfg.algo.name,
+        "aux_loss": getattr(cfg.algo, "aux_loss", "none"),
+        "reward": cfg.reward.name,
+        "phantom": cfg.phantom.name,
+        "obs": cfg.obs.kind,
+        "seed": int(cfg.seed),
+    }
+
+
+class MetricsWriter:
+    """Collects rows in memory and rewrites the parquet file on ``flush``.
+
+    A whole rewrite keeps the file a single valid parquet at every moment (written to a
+    temporary name, then renamed), so a crash never leaves a half-written table.
+    On resume the existing rows are read back and kept.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        tags: dict,
+        start_time: float | None = None,
+        tensorboard: Path | None = None,
+    ) -> None:
+        self.path, self.tags = Path(path), tags
+        self.rows: list[dict] = []
+        self.t0 = time.time() if start_time is None else start_time
+        self._offset = 0.0
+        if self.path.exists():
+            old = pd.read_parquet(self.path)
+            self.rows = old[COLUMNS].to_dict("records")
+            self._offset = float(old["wall_time"].max()) if len(old) else 0.0
+        self.tb = None
+        if tensorboard is not None:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+            except ImportError as e:
+                raise RuntimeError(
+                    "train.tensorboard=true needs the tensorboard package: pip install tensorboard"
+                ) from e
+            self.tb = SummaryWriter(str(tensorboard))
+
+    def wall_time(self) -> float:
+        return self._offset + time.time() - self.t0
+
+    def log(self, step: int, phase: str, values: dict[str, float]) -> None:
+        wall = self.wall_time()
+        for k, v in values.items():
+            self.rows.append(
+                {
+                    "step": int(step),
+                    "wall_time": wall,
+                    "phase": phase,
+                    "metric": k,
+                    "value": float(v),
+                }
+            )
+            if self.tb is not None:
+                self.tb.add_scalar(f"{phase}/{k}", float(v), int(step))
+
+    def frame(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.rows, columns=COLUMNS)
+        for k, v in self.tags.items():
+            df[k] = v
+        return df
+
+    def flush(self) -> None:
+        tmp = self.path.with_suffix(".parquet.tmp")
+        self.frame().to_parquet(tmp, index=False)
+        tmp.replace(self.path)
+        if self.tb is not None:
+            self.tb.flush()
+
+    def close(self) -> None:
+        self.flush()
+        if self.tb is not None:
+            self.tb.close()

@@ -1,0 +1,361 @@
+"""The training runtime: TorchRL collectors feed a replay buffer, the learner updates.
+
+Modes (``train.mode``):
+
+- ``async`` (default, paper Sec. 2.3): the actor runs in its own process(es) with a CPU copy
+  of encoder + policy and keeps collecting while the learner updates; every
+  ``train.sync_every`` env steps the learner's weights are copied to it.
+- ``sync``: collect ``sync_every`` steps, then update, in one process. For debugging.
+- ``ray``: the actors are TorchRL Ray collectors, so they can run on other hosts of a Ray
+  cluster (``train.ray_address``); needs ``pip install vasctk[ray]``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import random
+import shutil
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayBuffer
+from tqdm import tqdm
+
+from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
+from ..env.core import make_env
+from ..env.torchrl_env import EnvFactory
+from ..evaluation import run_episodes, summarize
+from . import checkpoint as ckpt
+from .metrics import MetricsWriter, run_tags
+from .policy import make_collector_policy
+
+log = logging.getLogger(__name__)
+
+MODES = ("async", "sync", "ray")
+BUFFER_KEYS = [
+    "observation",
+    "action",
+    ("next", "observation"),
+    ("next", "reward"),
+    ("next", "terminated"),
+    ("next", "done"),
+]
+
+
+class TrainingError(RuntimeError):
+    pass
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def make_buffer(cfg, run_dir: Path) -> TensorDictReplayBuffer:
+    size = cfg.algo.buffer_size
+    if cfg.train.buffer_storage == "memmap":
+        # a working copy only: the checkpoint keeps the buffer in checkpoints/replay
+        scratch = run_dir / "buffer"
+        shutil.rmtree(scratch, ignore_errors=True)
+        storage = LazyMemmapStorage(size, scratch_dir=str(scratch), device="cpu")
+    elif cfg.train.buffer_storage == "memory":
+        storage = LazyTensorStorage(size, device="cpu")
+    else:
+        raise TrainingError(
+            f"train.buffer_storage='{cfg.train.buffer_storage}' is unknown: use memmap or memory"
+        )
+    return TensorDictReplayBuffer(storage=storage, batch_size=cfg.algo.batch_size)
+
+
+def _spaces(cfg) -> tuple[tuple[int, ...], int]:
+    env = make_env(cfg)
+    try:
+        shape = env.observation_shape
+        size = env.actions.n if cfg.action.kind == "discrete" else 2
+    finally:
+        env.close()
+    return shape, size
+
+
+def _make_collector(cfg, policy, frames: int):
+    from torchrl.collectors import Collector
+
+    t = cfg.train
+    kwargs = dict(
+        frames_per_batch=t.sync_every,
+        total_frames=frames,
+        device="cpu",
+        storing_device="cpu",
+        auto_register_policy_transforms=False,
+    )
+    if t.mode == "sync":
+        return Collector(EnvFactory(cfg, cfg.seed), policy, **kwargs)
+    factory = EnvFactory(cfg, cfg.seed, main_pid=os.getpid())
+    if t.mode == "async":
+        return Collector(
+            factory,
+            policy,
+            backend="process",
+            num_collectors=t.num_collectors,
+            sync=False,
+            **kwargs,
+        )
+    try:
+        import ray  # noqa: F401
+    except ImportError as e:
+        raise TrainingError("train.mode=ray needs Ray: pip install 'vasctk[ray]'") from e
+    init = {"address": t.ray_address} if t.ray_address else {"num_cpus": max(2, t.num_collectors)}
+    return Collector(
+        factory,
+        policy,
+        backend="ray",
+        num_collectors=t.num_collectors,
+        sync=False,
+        backend_options={"ray_init_config": init},
+        **kwargs,
+    )
+
+
+class Trainer:
+    """One training run in ``run_dir``: new (``resume=False``) or continued."""
+
+    def __init__(self, cfg, run_dir: Path, resume: bool = False) -> None:
+        if cfg.train.mode not in MODES:
+            raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
+        check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+        self.cfg, self.run_dir = cfg, Path(run_dir)
+        self.ckpt_dir = self.run_dir / "checkpoints"
+        if not resume and (self.ckpt_dir / "last.pt").exists():
+            raise TrainingError(
+                f"run directory {self.run_dir} already holds a run: continue it with "
+                f"`vasctk train resume={self.run_dir}` or pick another hydra.run.dir"
+            )
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        seed_everything(cfg.seed)
+        self.device = resolve_device(cfg.device)
+        self.obs_shape, self.action_size = _spaces(cfg)
+        self.agent: Agent = make_agent(cfg.algo, self.obs_shape, self.action_size, self.device)
+        self.meta = {
+            "algo": cfg.algo.name,
+            "obs_shape": list(self.obs_shape),
+            "action_size": self.action_size,
+        }
+        self.buffer = make_buffer(cfg, self.run_dir)
+        self.progress = ckpt.Progress()
+        if resume:
+            self._resume()
+        tb = self.run_dir / "tensorboard" if cfg.train.tensorboard else None
+        self.metrics = MetricsWriter(
+            self.run_dir / "metrics.parquet", run_tags(cfg), tensorboard=tb
+        )
+        self.eval_env = make_env(cfg) if cfg.train.eval_every > 0 else None
+        self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
+        self._successes: deque[float] = deque(maxlen=10)
+        self._loss_sums: dict[str, float] = {}
+        self._loss_count = 0
+        self._update_credit = 0.0
+
+    # ------------------------------------------------------------------ checkpoints
+
+    def _resume(self) -> None:
+        last = self.ckpt_dir / "last.pt"
+        blob = ckpt.read(last)
+        ckpt.check_compatible(blob, self.meta, last)
+        self.progress = ckpt.restore(blob, self.agent)
+        replay = self.ckpt_dir / "replay"
+        if replay.is_dir():
+            self.buffer.loads(str(replay))
+        log.info(
+            "resuming %s at %d env steps, %d updates (%d transitions in the buffer)",
+            self.run_dir,
+            self.progress.env_steps,
+            self.progress.updates,
+            len(self.buffer),
+        )
+
+    def save(self, periodic: bool = False) -> Path:
+        self.progress.wall_time = self.metrics.wall_time()
+        last = ckpt.save(self.ckpt_dir / "last.pt", self.agent, self.progress, self.meta)
+        if len(self.buffer):
+            self.buffer.dumps(str(self.ckpt_dir / "replay"))
+        if periodic:
+            ckpt.save(
+                self.ckpt_dir / f"step_{self.progress.env_steps:08d}.pt",
+                self.agent,
+                self.progress,
+                self.meta,
+            )
+        return last
+
+    # ------------------------------------------------------------------ evaluation
+
+    def evaluate(self) -> dict[str, float]:
+        """Deterministic episodes on fixed seeds (argmax / mean action), phase ``eval``."""
+        agent, discrete = self.agent, self.cfg.action.kind == "discrete"
+
+        def policy(obs: np.ndarray):
+            a = agent.act(torch.as_tensor(obs).unsqueeze(0), deterministic=True)[0]
+            return int(a) if discrete else a.cpu().numpy()
+
+        seeds = [10_000 + i for i in range(self.cfg.train.eval_episodes)]
+        episodes = run_episodes(self.eval_env, policy, seeds, self.cfg.reward.force_threshold)
+        summary = summarize(episodes)
+        self.metrics.log(self.progress.env_steps, "eval", summary)
+        score = (summary["success_rate"], summary["total_reward"])
+        if score > tuple(self.progress.best_score):
+            self.progress.best_score = score
+            ckpt.save(self.ckpt_dir / "best.pt", self.agent, self.progress, self.meta)
+        return summary
+
+    # ------------------------------------------------------------------ the loop
+
+    def _record_episodes(self, batch: TensorDictBase) -> None:
+        done = batch["next", "done"].reshape(-1)
+        if not done.any():
+            return
+        returns = batch["next", "episode_reward"].reshape(-1)[done]
+        success = batch["next", "success"].reshape(-1)[done]
+        lengths = batch["next", "step_count"].reshape(-1)[done]
+        for r, s, n in zip(returns.tolist(), success.tolist(), lengths.tolist(), strict=True):
+            self.progress.episodes += 1
+            self._returns.append(r)
+            self._successes.append(float(s))
+            self.metrics.log(
+                self.progress.env_steps,
+                "episode",
+                {"episode_reward": r, "success": float(s), "episode_steps": n},
+            )
+
+    def _learn(self, n_new: int) -> None:
+        a = self.cfg.algo
+        if len(self.buffer) < max(a.learning_starts, a.batch_size):
+            return
+        self._update_credit += n_new * a.updates_per_step
+        n_updates = int(self._update_credit)
+        self._update_credit -= n_updates
+        for _ in range(n_updates):
+            out = self.agent.update(Batch.from_tensordict(self.buffer.sample(), self.device))
+            for k, v in out.items():
+                self._loss_sums[k] = self._loss_sums.get(k, 0.0) + v
+            self._loss_count += 1
+            self.progress.updates += 1
+
+    def _log_train(self, steps_per_s: float, updates_per_s: float) -> None:
+        values = {"steps_per_s": steps_per_s, "updates_per_s": updates_per_s}
+        if self._loss_count:
+            values.update({k: v / self._loss_count for k, v in self._loss_sums.items()})
+        if self._returns:
+            values["mean_reward_last10"] = float(np.mean(self._returns))
+            values["success_rate_last10"] = float(np.mean(self._successes))
+        self.metrics.log(self.progress.env_steps, "train", values)
+        self._loss_sums, self._loss_count = {}, 0
+
+    def run(self) -> ckpt.Progress:
+        cfg, t, p = self.cfg, self.cfg.train, self.progress
+        remaining = t.total_steps - p.env_steps
+        if remaining <= 0:
+            log.info(
+                "run already has %d of %d env steps; nothing to do", p.env_steps, t.total_steps
+            )
+            return p
+        frames = math.ceil(remaining / t.sync_every) * t.sync_every
+        random_left = max(0, cfg.algo.random_steps - p.env_steps)
+        workers = 1 if t.mode == "sync" else t.num_collectors
+        policy = make_collector_policy(
+            self.agent,
+            len(self.obs_shape),
+            math.ceil(random_left / workers),
+            getattr(cfg.algo, "forward_bias", 0.0),
+        )
+        collector = _make_collector(cfg, policy, frames)
+        collector.set_seed(cfg.seed + p.env_steps)
+        next_log = p.env_steps + t.log_every
+        next_eval = p.env_steps + t.eval_every if t.eval_every > 0 else math.inf
+        next_ckpt = p.env_steps + t.checkpoint_every if t.checkpoint_every > 0 else math.inf
+        t_last, steps_last, upd_last = time.perf_counter(), p.env_steps, p.updates
+        bar = tqdm(
+            total=t.total_steps,
+            initial=p.env_steps,
+            desc=f"train {cfg.algo.name}",
+            unit="step",
+            disable=not t.progress,
+            dynamic_ncols=True,
+        )
+        interrupted = False
+        try:
+            for batch in collector:
+                n = batch.numel()
+                p.env_steps += n
+                self.buffer.extend(batch.reshape(-1).select(*BUFFER_KEYS))
+                self._record_episodes(batch)
+                self._learn(n)
+                # the actor copies the learner's weights every sync_every steps (one batch)
+                policy.module.actor.load_state_dict(self.agent.actor.state_dict())
+                collector.update_policy_weights_(TensorDict.from_module(policy))
+                bar.update(n)
+                if p.env_steps >= next_log:
+                    now = time.perf_counter()
+                    dt = max(now - t_last, 1e-9)
+                    sps, ups = (p.env_steps - steps_last) / dt, (p.updates - upd_last) / dt
+                    self._log_train(sps, ups)
+                    t_last, steps_last, upd_last = now, p.env_steps, p.updates
+                    next_log += t.log_every
+                    bar.set_postfix(
+                        steps_s=f"{sps:.0f}",
+                        upd_s=f"{ups:.0f}",
+                        R10=f"{np.mean(self._returns):.0f}" if self._returns else "-",
+                        succ10=f"{np.mean(self._successes):.0%}" if self._successes else "-",
+                    )
+                if p.env_steps >= next_eval:
+                    s = self.evaluate()
+                    log.info(
+                        "eval at %d steps: success %.0f%%, reward %.1f, progress %.2f",
+                        p.env_steps,
+                        100 * s["success_rate"],
+                        s["total_reward"],
+                        s["progress"],
+                    )
+                    next_eval += t.eval_every
+                if p.env_steps >= next_ckpt:
+                    self.save(periodic=True)
+                    self.metrics.flush()
+                    next_ckpt += t.checkpoint_every
+                if p.env_steps >= t.total_steps:
+                    break
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+            collector.shutdown()
+        if not interrupted and t.eval_every > 0 and p.env_steps > next_eval - t.eval_every:
+            self.evaluate()
+        last = self.save()
+        self.metrics.close()
+        shutil.rmtree(self.run_dir / "buffer", ignore_errors=True)
+        if self.eval_env is not None:
+            self.eval_env.close()
+        if interrupted:
+            log.warning(
+                "interrupted at %d env steps; checkpoint %s saved. Continue with "
+                "`vasctk train resume=%s`",
+                p.env_steps,
+                last,
+                self.run_dir,
+            )
+            raise SystemExit(130)
+        log.info(
+            "trained %d env steps, %d updates, %d episodes in %.0f s -> %s",
+            p.env_steps,
+            p.updates,
+            p.episodes,
+            self.metrics.wall_time(),
+            self.run_dir,
+        )
+        return p
