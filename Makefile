@@ -18,7 +18,7 @@ setup: $(STAMP)
 
 run: setup
 	$(BIN)/vasctk phantom show phantom=fig1 out=outputs/phantom_fig1.png
-	$(BIN)/vasctk rollout experiment=smoke
+	$(BIN)/vasctk train experiment=quickstart
 
 test: setup
 	$(BIN)/python -m pytest -q

@@ -84,18 +84,12 @@ RESUMABLE = ("train.", "device=")
 
 
 def _resume_config(run_dir: Path):
-    """The run's own config (its saved overrides), plus this command's ``train.*`` and
-    ``device`` overrides, so a resumed run can be given more steps or another device."""
-    import yaml
+    """The run's own config plus this command's ``train.*`` and ``device`` overrides, so a
+    resumed run can be given more steps or another device, but not another experiment."""
+    from .train.artifacts import load_run_config
 
-    from .config.compose import compose
-
-    saved = run_dir / ".hydra" / "overrides.yaml"
-    if not saved.is_file():
-        raise SystemExit(f"resume={run_dir}: no {saved}; is this a vasctk train run directory?")
-    overrides = [o for o in yaml.safe_load(saved.read_text()) or [] if not o.startswith("resume=")]
     extra = [o for o in HydraConfig.get().overrides.task if o.startswith(RESUMABLE)]
-    return compose(overrides + extra)
+    return load_run_config(run_dir, extra)
 
 
 def _train(cfg: DictConfig) -> None:

@@ -1,8 +1,9 @@
 # @package _global_
 # CPU quickstart — NOT the paper's settings. DSAC-AE with focal loss on the Fig. 1 phantom,
 # the method unchanged but scaled so it trains and evaluates in a few minutes on a laptop:
-# 64 px images instead of 140, batch 128 instead of 512, a 3k-step budget instead of 50k,
-# a faster target EMA (5e-3 instead of 3e-5) and 500 random steps instead of 2k.
+# 64 px images instead of 140, batch 64 instead of 512, a 3k-step budget instead of 50k,
+# half an update per env step, a faster target EMA (5e-3 instead of 3e-5) and 500 random
+# steps instead of 2k.
 # `make run` uses it. Expect learning to have started, not a solved task.
 defaults:
   - override /phantom: fig1
@@ -13,7 +14,8 @@ defaults:
 obs:
   image_size: 64
 algo:
-  batch_size: 128
+  batch_size: 64
+  updates_per_step: 0.5
   buffer_size: 10000
   target_ema: 0.005
   random_steps: 500

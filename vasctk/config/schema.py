@@ -72,7 +72,7 @@ class RewardConfig:
     wrong_branch: float = 20.0
     out_of_model: float = 50.0
     safe_penalty: float = 200.0
-    force_threshold: float = 5e-4  # N; free insertion reads ~1e-4 N, a jammed tip ~1e-3 N
+    force_threshold: float = 7e-4  # N; wall contact reads <= 6e-4 N, a jammed tip 7-13e-4 N
     pf_goal: float = 50.0
     pf_progress_gain: float = 10.0
     pf_deviation_gain: float = 0.7

@@ -36,16 +36,20 @@ class ExplorationPolicy(nn.Module):
         self.random_steps, self.forward_bias = random_steps, forward_bias
         self.steps_taken = 0
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
         unbatched = observation.dim() == self.obs_ndim
         obs = observation.unsqueeze(0) if unbatched else observation
+        if obs.dim() == 4:  # images: oneDNN's convolutions are fastest channels-last on CPU
+            obs = obs.float().contiguous(memory_format=torch.channels_last)
         n = obs.shape[0]
         if self.steps_taken < self.random_steps:
             action = self._random(n)
         elif self.n_actions is not None:
             logits = self.actor(obs)
-            idx = torch.distributions.Categorical(logits=logits).sample()
+            # a sample of softmax(logits) by the Gumbel-max trick: argmax(logits - log E),
+            # E ~ Exp(1); cheaper per call than building a Categorical
+            idx = (logits - torch.empty_like(logits).exponential_().log()).argmax(-1)
             action = F.one_hot(idx, self.n_actions).to(torch.int64)
         else:
             h = self.actor.encoder(obs)
@@ -67,6 +71,8 @@ def make_collector_policy(
     agent: Agent, obs_ndim: int, random_steps: int, forward_bias: float = 0.0
 ) -> TensorDictModule:
     """A CPU copy of the agent's actor, wrapped for TorchRL collectors."""
+    # weights stay in the standard layout: weight sync (Ray's among them) needs contiguous
+    # tensors, and a channels-last input already takes oneDNN's faster path
     actor = copy.deepcopy(agent.actor).to("cpu").eval().requires_grad_(False)
     if isinstance(agent, DiscreteSAC):
         module = ExplorationPolicy(actor, obs_ndim, agent.n_actions, 1, random_steps)

@@ -112,6 +112,7 @@ def _make_collector(cfg, policy, frames: int):
     except ImportError as e:
         raise TrainingError("train.mode=ray needs Ray: pip install 'vasctk[ray]'") from e
     init = {"address": t.ray_address} if t.ray_address else {"num_cpus": max(2, t.num_collectors)}
+    kwargs.pop("auto_register_policy_transforms")  # not a RayCollector argument
     return Collector(
         factory,
         policy,
@@ -161,6 +162,7 @@ class Trainer:
         self._loss_sums: dict[str, float] = {}
         self._loss_count = 0
         self._update_credit = 0.0
+        self.first_batch_at: float | None = None  # steady-state timing (benchmarks)
 
     # ------------------------------------------------------------------ checkpoints
 
@@ -255,6 +257,7 @@ class Trainer:
             values["mean_reward_last10"] = float(np.mean(self._returns))
             values["success_rate_last10"] = float(np.mean(self._successes))
         self.metrics.log(self.progress.env_steps, "train", values)
+        self.metrics.flush()
         self._loss_sums, self._loss_count = {}, 0
 
     def run(self) -> ckpt.Progress:
@@ -276,10 +279,24 @@ class Trainer:
         )
         collector = _make_collector(cfg, policy, frames)
         collector.set_seed(cfg.seed + p.env_steps)
+        if t.mode != "sync" and self.device.type == "cpu":
+            # leave a core to each local actor process instead of fighting it for one
+            torch.set_num_threads(max(1, (os.cpu_count() or 1) - t.num_collectors))
         next_log = p.env_steps + t.log_every
         next_eval = p.env_steps + t.eval_every if t.eval_every > 0 else math.inf
         next_ckpt = p.env_steps + t.checkpoint_every if t.checkpoint_every > 0 else math.inf
-        t_last, steps_last, upd_last = time.perf_counter(), p.env_steps, p.updates
+        last = {"t": time.perf_counter(), "steps": p.env_steps, "updates": p.updates}
+
+        def rates() -> tuple[float, float]:
+            """Log a train row: rates since the last row, mean losses over its updates."""
+            now = time.perf_counter()
+            dt = max(now - last["t"], 1e-9)
+            sps = (p.env_steps - last["steps"]) / dt
+            ups = (p.updates - last["updates"]) / dt
+            self._log_train(sps, ups)
+            last.update(t=now, steps=p.env_steps, updates=p.updates)
+            return sps, ups
+
         bar = tqdm(
             total=t.total_steps,
             initial=p.env_steps,
@@ -291,6 +308,8 @@ class Trainer:
         interrupted = False
         try:
             for batch in collector:
+                if self.first_batch_at is None:
+                    self.first_batch_at = time.perf_counter()
                 n = batch.numel()
                 p.env_steps += n
                 self.buffer.extend(batch.reshape(-1).select(*BUFFER_KEYS))
@@ -301,11 +320,7 @@ class Trainer:
                 collector.update_policy_weights_(TensorDict.from_module(policy))
                 bar.update(n)
                 if p.env_steps >= next_log:
-                    now = time.perf_counter()
-                    dt = max(now - t_last, 1e-9)
-                    sps, ups = (p.env_steps - steps_last) / dt, (p.updates - upd_last) / dt
-                    self._log_train(sps, ups)
-                    t_last, steps_last, upd_last = now, p.env_steps, p.updates
+                    sps, ups = rates()
                     next_log += t.log_every
                     bar.set_postfix(
                         steps_s=f"{sps:.0f}",
@@ -334,9 +349,11 @@ class Trainer:
         finally:
             bar.close()
             collector.shutdown()
+        if p.env_steps > last["steps"]:
+            rates()
         if not interrupted and t.eval_every > 0 and p.env_steps > next_eval - t.eval_every:
             self.evaluate()
-        last = self.save()
+        saved = self.save()
         self.metrics.close()
         shutil.rmtree(self.run_dir / "buffer", ignore_errors=True)
         if self.eval_env is not None:
@@ -346,7 +363,7 @@ class Trainer:
                 "interrupted at %d env steps; checkpoint %s saved. Continue with "
                 "`vasctk train resume=%s`",
                 p.env_steps,
-                last,
+                saved,
                 self.run_dir,
             )
             raise SystemExit(130)

@@ -1,21 +1,13 @@
-"""`make bench`: env steps/s (obs=image, obs=state) and the cost of one rendered observation.
-
-Medians of repeated runs in one process; results go to outputs/bench.json.
-"""
+"""Simulator benchmarks: env steps/s (obs=image, obs=state), cost of one observation."""
 
 from __future__ import annotations
 
-import json
-import logging
 import time
-from pathlib import Path
 
 import numpy as np
 
-from .config.compose import compose
-from .env.core import make_env
-
-log = logging.getLogger("vasctk.bench")
+from ..config.compose import compose
+from ..env.core import make_env
 
 
 def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 3) -> float:
@@ -47,23 +39,12 @@ def render_ms(n: int = 2000) -> float:
     return float(np.median(times) * 1e3)
 
 
-def main() -> None:
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
+def run() -> dict[str, float]:
     import torch
 
     torch.set_num_threads(1)
-    results = {
+    return {
         "env_steps_per_s_image": env_steps_per_second(["obs=image"]),
         "env_steps_per_s_state": env_steps_per_second(["obs=state"]),
         "render_observation_ms": render_ms(),
     }
-    out = Path("outputs/bench.json")
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps(results, indent=2))
-    for k, v in results.items():
-        log.info("%-26s %8.3f", k, v)
-    log.info("-> %s", out)
-
-
-if __name__ == "__main__":
-    main()

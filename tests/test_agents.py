@@ -1,0 +1,185 @@
+"""Gradient routing (the SAC-AE rule), shapes and checkpoint round trips of the agents."""
+
+import copy
+
+import pytest
+import torch
+import torch.nn.functional as F
+from tensordict import TensorDict
+
+from vasctk.algos import Batch, make_agent
+from vasctk.config.compose import compose
+from vasctk.train import checkpoint as ckpt
+
+SMALL = ["obs.image_size=48", "algo.hidden_units=32", "algo.batch_size=8"]
+CPU = torch.device("cpu")
+
+
+def make_batch(shape, n_actions=None, action_dim=2, size=8, seed=0) -> Batch:
+    g = torch.Generator().manual_seed(seed)
+    if len(shape) == 3:
+        obs = (torch.rand(size, *shape, generator=g) > 0.9).to(torch.uint8)
+        nxt = (torch.rand(size, *shape, generator=g) > 0.9).to(torch.uint8)
+    else:
+        obs, nxt = torch.randn(size, *shape, generator=g), torch.randn(size, *shape, generator=g)
+    if n_actions:
+        action = F.one_hot(torch.randint(n_actions, (size,), generator=g), n_actions)
+    else:
+        action = torch.rand(size, action_dim, generator=g) * 2 - 1
+    td = TensorDict(
+        {
+            "observation": obs,
+            "action": action,
+            ("next", "observation"): nxt,
+            ("next", "reward"): torch.randn(size, 1, generator=g),
+            ("next", "terminated"): torch.rand(size, 1, generator=g) > 0.8,
+        },
+        batch_size=[size],
+    )
+    return Batch.from_tensordict(td, CPU)
+
+
+def grads_of(module):
+    return [p.grad for p in module.parameters()]
+
+
+def is_zero(grads):
+    return all(g is None or torch.count_nonzero(g) == 0 for g in grads)
+
+
+def dsac(extra=()):
+    cfg = compose(["algo=dsac_ae", *SMALL, *extra])
+    return make_agent(cfg.algo, (2, 48, 48), 10, CPU), cfg
+
+
+def test_dsac_ae_policy_loss_never_reaches_the_encoder():
+    agent, _ = dsac()
+    b = make_batch((2, 48, 48), 10)
+    _, h = agent.critic_losses(b)
+    agent.actor_losses(h)["policy"].backward()
+    assert is_zero(grads_of(agent.encoder))
+    assert not is_zero(grads_of(agent.actor.policy))  # but it trains the policy head
+
+
+@pytest.mark.parametrize("loss", ["critic", "reconstruction"])
+def test_dsac_ae_critic_and_reconstruction_losses_train_the_encoder(loss):
+    agent, _ = dsac()
+    losses, _ = agent.critic_losses(make_batch((2, 48, 48), 10))
+    losses[loss].backward()
+    assert not is_zero(grads_of(agent.encoder))
+    assert is_zero(grads_of(agent.actor.policy))
+
+
+def test_dsac_ae_update_moves_encoder_and_heads_and_keeps_it_shared():
+    agent, _ = dsac()
+    enc0 = copy.deepcopy(agent.encoder.state_dict())
+    target0 = copy.deepcopy(agent.target_encoder.state_dict())
+    out = agent.update(make_batch((2, 48, 48), 10))
+    assert {"critic", "reconstruction", "policy", "alpha_loss", "entropy", "alpha"} <= set(out)
+    moved = [not torch.equal(enc0[k], v) for k, v in agent.encoder.state_dict().items()]
+    assert any(moved)
+    # one encoder object, seen by actor, critic path and decoder (not a copy per loss)
+    assert agent.actor.encoder is agent.encoder
+    # the target follows by EMA: moved, but by far less than the online encoder
+    k = "head.0.weight"
+    d_online = (agent.encoder.state_dict()[k] - enc0[k]).abs().max()
+    d_target = (agent.target_encoder.state_dict()[k] - target0[k]).abs().max()
+    assert 0 < d_target < d_online
+
+
+def test_sac_discrete_has_no_decoder():
+    cfg = compose(["algo=sac_discrete", *SMALL])
+    agent = make_agent(cfg.algo, (2, 48, 48), 10, CPU)
+    assert agent.decoder is None and "decoder" not in agent.modules
+    out = agent.update(make_batch((2, 48, 48), 10))
+    assert "reconstruction" not in out
+
+
+def test_continuous_sac_on_images_routes_gradients_like_dsac_ae():
+    cfg = compose(["algo=sac", "action=continuous", *SMALL])
+    agent = make_agent(cfg.algo, (2, 48, 48), 2, CPU)
+    losses, h = agent.critic_losses(make_batch((2, 48, 48)))
+    agent.actor_losses(h)["policy"].backward()
+    assert is_zero(grads_of(agent.encoder))
+    agent.encoder.zero_grad()
+    losses["critic"].backward()
+    assert not is_zero(grads_of(agent.encoder))
+
+
+def test_continuous_sac_updates_actor_every_other_step():
+    cfg = compose(["algo=sac", "action=continuous", "obs=state", *SMALL])
+    agent = make_agent(cfg.algo, (12,), 2, CPU)
+    b = make_batch((12,))
+    assert "policy" in agent.update(b)
+    assert "policy" not in agent.update(b)
+    assert "policy" in agent.update(b)
+    a = agent.act(b.obs)
+    assert a.shape == (8, 2) and a.abs().max() <= 1
+
+
+def test_checkpoint_round_trip_continues_identically(tmp_path):
+    agent, _ = dsac()
+    b = make_batch((2, 48, 48), 10)
+    for _ in range(3):
+        agent.update(b)
+    meta = {"algo": "dsac_ae", "obs_shape": [2, 48, 48], "action_size": 10}
+    path = ckpt.save(tmp_path / "last.pt", agent, ckpt.Progress(env_steps=7, updates=3), meta)
+    torch.manual_seed(123)
+    expected = [agent.update(make_batch((2, 48, 48), 10, seed=s)) for s in (1, 2)]
+
+    fresh, _ = dsac()
+    blob = ckpt.read(path)
+    ckpt.check_compatible(blob, meta, path)
+    progress = ckpt.restore(blob, fresh)
+    assert (progress.env_steps, progress.updates, fresh.updates) == (7, 3, 3)
+    torch.manual_seed(123)
+    got = [fresh.update(make_batch((2, 48, 48), 10, seed=s)) for s in (1, 2)]
+    assert got == expected
+
+
+def test_checkpoint_errors_name_the_problem(tmp_path):
+    agent, _ = dsac()
+    meta = {"algo": "dsac_ae", "obs_shape": [2, 48, 48], "action_size": 10}
+    path = ckpt.save(tmp_path / "last.pt", agent, ckpt.Progress(), meta)
+    with pytest.raises(ckpt.CheckpointError, match="obs_shape"):
+        ckpt.check_compatible(ckpt.read(path), {**meta, "obs_shape": [2, 64, 64]}, path)
+    with pytest.raises(ckpt.CheckpointError, match="no checkpoint"):
+        ckpt.read(tmp_path / "missing.pt")
+    broken = tmp_path / "broken.pt"
+    broken.write_bytes(path.read_bytes()[:100])
+    with pytest.raises(ckpt.CheckpointError, match="damaged"):
+        ckpt.read(broken)
+    other = make_agent(compose(["algo=sac_discrete", *SMALL]).algo, (2, 48, 48), 10, CPU)
+    with pytest.raises(ValueError, match="another algorithm"):
+        ckpt.restore(ckpt.read(path), other)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["algo=dsac_ae", "obs=state"], "use obs=image"),
+        (["algo=sac"], "use action=continuous"),
+        (["algo=dsac_ae", "action=continuous"], "use action=discrete"),
+        (["algo=dsac_ae", "algo.aux_loss=l2"], "aux_loss='l2'"),
+    ],
+)
+def test_algorithm_that_does_not_fit_obs_or_action_fails_clearly(overrides, message):
+    from vasctk.algos import check_fit
+
+    cfg = compose(overrides)
+    with pytest.raises(ValueError, match=message):
+        check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+
+
+def test_actor_samples_actions_with_the_policys_probabilities():
+    agent, _ = dsac()
+    from vasctk.train.policy import make_collector_policy
+
+    policy = make_collector_policy(agent, obs_ndim=3, random_steps=0).module
+    with torch.no_grad():
+        policy.actor.policy[-1].weight.zero_()
+        policy.actor.policy[-1].bias.copy_(torch.linspace(0.0, 2.0, 10))
+    obs = torch.zeros(4000, 2, 48, 48, dtype=torch.uint8)
+    counts = torch.bincount(policy(obs).argmax(-1), minlength=10).float() / 4000
+    expected = torch.linspace(0.0, 2.0, 10).softmax(-1)
+    assert torch.allclose(counts, expected, atol=0.03)

@@ -1,0 +1,70 @@
+"""The distributed parts of the runtime: actor weight sync, Ray actors, Hydra sweeps."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import torch
+from tensordict import TensorDict
+
+from vasctk.algos import make_agent
+from vasctk.config.compose import compose
+from vasctk.train.policy import make_collector_policy
+from vasctk.train.trainer import _make_collector, _spaces
+
+SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
+
+
+def vasctk(*args, timeout=300):
+    return subprocess.run(
+        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def test_async_actor_process_takes_the_learners_weights():
+    cfg = compose([*SMOKE, "train.mode=async", "train.sync_every=20"])
+    shape, n = _spaces(cfg)
+    agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
+    policy = make_collector_policy(agent, len(shape), random_steps=0)
+    collector = _make_collector(cfg, policy, frames=200)
+    actions = []
+    try:
+        for i, batch in enumerate(collector):
+            actions.append(batch["action"].argmax(-1))
+            if i == 1:  # the learner now prefers action 3 overwhelmingly
+                with torch.no_grad():
+                    agent.actor.policy[-1].bias.fill_(-100.0)
+                    agent.actor.policy[-1].bias[3] = 100.0
+                policy.module.actor.load_state_dict(agent.actor.state_dict())
+                collector.update_policy_weights_(TensorDict.from_module(policy))
+    finally:
+        collector.shutdown()
+    assert len(set(torch.cat(actions[:2]).tolist())) > 3  # before: sampling a fresh policy
+    # after: the actor process acts with the new weights (one batch may still be in flight)
+    assert (torch.cat(actions[4:]) == 3).all()
+
+
+def test_ray_actors_on_a_local_ray_instance(tmp_path):
+    run_dir = tmp_path / "ray"
+    res = vasctk("train", *SMOKE, "train.mode=ray", "train.total_steps=300",
+                 f"hydra.run.dir={run_dir}")  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    df = pd.read_parquet(run_dir / "metrics.parquet")
+    train = df[df.phase == "train"]
+    assert train.step.max() == 300
+    assert train[train.metric == "critic"].value.notna().all()
+
+
+def test_submitit_local_sweep_runs_every_job(tmp_path):
+    sweep = tmp_path / "sweep"
+    res = vasctk(
+        "train", "-m", "hydra/launcher=submitit_local", *SMOKE, "seed=0,1",
+        "train.mode=sync", "train.total_steps=250", f"hydra.sweep.dir={sweep}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    seeds = set()
+    for job in ("0", "1"):
+        df = pd.read_parquet(sweep / job / "metrics.parquet")
+        assert df[df.phase == "train"].step.max() == 250
+        seeds.add(int(df.seed.iloc[0]))
+    assert seeds == {0, 1}

@@ -1,0 +1,166 @@
+"""Real training runs through the `vasctk` CLI, as subprocesses, on small configs."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from vasctk.env.core import make_env
+from vasctk.train.artifacts import load_agent
+
+SMOKE = ["experiment=smoke_train"]
+
+
+def vasctk(*args, timeout=300):
+    return subprocess.run(
+        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def last_eval(run_dir) -> pd.Series:
+    df = pd.read_parquet(run_dir / "metrics.parquet")
+    ev = df[df.phase == "eval"]
+    return ev[ev.step == ev.step.max()].set_index("metric").value
+
+
+@pytest.fixture(scope="module")
+def dsac_run(tmp_path_factory):
+    """DSAC-AE (focal) in the default async mode on the straight phantom: 600 env steps."""
+    run_dir = tmp_path_factory.mktemp("dsac") / "run"
+    res = vasctk(
+        "train", *SMOKE, "train.mode=async", "train.tensorboard=true", f"hydra.run.dir={run_dir}"
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    return run_dir
+
+
+def test_dsac_ae_learns_to_reach_the_target(dsac_run):
+    ev = last_eval(dsac_run)
+    assert ev["success_rate"] >= 2 / 3
+    # it learned to insert: a fresh network puts about half its mass on forward actions
+    agent, cfg = load_agent(dsac_run, "last")
+    env = make_env(cfg)
+    obs, _ = env.reset(seed=1)
+    forward_mass = []
+    for _ in range(10):
+        logits = agent.actor(torch.as_tensor(obs).unsqueeze(0))
+        forward_mass.append(float(logits.detach().softmax(-1)[0, :5].sum()))
+        res = env.step(int(logits.argmax()))
+        obs = res.observation
+        if res.terminated or res.truncated:
+            break
+    assert np.mean(forward_mass) > 0.7
+
+
+def test_run_directory_holds_config_checkpoints_and_tidy_metrics(dsac_run):
+    assert (dsac_run / "config.yaml").is_file()
+    assert (dsac_run / ".hydra" / "config.yaml").is_file()
+    ck = dsac_run / "checkpoints"
+    assert {"last.pt", "best.pt", "step_00000300.pt", "step_00000600.pt"} <= {
+        p.name for p in ck.iterdir()
+    }
+    assert (ck / "replay").is_dir()
+    assert not (dsac_run / "buffer").exists()  # the memmap working copy is cleaned up
+    assert any((dsac_run / "tensorboard").glob("events.out.tfevents.*"))
+    df = pd.read_parquet(dsac_run / "metrics.parquet")
+    assert list(df.columns[:5]) == ["step", "wall_time", "phase", "metric", "value"]
+    assert set(df.phase) == {"train", "eval", "episode"}
+    tags = df.iloc[0]
+    assert (tags.algo, tags.aux_loss, tags.reward, tags.phantom, tags.seed) == (
+        "dsac_ae",
+        "focal",
+        "full",
+        "straight",
+        0,
+    )
+    train = df[df.phase == "train"]
+    assert {"critic", "reconstruction", "policy", "alpha", "steps_per_s"} <= set(train.metric)
+    assert train.step.max() == 600
+
+
+def test_resume_continues_with_step_counts_intact(dsac_run):
+    before = torch.load(dsac_run / "checkpoints" / "last.pt", weights_only=False)["progress"]
+    res = vasctk("train", f"resume={dsac_run}", "train.total_steps=700", "train.mode=sync")
+    assert res.returncode == 0, res.stderr[-3000:]
+    after = torch.load(dsac_run / "checkpoints" / "last.pt", weights_only=False)["progress"]
+    assert before["env_steps"] == 600 and after["env_steps"] == 700
+    assert after["updates"] == before["updates"] + 100
+    df = pd.read_parquet(dsac_run / "metrics.parquet")
+    assert df[df.phase == "train"].step.max() == 700
+    assert df[df.phase == "train"].wall_time.is_monotonic_increasing
+
+
+def test_sac_continuous_learns_on_state_features(tmp_path):
+    run_dir = tmp_path / "sac"
+    res = vasctk(
+        "train",
+        "phantom=straight",
+        "algo=sac",
+        "action=continuous",
+        "obs=state",
+        "train.mode=sync",
+        "algo.random_steps=300",
+        "algo.learning_starts=300",
+        "algo.batch_size=128",
+        "train.total_steps=1000",
+        "train.eval_every=500",
+        "train.eval_episodes=3",
+        "env.max_steps=60",
+        "train.progress=false",
+        f"hydra.run.dir={run_dir}",
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert last_eval(run_dir)["success_rate"] >= 2 / 3
+    agent, cfg = load_agent(run_dir, "last")
+    obs, _ = make_env(cfg).reset(seed=3)
+    assert float(agent.act(torch.as_tensor(obs).unsqueeze(0))[0, 0]) > 0.5  # inserts
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["algo=dsac_ae", "obs=state"], "use obs=image"),
+        (["resume=/nonexistent/run"], "no checkpoints/last.pt"),
+        (["train.mode=warp"], "train.mode='warp'"),
+    ],
+)
+def test_bad_training_input_fails_at_start_with_the_fix(args, message):
+    res = vasctk("train", *SMOKE, *args, "hydra.run.dir=/tmp/vasctk-never-written")
+    assert res.returncode == 2
+    assert message in res.stderr + res.stdout
+
+
+def test_existing_run_directory_is_refused(dsac_run):
+    res = vasctk("train", *SMOKE, f"hydra.run.dir={dsac_run}")
+    assert res.returncode == 2
+    assert "already holds a run" in res.stderr + res.stdout
+    assert "resume=" in res.stderr + res.stdout
+
+
+def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
+    run_dir = tmp_path / "interrupted"
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=sync",
+            "train.total_steps=100000", "train.eval_every=0", "train.checkpoint_every=0",
+            f"hydra.run.dir={run_dir}",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    deadline = time.time() + 120
+    # metrics are flushed at every train log: once the file exists, training is underway
+    while not (run_dir / "metrics.parquet").exists() and time.time() < deadline:
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-3000:]
+    assert "resume=" in out + err
+    blob = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=False)
+    assert 0 < blob["progress"]["env_steps"] < 100000

@@ -1,0 +1,1 @@
+"""`make bench`: performance figures of the simulator and the learner (not timed tests)."""
