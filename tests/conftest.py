@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -22,3 +25,25 @@ def telemetry_at(xy, force: float = 0.0) -> Telemetry:
         rotation=0.0,
         time=0.0,
     )
+
+
+def vasctk(*args, timeout=300):
+    """Run the `vasctk` CLI in a subprocess, as a user would."""
+    return subprocess.run(
+        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+@pytest.fixture(scope="session")
+def dsac_run(tmp_path_factory):
+    """DSAC-AE (focal) in the default async mode on the straight phantom: 600 env steps."""
+    run_dir = tmp_path_factory.mktemp("dsac") / "run"
+    res = vasctk(
+        "train",
+        "experiment=smoke_train",
+        "train.mode=async",
+        "train.tensorboard=true",
+        f"hydra.run.dir={run_dir}",
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    return run_dir

@@ -1,8 +1,5 @@
 """The distributed parts of the runtime: actor weight sync, Ray actors, Hydra sweeps."""
 
-import subprocess
-import sys
-
 import pandas as pd
 import torch
 from tensordict import TensorDict
@@ -12,13 +9,9 @@ from vasctk.config.compose import compose
 from vasctk.train.policy import make_collector_policy
 from vasctk.train.trainer import _make_collector, _spaces
 
+from .conftest import vasctk
+
 SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
-
-
-def vasctk(*args, timeout=300):
-    return subprocess.run(
-        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=timeout
-    )
 
 
 def test_async_actor_process_takes_the_learners_weights():

@@ -13,30 +13,15 @@ import torch
 from vasctk.env.core import make_env
 from vasctk.train.artifacts import load_agent
 
+from .conftest import vasctk
+
 SMOKE = ["experiment=smoke_train"]
-
-
-def vasctk(*args, timeout=300):
-    return subprocess.run(
-        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=timeout
-    )
 
 
 def last_eval(run_dir) -> pd.Series:
     df = pd.read_parquet(run_dir / "metrics.parquet")
     ev = df[df.phase == "eval"]
     return ev[ev.step == ev.step.max()].set_index("metric").value
-
-
-@pytest.fixture(scope="module")
-def dsac_run(tmp_path_factory):
-    """DSAC-AE (focal) in the default async mode on the straight phantom: 600 env steps."""
-    run_dir = tmp_path_factory.mktemp("dsac") / "run"
-    res = vasctk(
-        "train", *SMOKE, "train.mode=async", "train.tensorboard=true", f"hydra.run.dir={run_dir}"
-    )
-    assert res.returncode == 0, res.stderr[-3000:]
-    return run_dir
 
 
 def test_dsac_ae_learns_to_reach_the_target(dsac_run):

@@ -22,7 +22,7 @@ commands:
   phantom show|list   draw a phantom with its correct path (PNG) / list phantoms
   rollout             run the env with a random or forward policy (trajectory PNG + CSV)
   train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
-  eval                evaluate a run            (not available yet: evaluation issue)
+  eval                evaluate run=<dir> or a scripted policy=forward under eval=paper|split
   report              report on runs            (not available yet: evaluation issue)
   record              record episodes           (not available yet: recordings issue)
   robot               drive a serial robot      (not available yet: real-robot issue)
@@ -34,7 +34,6 @@ Examples: vasctk phantom show phantom=fig8
 """
 
 NOT_YET = {
-    "eval": "evaluation protocols land with the evaluation issue",
     "report": "reports land with the evaluation issue",
     "record": "recordings and the replay backend land with the recordings issue",
     "robot": "the serial robot driver lands with the real-robot issue",
@@ -118,6 +117,26 @@ def _train(cfg: DictConfig) -> None:
         raise SystemExit(2) from e
 
 
+def _eval(cfg: DictConfig) -> None:
+    from .evaluation.command import evaluate_run, evaluate_scripted
+    from .phantoms import PhantomError
+    from .train.checkpoint import CheckpointError
+
+    try:
+        if cfg.run:
+            evaluate_run(cfg.run, list(HydraConfig.get().overrides.task))
+        elif cfg.policy:
+            evaluate_scripted(_typed(cfg), _run_dir())
+        else:
+            raise ValueError(
+                "vasctk eval needs run=<run dir or checkpoint .pt> or a scripted "
+                "policy=forward|backward|random|forward_turning"
+            )
+    except (CheckpointError, PhantomError, ValueError) as e:
+        log.error("%s", e)
+        raise SystemExit(2) from e
+
+
 def _not_yet(name: str) -> Callable[[DictConfig], None]:
     def task(cfg: DictConfig) -> None:
         log.error("`vasctk %s` is not available yet: %s.", name, NOT_YET[name])
@@ -159,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
             # log into the resumed run's directory, keeping its own .hydra/ untouched
             rest = [*rest, f"hydra.run.dir={resume[0]}", "hydra.output_subdir=.hydra_resume"]
         return _hydra(_train, "vasctk-train", rest)
+    if cmd == "eval":
+        return _hydra(_eval, "vasctk-eval", rest)
     if cmd in NOT_YET:
         return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")

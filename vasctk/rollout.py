@@ -5,41 +5,29 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
 from .env.core import make_env
+from .evaluation.policies import scripted
 from .phantoms.render import show_phantom
 
 log = logging.getLogger(__name__)
 
 
-def _policy(name: str, env, rng: np.random.Generator):
-    discrete = env.actions.__class__.__name__ == "DiscreteActions"
-    if name == "random":
-        if discrete:
-            return lambda: int(rng.integers(10))
-        return lambda: rng.uniform(-1.0, 1.0, size=2)
-    if name == "forward":
-        # insert while turning slowly: sweeps the tip's heading and shows steering
-        return (lambda: 1) if discrete else (lambda: np.array([1.0, 0.3]))
-    raise ValueError(f"rollout.policy='{name}' is unknown: use random or forward")
-
-
 def run_rollout(cfg, out_dir: Path) -> pd.DataFrame:
     """Run ``cfg.rollout.episodes`` episodes; writes rollout.csv and a trajectory PNG."""
     env = make_env(cfg)
-    rng = np.random.default_rng(cfg.seed)
-    act = _policy(cfg.rollout.policy, env, rng)
+    act = scripted(cfg.rollout.policy, cfg.action.kind == "discrete", seed=cfg.seed)
     rows = []
     total = cfg.rollout.episodes * cfg.env.max_steps
     with tqdm(total=total, desc="rollout", unit="step", leave=False) as bar:
         for ep in range(cfg.rollout.episodes):
-            env.reset(seed=cfg.seed + ep)
+            obs, _ = env.reset(seed=cfg.seed + ep)
             ep_return, steps = 0.0, 0
             while True:
-                res = env.step(act())
+                res = env.step(act(obs))
+                obs = res.observation
                 ep_return += res.reward
                 steps += 1
                 bar.update(1)

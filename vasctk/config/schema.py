@@ -165,9 +165,25 @@ class TrainConfig:
 
 @dataclass
 class EvalConfig:
+    """Evaluation protocol (``vasctk eval``; periodic evaluation in training uses its code).
+
+    ``paper``: the run's phantom and target, ``episodes`` episodes from the paper's
+    randomised start (Li et al. Sec. 3). ``split``: every anatomy of each set in ``splits``,
+    up to ``targets_per_anatomy`` targets each, ``episodes`` runs per target, episode limit
+    ``max_steps`` (thesis Sec. 3.8: 5 targets × 5 runs, limit 1000). With
+    ``select_checkpoint`` every saved checkpoint is scored on ``val`` (success, then
+    progress) and the best one is reported on the other splits.
+    """
+
     name: str = "paper"
     episodes: int = 20
-    stochastic: bool = False
+    stochastic: bool = False  # sample the policy instead of argmax / mean action
+    seed: int = 10_000  # seed of the first episode; episode i uses seed + i
+    max_steps: int = 0  # 0: the run's env.max_steps
+    splits: list[str] = field(default_factory=lambda: ["train", "val", "test"])
+    targets_per_anatomy: int = 5
+    select_checkpoint: bool = False
+    checkpoint: str = "best"  # best, last or step_<N> (when not selecting)
 
 
 @dataclass
@@ -191,6 +207,8 @@ class Config:
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     resume: str = ""  # `vasctk train resume=<run dir>` continues that run
+    run: str = ""  # `vasctk eval run=<run dir>`: the run to evaluate
+    policy: str = ""  # `vasctk eval policy=forward|backward|random|forward_turning`: scripted
     seed: int = 0
     device: str = "auto"
     out: str = ""  # output file for `vasctk phantom show` (default: in the run directory)

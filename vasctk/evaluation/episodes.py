@@ -1,5 +1,11 @@
 """Run a policy for whole episodes on the numpy env and measure each one.
 
+``progress`` counts from where the episode started: the tip starts 10-15 px along the
+correct path, so the literal "furthest point ÷ path length" (kept as ``path_fraction``)
+would credit a policy that only retracts with about a quarter of the path. ``progress`` is
+(furthest − start) ÷ (length − start), and 1 on success (success is declared 5 px before
+the path's end).
+
 Used by periodic evaluation during training and by ``vasctk eval``; any callable
 ``obs -> action`` is a policy here, so scripted policies are measured by the same code.
 """
@@ -20,7 +26,8 @@ from ..env.core import GuidewireEnv
 class EpisodeRecord:
     seed: int
     success: bool
-    progress: float  # furthest point reached on the correct path ÷ its length
+    progress: float  # share of the correct path from the start to the target covered
+    path_fraction: float  # furthest point reached on the correct path ÷ its length
     steps: int
     total_reward: float
     reward_per_step: float
@@ -42,6 +49,7 @@ def run_episode(
     obs, info = env.reset(seed=seed)
     tip = np.array([info["tip_x"], info["tip_y"]])
     on_path = bool(info["on_path"])
+    start = float(info["progress"])  # the episode starts 10-15 px along the path
     total, steps, path_len, wrong = 0.0, 0, 0.0, 0
     forces, bends = [], []
     while True:
@@ -63,7 +71,8 @@ def run_episode(
     return EpisodeRecord(
         seed=seed,
         success=bool(i["success"]),
-        progress=float(i["progress"]),
+        progress=1.0 if i["success"] else max(0.0, (i["progress"] - start) / (1.0 - start)),
+        path_fraction=float(i["progress"]),
         steps=steps,
         total_reward=total,
         reward_per_step=total / steps,
@@ -96,6 +105,7 @@ def summarize(episodes: pd.DataFrame) -> dict[str, float]:
     }
     for col in (
         "progress",
+        "path_fraction",
         "steps",
         "total_reward",
         "reward_per_step",

@@ -1,0 +1,91 @@
+"""Evaluation: metrics on scripted policies with known outcomes, protocols, selection, CLI."""
+
+import pandas as pd
+import pytest
+
+from vasctk.config.compose import compose
+from vasctk.env.core import make_env
+from vasctk.evaluation.episodes import run_episode
+from vasctk.evaluation.policies import scripted
+from vasctk.evaluation.protocols import cases, select_checkpoint
+
+from .conftest import vasctk
+
+STRAIGHT = ["phantom=straight", "env.max_steps=60"]
+
+
+def test_forward_succeeds_on_the_straight_phantom_with_exact_metrics():
+    cfg = compose(STRAIGHT)
+    env = make_env(cfg)
+    rec = run_episode(env, scripted("forward", True), seed=1, force_threshold=7e-4)
+    assert rec.success and rec.terminated and not rec.truncated
+    assert rec.progress == 1.0
+    assert rec.wrong_branch_entries == 0 and rec.safety_violations == 0
+    assert rec.reward_per_step == pytest.approx(rec.total_reward / rec.steps)
+    # +400 at the target plus the dense reward: the decrease in distance to the target
+    assert 400 + 25 < rec.total_reward < 400 + 40
+    # the tip travels about the remaining path: 48 mm minus the 11-16 mm start, minus 5 px
+    assert 20 < rec.tip_path_length < 35
+    # 4 mm/s for 0.5 s per action
+    assert rec.steps == pytest.approx(rec.tip_path_length / 2.0, abs=2)
+
+
+def test_backward_fails_with_no_progress():
+    env = make_env(compose(STRAIGHT))
+    rec = run_episode(env, scripted("backward", True), seed=1, force_threshold=7e-4)
+    assert not rec.success and rec.terminated  # retracted out of the model
+    assert rec.progress == pytest.approx(0.0, abs=0.02)
+    assert rec.total_reward < -50  # the out-of-model penalty
+
+
+def test_split_protocol_covers_disjoint_anatomy_sets():
+    cfg = compose(["eval=split", "eval.targets_per_anatomy=2", "eval.episodes=3"])
+    cs = cases(cfg)
+    by_split = {s: {c.phantom for c in cs if c.split == s} for s in ("train", "val", "test")}
+    assert len(by_split["train"]) == 4 and len(by_split["val"]) == 2
+    assert len(by_split["test"]) == 5
+    assert not by_split["test"] & (by_split["train"] | by_split["val"])
+    assert all(len(c.seeds) == 3 and c.target < 2 for c in cs)
+    assert cfg.eval.max_steps == 1000
+
+
+def test_checkpoint_selection_picks_the_best_on_validation():
+    cfg = compose([*STRAIGHT, "eval.episodes=2"])
+    policies = {"step_a": "backward", "step_b": "forward", "step_c": "random"}
+    best, table = select_checkpoint(
+        cfg, list(policies), lambda name: scripted(policies[name], True), progress=False
+    )
+    assert best == "step_b"
+    assert table.set_index("checkpoint").loc["step_b", "val_success"] == 1.0
+
+
+def test_eval_cli_on_a_trained_run_writes_tables(dsac_run):
+    res = vasctk("eval", f"run={dsac_run}", "eval.episodes=4")
+    assert res.returncode == 0, res.stderr[-3000:]
+    out = dsac_run / "eval" / "paper-best"
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert len(episodes) == 4 and set(episodes.checkpoint) == {"best"}
+    assert episodes.success.mean() >= 0.5
+    assert pd.read_csv(out / "episodes.csv").shape == episodes.shape
+    summary = pd.read_csv(out / "summary.csv")
+    assert {"success", "progress", "steps", "reward_per_step", "bend_energy"} <= set(summary.metric)
+    assert "| paper | 4 |" in (out / "summary.md").read_text()
+
+
+def test_eval_cli_split_protocol_with_checkpoint_selection(dsac_run):
+    res = vasctk(
+        "eval", f"run={dsac_run}", "eval=split", "eval.episodes=1", "eval.targets_per_anatomy=1",
+        "eval.max_steps=15", "eval.splits=[val,test]",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    outs = list((dsac_run / "eval").glob("split-step_*"))
+    assert len(outs) == 1
+    selection = pd.read_csv(outs[0] / "selection.csv")
+    assert set(selection.checkpoint) >= {"step_00000300", "step_00000600"}
+    episodes = pd.read_parquet(outs[0] / "episodes.parquet")
+    assert set(episodes.split) == {"val", "test"} and len(episodes) == 7
+
+
+def test_eval_without_a_policy_says_what_to_give():
+    res = vasctk("eval")
+    assert res.returncode == 2 and "run=<run dir" in res.stdout + res.stderr

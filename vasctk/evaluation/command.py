@@ -1,0 +1,87 @@
+"""`vasctk eval`: evaluate a run's checkpoint (or a scripted policy) under a protocol."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pandas as pd
+
+from ..train import checkpoint as ckpt
+from ..train.artifacts import load_agent, load_run_config
+from .policies import agent_policy, scripted
+from .protocols import cases, run_cases, select_checkpoint, write_outputs
+
+log = logging.getLogger(__name__)
+
+# what an eval command may change in the run's own config
+EVAL_OVERRIDES = ("eval", "device=", "backend", "+backend")
+
+
+def resolve_run(run: str) -> tuple[Path, str | None]:
+    """``run=<run dir>`` or ``run=<run dir>/checkpoints/<name>.pt``."""
+    path = Path(run)
+    if path.suffix == ".pt":
+        return path.parent.parent, path.stem
+    if not path.is_dir():
+        raise ckpt.CheckpointError(f"run={run}: no such run directory")
+    return path, None
+
+
+def saved_checkpoints(run_dir: Path) -> list[str]:
+    names = sorted(p.stem for p in (run_dir / "checkpoints").glob("step_*.pt"))
+    if (run_dir / "checkpoints" / "last.pt").is_file() and not names:
+        names = ["last"]
+    if not names:
+        raise ckpt.CheckpointError(f"{run_dir}/checkpoints holds no checkpoint to evaluate")
+    return names
+
+
+def evaluate_run(run: str, overrides: list[str], progress: bool = True) -> pd.DataFrame:
+    run_dir, chosen = resolve_run(run)
+    cfg = load_run_config(run_dir, [o for o in overrides if o.startswith(EVAL_OVERRIDES)])
+    ev = cfg.eval
+    discrete = cfg.action.kind == "discrete"
+
+    def policy_for(name: str):
+        agent, _ = load_agent(run_dir, name, device=cfg.device if cfg.device != "auto" else "cpu")
+        return agent_policy(agent, discrete, stochastic=ev.stochastic)
+
+    selection = None
+    if chosen is None and ev.select_checkpoint:
+        chosen, selection = select_checkpoint(cfg, saved_checkpoints(run_dir), policy_for, progress)
+        log.info("selected checkpoint %s on val", chosen)
+    elif chosen is None:
+        chosen = ev.checkpoint
+        if chosen == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
+            log.warning("%s has no best.pt (no evaluation during training): using last", run_dir)
+            chosen = "last"
+    episodes = run_cases(cfg, policy_for(chosen), cases(cfg), label=chosen, progress=progress)
+    episodes.insert(0, "checkpoint", chosen)
+    out_dir = run_dir / "eval" / f"{ev.name}-{chosen}"
+    summary = write_outputs(out_dir, episodes, f"{cfg.algo.name} on eval={ev.name}, {chosen}")
+    if selection is not None:
+        selection.to_csv(out_dir / "selection.csv", index=False)
+    _log_summary(summary, out_dir)
+    return episodes
+
+
+def evaluate_scripted(cfg, out_dir: Path, progress: bool = True) -> pd.DataFrame:
+    policy = scripted(cfg.policy, cfg.action.kind == "discrete", seed=cfg.eval.seed)
+    episodes = run_cases(cfg, policy, cases(cfg), label=cfg.policy, progress=progress)
+    episodes.insert(0, "checkpoint", f"scripted:{cfg.policy}")
+    summary = write_outputs(
+        out_dir, episodes, f"scripted policy '{cfg.policy}', eval={cfg.eval.name}"
+    )
+    _log_summary(summary, out_dir)
+    return episodes
+
+
+def _log_summary(summary: pd.DataFrame, out_dir: Path) -> None:
+    wide = summary.pivot(index="split", columns="metric", values="mean")
+    for split, row in wide.iterrows():
+        log.info(
+            "%s: success %.0f%%, progress %.2f, steps %.0f, reward/step %.2f",
+            split, 100 * row["success"], row["progress"], row["steps"], row["reward_per_step"],
+        )  # fmt: skip
+    log.info("-> %s", out_dir)

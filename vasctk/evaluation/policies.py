@@ -1,0 +1,40 @@
+"""Policies for evaluation: a trained agent, or scripted ones whose outcome is known."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from ..algos import Agent
+
+Policy = Callable[[np.ndarray], object]
+SCRIPTED = ("forward", "backward", "random", "forward_turning")
+
+
+def scripted(name: str, discrete: bool, seed: int = 0) -> Policy:
+    """``forward``: insert straight; ``backward``: retract; ``random``: uniform actions;
+    ``forward_turning``: insert while turning slowly (sweeps the tip's heading)."""
+    rng = np.random.default_rng(seed)
+    if name == "forward":
+        return (lambda obs: 0) if discrete else (lambda obs: np.array([1.0, 0.0]))
+    if name == "backward":
+        return (lambda obs: 5) if discrete else (lambda obs: np.array([-1.0, 0.0]))
+    if name == "forward_turning":
+        return (lambda obs: 1) if discrete else (lambda obs: np.array([1.0, 0.3]))
+    if name == "random":
+        if discrete:
+            return lambda obs: int(rng.integers(10))
+        return lambda obs: rng.uniform(-1.0, 1.0, size=2)
+    raise ValueError(f"policy '{name}' is unknown: use one of {', '.join(SCRIPTED)}")
+
+
+def agent_policy(agent: Agent, discrete: bool, stochastic: bool = False) -> Policy:
+    """The agent's actor: argmax / mean action, or a sample with ``stochastic``."""
+
+    def act(obs: np.ndarray):
+        a = agent.act(torch.as_tensor(obs).unsqueeze(0), deterministic=not stochastic)[0]
+        return int(a) if discrete else a.cpu().numpy()
+
+    return act

@@ -1,0 +1,175 @@
+"""Evaluation protocols: which phantoms, targets and seeds; checkpoint selection; summaries.
+
+An evaluation writes, under its output directory: ``episodes.parquet`` and ``episodes.csv``
+(one row per episode, tagged with split, phantom, target and checkpoint), ``summary.csv``
+(mean, std and count of each metric per split) and ``summary.md`` (the thesis's Table 4.1
+layout). With checkpoint selection, ``selection.csv`` holds each checkpoint's val score.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from tqdm import tqdm
+
+from .. import phantoms
+from ..env.core import make_env
+from .episodes import run_episode
+from .policies import Policy
+
+log = logging.getLogger(__name__)
+
+METRICS = [
+    "success",
+    "progress",
+    "path_fraction",
+    "steps",
+    "total_reward",
+    "reward_per_step",
+    "max_force",
+    "mean_force",
+    "safety_violations",
+    "wrong_branch_entries",
+    "tip_path_length",
+    "bend_energy",
+    "wall_time",
+]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One group of episodes: a phantom and target of a split, and their seeds."""
+
+    split: str
+    phantom: str
+    target: int
+    seeds: tuple[int, ...]
+
+
+def cases(cfg, splits: list[str] | None = None) -> list[Case]:
+    ev = cfg.eval
+    if ev.name == "paper":
+        seeds = tuple(ev.seed + i for i in range(ev.episodes))
+        return [Case("paper", cfg.phantom.name, cfg.phantom.target, seeds)]
+    if ev.name != "split":
+        raise ValueError(f"eval.name='{ev.name}' is unknown: use eval=paper or eval=split")
+    out = []
+    for split in splits or ev.splits:
+        for name in phantoms.anatomy_set(split):
+            tree = phantoms.load(dataclasses.replace(cfg.phantom, name=name, target=0))
+            for target in range(min(ev.targets_per_anatomy, len(tree.targets))):
+                base = ev.seed + 1000 * target
+                seeds = tuple(base + i for i in range(ev.episodes))
+                out.append(Case(split, name, target, seeds))
+    return out
+
+
+def _case_config(cfg, case: Case):
+    phantom = dataclasses.replace(cfg.phantom, name=case.phantom, target=case.target)
+    env = cfg.env
+    if cfg.eval.max_steps > 0:
+        env = dataclasses.replace(env, max_steps=cfg.eval.max_steps)
+    return dataclasses.replace(cfg, phantom=phantom, env=env)
+
+
+def run_cases(
+    cfg, policy: Policy, case_list: list[Case], label: str = "", progress: bool = True
+) -> pd.DataFrame:
+    """Every episode of every case, one row each."""
+    rows = []
+    total = sum(len(c.seeds) for c in case_list)
+    with tqdm(total=total, desc=f"eval {label}".strip(), unit="ep", disable=not progress) as bar:
+        for case in case_list:
+            env = make_env(_case_config(cfg, case))
+            try:
+                for seed in case.seeds:
+                    rec = run_episode(env, policy, seed, cfg.reward.force_threshold)
+                    rows.append(
+                        {
+                            "split": case.split,
+                            "phantom": case.phantom,
+                            "target": case.target,
+                            **dataclasses.asdict(rec),
+                        }
+                    )
+                    bar.update(1)
+            finally:
+                env.close()
+    return pd.DataFrame(rows)
+
+
+def summarize_by_split(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Long table: split, metric, mean, std, n (success as a rate)."""
+    rows = []
+    for split, g in episodes.groupby("split", sort=False):
+        for m in METRICS:
+            v = g[m].astype(float)
+            rows.append(
+                {
+                    "split": split,
+                    "metric": m,
+                    "mean": v.mean(),
+                    "std": v.std(ddof=0),
+                    "n": len(v),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def summary_markdown(summary: pd.DataFrame, title: str) -> str:
+    """Success, progress, steps and reward per step per split (thesis Tables 4.1/4.2)."""
+    wide = summary.pivot(index="split", columns="metric", values=["mean", "std"])
+    lines = [
+        f"# {title}",
+        "",
+        "| split | episodes | success | progress | steps | reward / step | safety violations |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    n = summary.groupby("split", sort=False)["n"].first()
+    for split in n.index:
+
+        def cell(m: str, fmt: str = "{:.2f}", s: str = split) -> str:
+            return (fmt + " ± " + fmt).format(wide.loc[s, ("mean", m)], wide.loc[s, ("std", m)])
+
+        lines.append(
+            f"| {split} | {n[split]} | {100 * wide.loc[split, ('mean', 'success')]:.0f} % "
+            f"| {cell('progress')} | {cell('steps', '{:.0f}')} | {cell('reward_per_step')} "
+            f"| {cell('safety_violations', '{:.1f}')} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def score(episodes: pd.DataFrame) -> tuple[float, float]:
+    """Checkpoint selection key: success rate, then mean progress."""
+    return float(episodes["success"].mean()), float(episodes["progress"].mean())
+
+
+def select_checkpoint(
+    cfg, checkpoints: list[str], policy_for: Callable[[str], Policy], progress: bool = True
+) -> tuple[str, pd.DataFrame]:
+    """Score every checkpoint on the val split; the best by success, then progress."""
+    val = cases(cfg, ["val"])
+    rows = []
+    for name in checkpoints:
+        eps = run_cases(cfg, policy_for(name), val, label=f"val {name}", progress=progress)
+        s, p = score(eps)
+        rows.append({"checkpoint": name, "val_success": s, "val_progress": p})
+        log.info("checkpoint %s on val: success %.0f%%, progress %.2f", name, 100 * s, p)
+    table = pd.DataFrame(rows)
+    best = table.sort_values(["val_success", "val_progress"], ascending=False, kind="stable")
+    return str(best.iloc[0]["checkpoint"]), table
+
+
+def write_outputs(out_dir: Path, episodes: pd.DataFrame, title: str) -> pd.DataFrame:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    episodes.to_parquet(out_dir / "episodes.parquet", index=False)
+    episodes.to_csv(out_dir / "episodes.csv", index=False)
+    summary = summarize_by_split(episodes)
+    summary.to_csv(out_dir / "summary.csv", index=False)
+    (out_dir / "summary.md").write_text(summary_markdown(summary, title))
+    return summary
