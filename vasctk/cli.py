@@ -23,7 +23,7 @@ commands:
   rollout             run the env with a random or forward policy (trajectory PNG + CSV)
   train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
   eval                evaluate run=<dir> or a scripted policy=forward under eval=paper|split
-  report              report on runs            (not available yet: evaluation issue)
+  report PATH...      report on run / multirun dirs [out=DIR] (md, html, PNG, CSV)
   record              record episodes           (not available yet: recordings issue)
   robot               drive a serial robot      (not available yet: real-robot issue)
 
@@ -34,7 +34,6 @@ Examples: vasctk phantom show phantom=fig8
 """
 
 NOT_YET = {
-    "report": "reports land with the evaluation issue",
     "record": "recordings and the replay backend land with the recordings issue",
     "robot": "the serial robot driver lands with the real-robot issue",
 }
@@ -137,6 +136,32 @@ def _eval(cfg: DictConfig) -> None:
         raise SystemExit(2) from e
 
 
+def _report(args: list[str]) -> int:
+    """`vasctk report PATH... [out=DIR] [note=TEXT]`: plain arguments, no config needed."""
+    from .report import build_report
+
+    logging.basicConfig(
+        level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
+    )
+    opts = dict(a.split("=", 1) for a in args if "=" in a)
+    paths = [Path(a) for a in args if "=" not in a]
+    unknown = set(opts) - {"out", "note"}
+    if not paths or unknown:
+        sys.stderr.write(
+            "usage: vasctk report PATH... [out=DIR] [note=TEXT]"
+            + (f"\nunknown option(s): {', '.join(sorted(unknown))}" if unknown else "")
+            + "\n"
+        )
+        return 2
+    out = Path(opts["out"]) if "out" in opts else paths[0] / "report"
+    try:
+        build_report(paths, out, note=opts.get("note", ""))
+    except FileNotFoundError as e:
+        log.error("%s", e)
+        return 2
+    return 0
+
+
 def _not_yet(name: str) -> Callable[[DictConfig], None]:
     def task(cfg: DictConfig) -> None:
         log.error("`vasctk %s` is not available yet: %s.", name, NOT_YET[name])
@@ -180,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
         return _hydra(_train, "vasctk-train", rest)
     if cmd == "eval":
         return _hydra(_eval, "vasctk-eval", rest)
+    if cmd == "report":
+        return _report(rest)
     if cmd in NOT_YET:
         return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")

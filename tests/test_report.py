@@ -1,0 +1,64 @@
+"""`vasctk report` on a real multirun made here: tables, plots, html, and missing jobs."""
+
+import shutil
+
+import pandas as pd
+import pytest
+
+from .conftest import vasctk
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    """2 algorithms × 2 seeds of tiny training runs, one Hydra multirun."""
+    sweep_dir = tmp_path_factory.mktemp("report") / "sweep"
+    res = vasctk(
+        "train", "-m", "experiment=smoke_train", "algo=dsac_ae,sac_discrete", "seed=0,1",
+        "train.mode=sync", "train.total_steps=150", "train.eval_every=150",
+        "train.checkpoint_every=0", "algo.random_steps=100", "algo.learning_starts=64",
+        f"hydra.sweep.dir={sweep_dir}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    return sweep_dir
+
+
+def test_report_on_a_sweep_writes_md_html_csv_and_plots(sweep, tmp_path):
+    out = tmp_path / "report"
+    res = vasctk("report", str(sweep), f"out={out}", "note=tiny CPU budget, not the paper's")
+    assert res.returncode == 0, res.stderr[-3000:]
+    runs = pd.read_csv(out / "runs.csv")
+    assert len(runs) == 4
+    assert sorted(zip(runs.algo, runs.seed, strict=True)) == [
+        ("dsac_ae", 0), ("dsac_ae", 1), ("sac_discrete", 0), ("sac_discrete", 1),
+    ]  # fmt: skip
+    assert (runs.status == "complete").all() and (runs.last_step == 150).all()
+    assert runs.wall_time_s.gt(0).all() and runs.steps_per_s.gt(0).all()
+    curves = pd.read_csv(out / "curves.csv")
+    reward = curves[curves.metric == "episode_reward"]
+    assert set(reward.seeds) == {2} and reward.group.nunique() == 2
+    # only the auto-encoder has a reconstruction curve
+    assert curves[curves.metric == "reconstruction"].group.str.contains("dsac_ae").all()
+    for png in ("reward.png", "success.png", "reconstruction.png", "reconstructions.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+    md = (out / "report.md").read_text()
+    assert "tiny CPU budget" in md and "![Learning curves" in md
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 4  # self-contained
+    assert pd.read_csv(out / "missing.csv").empty
+
+
+def test_report_lists_a_deleted_job_as_missing(sweep, tmp_path):
+    shutil.rmtree(sweep / "3")
+    out = tmp_path / "report"
+    res = vasctk("report", str(sweep), f"out={out}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert len(pd.read_csv(out / "runs.csv")) == 3
+    missing = pd.read_csv(out / "missing.csv")
+    assert len(missing) == 1
+    assert "algo=sac_discrete" in missing.overrides[0] and "seed=1" in missing.overrides[0]
+    assert "sac_discrete" in (out / "report.md").read_text().split("Missing")[-1]
+
+
+def test_report_on_nothing_fails_clearly(tmp_path):
+    res = vasctk("report", str(tmp_path))
+    assert res.returncode == 2 and "no vasctk training runs" in res.stdout + res.stderr

@@ -1,0 +1,308 @@
+"""`vasctk report`: learning curves, evaluation tables, reconstruction loss, images, timing.
+
+Writes into the output directory: ``report.md``, a self-contained ``report.html`` (PNG plots
+embedded), the PNGs, and CSV tables: ``runs.csv`` (one row per run: status, steps, wall time,
+steps/s), ``curves.csv`` (the plotted means and stds), ``eval.csv`` (every evaluation summary
+found) and ``missing.csv``.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import logging
+import re
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from .runs import Run, find_runs
+
+log = logging.getLogger(__name__)
+
+WINDOW = 10  # the paper's "mean reward of the last 10 trajectories"
+
+
+def episode_curve(run: Run, metric: str) -> pd.Series:
+    """Rolling mean over the last 10 episodes of an episode metric, indexed by env step."""
+    ep = run.metrics[(run.metrics.phase == "episode") & (run.metrics.metric == metric)]
+    if ep.empty:
+        return pd.Series(dtype=float)
+    s = ep.set_index("step").value.sort_index()
+    return s.rolling(WINDOW, min_periods=1).mean()
+
+
+def train_curve(run: Run, metric: str) -> pd.Series:
+    tr = run.metrics[(run.metrics.phase == "train") & (run.metrics.metric == metric)]
+    return tr.set_index("step").value.sort_index()
+
+
+def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.DataFrame:
+    """Mean ± std across the runs (seeds) of each group, on a common step grid."""
+    rows = []
+    by_group: dict[str, list[pd.Series]] = {}
+    for r in runs:
+        if r.metrics is None:
+            continue
+        s = curve(r, metric)
+        if len(s):
+            by_group.setdefault(r.group, []).append(s)
+    for group, series in by_group.items():
+        hi = min(s.index.max() for s in series)  # only where every seed has data
+        lo = max(s.index.min() for s in series)
+        grid = np.linspace(lo, hi, points) if hi > lo else np.array([hi])
+        values = np.stack([np.interp(grid, s.index.values, s.values) for s in series])
+        for x, m, sd in zip(grid, values.mean(0), values.std(0), strict=True):
+            rows.append(
+                {
+                    "group": group,
+                    "metric": metric,
+                    "step": x,
+                    "mean": m,
+                    "std": sd,
+                    "seeds": len(series),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def plot_curves(curves: pd.DataFrame, ylabel: str, title: str, out: Path) -> Path | None:
+    if curves.empty:
+        return None
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for group, g in curves.groupby("group"):
+        n = int(g.seeds.iloc[0])
+        ax.plot(g.step, g["mean"], label=f"{group} (n={n})")
+        ax.fill_between(g.step, g["mean"] - g["std"], g["mean"] + g["std"], alpha=0.2)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def run_table(runs: list[Run]) -> pd.DataFrame:
+    rows = []
+    for r in runs:
+        row = {"run": str(r.path), "status": r.status, **r.tags, "last_step": r.last_step}
+        if r.metrics is not None and not r.metrics.empty:
+            m = r.metrics
+            row["wall_time_s"] = float(m.wall_time.max())
+            sps = m[(m.phase == "train") & (m.metric == "steps_per_s")].value
+            row["steps_per_s"] = float(sps.mean()) if len(sps) else np.nan
+            ev = m[(m.phase == "eval") & (m.metric == "success_rate")]
+            row["final_eval_success"] = float(ev.value.iloc[-1]) if len(ev) else np.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def eval_table(runs: list[Run]) -> pd.DataFrame:
+    """Every `vasctk eval` summary of these runs, wide: one row per run, protocol and split."""
+    frames = []
+    for r in runs:
+        for f in sorted((r.path / "eval").glob("*/summary.csv")):
+            s = pd.read_csv(f)
+            wide = s.pivot(index="split", columns="metric", values="mean").reset_index()
+            wide.insert(0, "evaluation", f.parent.name)
+            wide.insert(0, "group", r.group)
+            wide.insert(1, "seed", r.tags.get("seed"))
+            wide["episodes"] = s.groupby("split", sort=False).n.first().values
+            frames.append(wide)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
+    """Input / reconstruction pairs (paper Fig. 6b) from the first auto-encoder run."""
+    ae = [
+        r
+        for r in runs
+        if r.tags.get("algo") == "dsac_ae" and (r.path / "checkpoints" / "last.pt").is_file()
+    ]
+    if not ae:
+        return None
+    import torch
+
+    from ..env.core import make_env
+    from ..train.artifacts import load_agent
+
+    run = ae[0]
+    agent, cfg = load_agent(run.path, "last")
+    env = make_env(cfg)
+    rng = np.random.default_rng(0)
+    frames = []
+    obs, _ = env.reset(seed=0)
+    while len(frames) < n:
+        for _ in range(int(rng.integers(3, 12))):
+            res = env.step(int(rng.integers(5)))  # forward actions: the wire moves along
+            obs = res.observation
+            if res.terminated or res.truncated:
+                obs, _ = env.reset(seed=len(frames) + 1)
+                break
+        frames.append(obs)
+    env.close()
+    x = torch.as_tensor(np.stack(frames))
+    with torch.no_grad():
+        recon = torch.sigmoid(agent.decoder(agent.encoder(x))).numpy()
+    fig, axes = plt.subplots(2, n, figsize=(2.2 * n, 4.6))
+    for i in range(n):
+        for row, img in ((0, frames[i]), (1, recon[i])):
+            rgb = np.zeros((*img.shape[1:], 3))
+            rgb[..., 2] = img[0]  # vessel: blue
+            rgb[..., 0] = img[1]  # wire: red
+            rgb[..., 1] = img[1]
+            axes[row, i].imshow(np.clip(rgb, 0, 1))
+            axes[row, i].set_axis_off()
+        axes[0, i].set_title(f"input {i + 1}", fontsize=8)
+        axes[1, i].set_title("reconstruction", fontsize=8)
+    fig.suptitle(f"{run.path.name}: {run.group} (vessel blue, wire yellow)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    if df.empty:
+        return "(none)\n"
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, row in df.iterrows():
+        cells = []
+        for c in cols:
+            v = row[c]
+            cells.append(f"{v:.3g}" if isinstance(v, float) else str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _markdown_to_html(md: str, out_dir: Path) -> str:
+    """Just enough Markdown (headings, tables, images, paragraphs) for a standalone page."""
+    body, table = [], []
+
+    def flush_table() -> None:
+        if not table:
+            return
+        rows = [r for r in table if not re.fullmatch(r"\|(\s*-+\s*\|)+", r.replace("---", "-"))]
+        out = ["<table>"]
+        for i, r in enumerate(rows):
+            tag = "th" if i == 0 else "td"
+            cells = [html.escape(c.strip()) for c in r.strip("|").split("|")]
+            out.append("<tr>" + "".join(f"<{tag}>{c}</{tag}>" for c in cells) + "</tr>")
+        out.append("</table>")
+        body.append("\n".join(out))
+        table.clear()
+
+    for line in md.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush_table()
+        if m := re.fullmatch(r"(#+) (.*)", line):
+            level = len(m.group(1))
+            body.append(f"<h{level}>{html.escape(m.group(2))}</h{level}>")
+        elif m := re.fullmatch(r"!\[(.*)\]\((.*)\)", line):
+            data = base64.b64encode((out_dir / m.group(2)).read_bytes()).decode()
+            body.append(
+                f'<p><img alt="{html.escape(m.group(1))}" src="data:image/png;base64,{data}"></p>'
+            )
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    flush_table()
+    style = (
+        "body{font-family:sans-serif;max-width:1000px;margin:2em auto}"
+        "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 6px}"
+        "img{max-width:100%}"
+    )
+    head = f"<meta charset='utf-8'><title>vasctk report</title><style>{style}</style>"
+    return f"<!doctype html><html><head>{head}</head><body>{''.join(body)}</body></html>\n"
+
+
+def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    runs, missing = find_runs(paths)
+    if not runs:
+        raise FileNotFoundError(
+            "no vasctk training runs under "
+            + ", ".join(str(p) for p in paths)
+            + " (a run directory holds .hydra/overrides.yaml and config.yaml)"
+        )
+    runs_df = run_table(runs)
+    runs_df.to_csv(out_dir / "runs.csv", index=False)
+    miss_df = pd.DataFrame(
+        [
+            {"where": str(m.where), "overrides": " ".join(m.overrides), "reason": m.reason}
+            for m in missing
+        ]
+        + [
+            {"where": str(r.path), "overrides": " ".join(r.overrides), "reason": r.status}
+            for r in runs
+            if r.status != "complete"
+        ],
+        columns=["where", "overrides", "reason"],
+    )
+    miss_df.to_csv(out_dir / "missing.csv", index=False)
+
+    curves = pd.concat(
+        [
+            group_curves(runs, episode_curve, "episode_reward"),
+            group_curves(runs, episode_curve, "success"),
+            group_curves(runs, train_curve, "reconstruction"),
+        ],
+        ignore_index=True,
+    )
+    curves.to_csv(out_dir / "curves.csv", index=False)
+    ev = eval_table(runs)
+    ev.to_csv(out_dir / "eval.csv", index=False)
+
+    figures = []
+    for metric, ylabel, title, name in (
+        (
+            "episode_reward",
+            "mean reward, last 10 episodes",
+            "Learning curves (paper Fig. 5, 7, 8)",
+            "reward.png",
+        ),
+        ("success", "success rate, last 10 episodes", "Success rate", "success.png"),
+        (
+            "reconstruction",
+            "reconstruction loss",
+            "Auxiliary loss (paper Fig. 6a)",
+            "reconstruction.png",
+        ),
+    ):
+        c = curves[curves.metric == metric] if not curves.empty else curves
+        if plot_curves(c, ylabel, title, out_dir / name):
+            figures.append((title, name))
+    try:
+        if reconstruction_pairs(runs, out_dir / "reconstructions.png"):
+            figures.append(("Inputs and reconstructions (paper Fig. 6b)", "reconstructions.png"))
+    except Exception as e:  # an old or damaged checkpoint must not sink the report
+        log.warning("reconstruction images skipped: %s", e)
+
+    md = ["# vasctk report", ""]
+    if note:
+        md += [note, ""]
+    md += [f"{len(runs)} runs found under {', '.join(str(p) for p in paths)}.", ""]
+    for title, name in figures:
+        md += [f"## {title}", "", f"![{title}]({name})", ""]
+    md += ["## Evaluation", "", _md_table(ev.round(3) if not ev.empty else ev)]
+    md += [
+        "## Runs",
+        "",
+        _md_table(runs_df.drop(columns=["run"]).assign(run=[Path(p).name for p in runs_df.run])),
+    ]
+    md += ["## Missing or incomplete", "", _md_table(miss_df)]
+    text = "\n".join(md)
+    (out_dir / "report.md").write_text(text)
+    (out_dir / "report.html").write_text(_markdown_to_html(text, out_dir))
+    log.info("report on %d runs (%d missing or incomplete) -> %s", len(runs), len(miss_df), out_dir)
+    return out_dir / "report.md"

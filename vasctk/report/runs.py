@@ -1,0 +1,137 @@
+"""Find the runs under the given paths, read their metrics, and list what is missing.
+
+A run directory is one with ``.hydra/overrides.yaml`` and the ``config.yaml`` that
+`vasctk train` writes at start.
+A multirun directory has ``multirun.yaml``; its sweep (``key=a,b`` overrides) says which
+jobs should exist, so jobs that never started, crashed before writing metrics, or are
+still short of their step budget are reported, not silently dropped.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+log = logging.getLogger(__name__)
+
+GROUP_KEYS = ["algo", "aux_loss", "reward", "phantom", "obs"]
+
+
+@dataclass
+class Run:
+    path: Path
+    overrides: list[str]
+    metrics: pd.DataFrame | None
+    status: str  # complete | partial | no metrics
+    tags: dict = field(default_factory=dict)
+    total_steps: int | None = None
+
+    @property
+    def group(self) -> str:
+        return " / ".join(f"{k}={self.tags.get(k, '?')}" for k in GROUP_KEYS)
+
+    @property
+    def last_step(self) -> int:
+        if self.metrics is None or self.metrics.empty:
+            return 0
+        return int(self.metrics.step.max())
+
+
+@dataclass
+class Missing:
+    where: Path
+    overrides: list[str]
+    reason: str
+
+
+def _split_top_level(value: str) -> list[str]:
+    """``a,b`` → [a, b], leaving commas inside brackets or quotes alone."""
+    parts, depth, cur, quote = [], 0, "", None
+    for ch in value:
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[({":
+            depth += 1
+        elif ch in "])}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+            continue
+        cur += ch
+    parts.append(cur)
+    return parts
+
+
+def expected_jobs(multirun_yaml: Path) -> list[list[str]]:
+    """The override lists of every job of a basic-sweeper multirun."""
+    cfg = yaml.safe_load(multirun_yaml.read_text())
+    task = cfg.get("hydra", {}).get("overrides", {}).get("task", []) or []
+    axes = []
+    for o in task:
+        key, _, value = o.partition("=")
+        axes.append([f"{key}={v}" for v in _split_top_level(value)])
+    return [list(combo) for combo in itertools.product(*axes)]
+
+
+def _total_steps(run_dir: Path) -> int | None:
+    cfg_file = run_dir / ".hydra" / "config.yaml"
+    if not cfg_file.is_file():
+        return None
+    cfg = yaml.safe_load(cfg_file.read_text()) or {}
+    return (cfg.get("train") or {}).get("total_steps")
+
+
+def read_run(run_dir: Path) -> Run:
+    overrides = yaml.safe_load((run_dir / ".hydra" / "overrides.yaml").read_text()) or []
+    metrics_file = run_dir / "metrics.parquet"
+    total = _total_steps(run_dir)
+    if not metrics_file.is_file():
+        return Run(run_dir, overrides, None, "no metrics", total_steps=total)
+    try:
+        df = pd.read_parquet(metrics_file)
+    except Exception as e:  # a damaged file must not stop the whole report
+        log.warning("%s: cannot read (%s)", metrics_file, e)
+        return Run(run_dir, overrides, None, "unreadable metrics", total_steps=total)
+    tags = {k: df[k].iloc[0] for k in [*GROUP_KEYS, "seed"] if k in df and len(df)}
+    run = Run(run_dir, overrides, df, "complete", tags, total)
+    if total is not None and run.last_step < total:
+        run.status = f"partial ({run.last_step} of {total} steps)"
+    return run
+
+
+def find_runs(paths: list[Path]) -> tuple[list[Run], list[Missing]]:
+    runs: list[Run] = []
+    missing: list[Missing] = []
+    seen: set[Path] = set()
+    for root in paths:
+        root = Path(root)
+        if not root.exists():
+            missing.append(Missing(root, [], "path does not exist"))
+            continue
+        # a training run wrote config.yaml at start (eval and phantom jobs do not)
+        run_dirs = sorted(
+            p.parent.parent
+            for p in root.glob("**/.hydra/overrides.yaml")
+            if (p.parent.parent / "config.yaml").is_file()
+        )
+        for d in run_dirs:
+            if d.resolve() in seen:
+                continue
+            seen.add(d.resolve())
+            runs.append(read_run(d))
+        for mr in sorted(root.glob("**/multirun.yaml")):
+            found = {frozenset(r.overrides) for r in runs if mr.parent in r.path.parents}
+            for job in expected_jobs(mr):
+                if frozenset(job) not in found:
+                    missing.append(Missing(mr.parent, job, "job directory missing"))
+        if not run_dirs and not list(root.glob("**/multirun.yaml")):
+            missing.append(Missing(root, [], "no vasctk run under this path"))
+    return runs, missing
