@@ -10,6 +10,7 @@ defaults:
   - algo: dsac_ae
   - eval: paper
   - optional experiment: null
+  - budget: paper  # after experiment, so budget=cpu can scale a preset down
   - _self_
 
 hydra:

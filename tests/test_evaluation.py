@@ -89,3 +89,35 @@ def test_eval_cli_split_protocol_with_checkpoint_selection(dsac_run):
 def test_eval_without_a_policy_says_what_to_give():
     res = vasctk("eval")
     assert res.returncode == 2 and "run=<run dir" in res.stdout + res.stderr
+
+
+def test_eval_video_has_a_frame_per_step(tmp_path):
+    import cv2
+
+    out = tmp_path / "ev"
+    res = vasctk("eval", "policy=forward", *STRAIGHT, "eval.episodes=1", "video=true",
+                 f"hydra.run.dir={out}")  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    (video,) = (out / "videos").glob("*.mp4")
+    cap = cv2.VideoCapture(str(video))
+    frames = 0
+    ok, frame = cap.read()
+    while ok:
+        frames += 1
+        ok, _ = cap.read()
+    steps = int(pd.read_csv(out / "episodes.csv").steps.iloc[0])
+    assert frames == steps + 1  # the start and every step
+    assert frame.shape == (480, 480, 3)
+
+
+@pytest.mark.parametrize("fmt", ["torchscript", "onnx"])
+def test_exported_actor_matches_the_original(dsac_run, fmt):
+    import json
+
+    res = vasctk("export", f"run={dsac_run}", f"format={fmt}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    suffix = "pt" if fmt == "torchscript" else "onnx"
+    assert (dsac_run / "export" / f"actor_best.{suffix}").is_file()
+    result = json.loads((dsac_run / "export" / f"actor_best.{suffix}.json").read_text())
+    assert result["format"] == fmt and result["action_agreement"] == 1.0
+    assert result["observations_checked"] == 64 and result["latency_ms_exported"] > 0

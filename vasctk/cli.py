@@ -24,6 +24,7 @@ commands:
   train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
   eval                evaluate run=<dir> or a scripted policy=forward under eval=paper|split
   report PATH...      report on run / multirun dirs [out=DIR] (md, html, PNG, CSV)
+  export              run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]
   record              record episodes           (not available yet: recordings issue)
   robot               drive a serial robot      (not available yet: real-robot issue)
 
@@ -123,7 +124,7 @@ def _eval(cfg: DictConfig) -> None:
 
     try:
         if cfg.run:
-            evaluate_run(cfg.run, list(HydraConfig.get().overrides.task))
+            evaluate_run(cfg.run, list(HydraConfig.get().overrides.task), video=cfg.video)
         elif cfg.policy:
             evaluate_scripted(_typed(cfg), _run_dir())
         else:
@@ -157,6 +158,35 @@ def _report(args: list[str]) -> int:
     try:
         build_report(paths, out, note=opts.get("note", ""))
     except FileNotFoundError as e:
+        log.error("%s", e)
+        return 2
+    return 0
+
+
+def _export(args: list[str]) -> int:
+    """`vasctk export run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]`."""
+    from .export import export
+    from .train.checkpoint import CheckpointError
+
+    logging.basicConfig(
+        level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
+    )
+    opts = dict(a.split("=", 1) for a in args if "=" in a)
+    unknown = set(opts) - {"run", "format", "checkpoint", "out"}
+    if "run" not in opts or unknown or len(opts) != len(args):
+        sys.stderr.write(
+            "usage: vasctk export run=<run dir> format=torchscript|onnx "
+            "[checkpoint=best|last|step_<N>] [out=FILE]\n"
+        )
+        return 2
+    try:
+        export(
+            Path(opts["run"]),
+            opts.get("format", "torchscript"),
+            opts.get("checkpoint", "best"),
+            Path(opts["out"]) if "out" in opts else None,
+        )
+    except (CheckpointError, ValueError, RuntimeError) as e:
         log.error("%s", e)
         return 2
     return 0
@@ -207,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
         return _hydra(_eval, "vasctk-eval", rest)
     if cmd == "report":
         return _report(rest)
+    if cmd == "export":
+        return _export(rest)
     if cmd in NOT_YET:
         return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")

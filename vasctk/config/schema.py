@@ -184,6 +184,8 @@ class EvalConfig:
     targets_per_anatomy: int = 5
     select_checkpoint: bool = False
     checkpoint: str = "best"  # best, last or step_<N> (when not selecting)
+    video_episodes: int = 3  # with video=true: the first episode of this many cases
+    video_format: str = "mp4"  # mp4 | gif
 
 
 @dataclass
@@ -209,6 +211,8 @@ class Config:
     resume: str = ""  # `vasctk train resume=<run dir>` continues that run
     run: str = ""  # `vasctk eval run=<run dir>`: the run to evaluate
     policy: str = ""  # `vasctk eval policy=forward|backward|random|forward_turning`: scripted
+    video: bool = False  # `vasctk eval ... video=true`: episode videos next to the tables
+    budget_note: str = ""  # set by config group `budget`; printed at the top of reports
     seed: int = 0
     device: str = "auto"
     out: str = ""  # output file for `vasctk phantom show` (default: in the run directory)

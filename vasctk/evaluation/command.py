@@ -37,7 +37,9 @@ def saved_checkpoints(run_dir: Path) -> list[str]:
     return names
 
 
-def evaluate_run(run: str, overrides: list[str], progress: bool = True) -> pd.DataFrame:
+def evaluate_run(
+    run: str, overrides: list[str], progress: bool = True, video: bool = False
+) -> pd.DataFrame:
     run_dir, chosen = resolve_run(run)
     cfg = load_run_config(run_dir, [o for o in overrides if o.startswith(EVAL_OVERRIDES)])
     ev = cfg.eval
@@ -56,9 +58,10 @@ def evaluate_run(run: str, overrides: list[str], progress: bool = True) -> pd.Da
         if chosen == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
             log.warning("%s has no best.pt (no evaluation during training): using last", run_dir)
             chosen = "last"
-    episodes = run_cases(cfg, policy_for(chosen), cases(cfg), label=chosen, progress=progress)
-    episodes.insert(0, "checkpoint", chosen)
     out_dir = run_dir / "eval" / f"{ev.name}-{chosen}"
+    video_dir = out_dir / "videos" if video else None
+    episodes = run_cases(cfg, policy_for(chosen), cases(cfg), chosen, progress, video_dir)
+    episodes.insert(0, "checkpoint", chosen)
     summary = write_outputs(out_dir, episodes, f"{cfg.algo.name} on eval={ev.name}, {chosen}")
     if selection is not None:
         selection.to_csv(out_dir / "selection.csv", index=False)
@@ -68,7 +71,8 @@ def evaluate_run(run: str, overrides: list[str], progress: bool = True) -> pd.Da
 
 def evaluate_scripted(cfg, out_dir: Path, progress: bool = True) -> pd.DataFrame:
     policy = scripted(cfg.policy, cfg.action.kind == "discrete", seed=cfg.eval.seed)
-    episodes = run_cases(cfg, policy, cases(cfg), label=cfg.policy, progress=progress)
+    video_dir = out_dir / "videos" if cfg.video else None
+    episodes = run_cases(cfg, policy, cases(cfg), cfg.policy, progress, video_dir)
     episodes.insert(0, "checkpoint", f"scripted:{cfg.policy}")
     summary = write_outputs(
         out_dir, episodes, f"scripted policy '{cfg.policy}', eval={cfg.eval.name}"

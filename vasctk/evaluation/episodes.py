@@ -43,10 +43,17 @@ class EpisodeRecord:
 
 
 def run_episode(
-    env: GuidewireEnv, policy: Callable[[np.ndarray], object], seed: int, force_threshold: float
+    env: GuidewireEnv,
+    policy: Callable[[np.ndarray], object],
+    seed: int,
+    force_threshold: float,
+    video=None,
 ) -> EpisodeRecord:
+    """One episode; ``video`` (an :class:`~vasctk.evaluation.video.EpisodeVideo`) records it."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
+    if video is not None:
+        video.add(0)
     tip = np.array([info["tip_x"], info["tip_y"]])
     on_path = bool(info["on_path"])
     start = float(info["progress"])  # the episode starts 10-15 px along the path
@@ -57,6 +64,8 @@ def run_episode(
         obs, i = res.observation, res.info
         total += res.reward
         steps += 1
+        if video is not None:
+            video.add(steps, res.reward)
         new_tip = np.array([i["tip_x"], i["tip_y"]])
         path_len += float(np.linalg.norm(new_tip - tip))
         tip = new_tip

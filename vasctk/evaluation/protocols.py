@@ -78,17 +78,31 @@ def _case_config(cfg, case: Case):
 
 
 def run_cases(
-    cfg, policy: Policy, case_list: list[Case], label: str = "", progress: bool = True
+    cfg,
+    policy: Policy,
+    case_list: list[Case],
+    label: str = "",
+    progress: bool = True,
+    video_dir: Path | None = None,
 ) -> pd.DataFrame:
-    """Every episode of every case, one row each."""
+    """Every episode of every case, one row each. With ``video_dir``, the first episode of
+    each case (up to ``eval.video_episodes``) is also written as a video there."""
+    from .video import EpisodeVideo
+
     rows = []
+    videos_left = cfg.eval.video_episodes if video_dir is not None else 0
     total = sum(len(c.seeds) for c in case_list)
     with tqdm(total=total, desc=f"eval {label}".strip(), unit="ep", disable=not progress) as bar:
         for case in case_list:
             env = make_env(_case_config(cfg, case))
             try:
-                for seed in case.seeds:
-                    rec = run_episode(env, policy, seed, cfg.reward.force_threshold)
+                for k, seed in enumerate(case.seeds):
+                    video = EpisodeVideo(env) if (k == 0 and videos_left > 0) else None
+                    rec = run_episode(env, policy, seed, cfg.reward.force_threshold, video)
+                    if video is not None:
+                        name = f"{case.split}_{case.phantom}_t{case.target}_seed{seed}"
+                        video.write(video_dir / f"{name}.{cfg.eval.video_format}")
+                        videos_left -= 1
                     rows.append(
                         {
                             "split": case.split,

@@ -70,15 +70,24 @@ def _split_top_level(value: str) -> list[str]:
     return parts
 
 
-def expected_jobs(multirun_yaml: Path) -> list[list[str]]:
-    """The override lists of every job of a basic-sweeper multirun."""
-    cfg = yaml.safe_load(multirun_yaml.read_text())
-    task = cfg.get("hydra", {}).get("overrides", {}).get("task", []) or []
-    axes = []
-    for o in task:
-        key, _, value = o.partition("=")
-        axes.append([f"{key}={v}" for v in _split_top_level(value)])
-    return [list(combo) for combo in itertools.product(*axes)]
+def expected_jobs(multirun_yaml: Path) -> list[dict[str, str]]:
+    """Every job of a basic-sweeper multirun, as ``{key: value}``: the sweep axes of the
+    command line (``key=a,b``) and of the config (``hydra.sweeper.params``)."""
+    cfg = yaml.safe_load(multirun_yaml.read_text()) or {}
+    hydra = cfg.get("hydra", {})
+    pairs = [o.partition("=")[::2] for o in hydra.get("overrides", {}).get("task", []) or []]
+    params = (hydra.get("sweeper") or {}).get("params") or {}
+    pairs += [(k, str(v)) for k, v in params.items()]
+    axes = {}
+    for key, value in pairs:
+        axes[key] = _split_top_level(value)
+    keys = list(axes)
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*axes.values())]
+
+
+def _same_job(expected: dict[str, str], overrides: list[str]) -> bool:
+    got = {k: v.lower() for k, _, v in (o.partition("=") for o in overrides)}
+    return all(got.get(k) == v.lower() for k, v in expected.items())
 
 
 def _total_steps(run_dir: Path) -> int | None:
@@ -128,10 +137,11 @@ def find_runs(paths: list[Path]) -> tuple[list[Run], list[Missing]]:
             seen.add(d.resolve())
             runs.append(read_run(d))
         for mr in sorted(root.glob("**/multirun.yaml")):
-            found = {frozenset(r.overrides) for r in runs if mr.parent in r.path.parents}
+            jobs = [r.overrides for r in runs if mr.parent in r.path.parents]
             for job in expected_jobs(mr):
-                if frozenset(job) not in found:
-                    missing.append(Missing(mr.parent, job, "job directory missing"))
+                if not any(_same_job(job, o) for o in jobs):
+                    overrides = [f"{k}={v}" for k, v in job.items()]
+                    missing.append(Missing(mr.parent, overrides, "job directory missing"))
         if not run_dirs and not list(root.glob("**/multirun.yaml")):
             missing.append(Missing(root, [], "no vasctk run under this path"))
     return runs, missing

@@ -1,0 +1,29 @@
+# @package _global_
+# A CPU budget for the paper presets — NOT the paper's settings. Scales every preset to
+# 6k env steps (paper: 50k) and 2 seeds (paper: 3), 64 px images (paper: 140), batch 64
+# (paper: 512), a quarter update per env step, target EMA 5e-3 (Table I: 3e-5) and 1k random
+# steps (paper: 2k). Reports made under it say so.
+budget_note: >-
+  Budget: CPU (budget=cpu). 6k env steps instead of 50k, 2 seeds instead of 3, 64 px images
+  instead of 140, batch 64 instead of 512, 0.25 updates per env step, target EMA 5e-3
+  instead of 3e-5, 1k random steps instead of 2k. Not the paper's settings.
+obs:
+  image_size: 64
+algo:
+  batch_size: 64
+  updates_per_step: 0.25
+  target_ema: 0.005
+  random_steps: 1000
+  learning_starts: 1000
+env:
+  max_steps: 150
+train:
+  total_steps: 6000
+  eval_every: 2000
+  eval_episodes: 5
+  checkpoint_every: 2000
+  log_every: 250
+hydra:
+  sweeper:
+    params:
+      seed: 0,1

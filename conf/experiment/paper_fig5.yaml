@@ -1,0 +1,25 @@
+# @package _global_
+# DSAC-AE vs SAC-Discrete on the Fig. 1-like phantom, reward full, 3 seeds, 50k sampling
+# steps (Li et al. Fig. 5). One command: `vasctk train experiment=paper_fig5`
+# (add budget=cpu for a scaled-down CPU run). Ends with a report in the sweep directory.
+defaults:
+  - override /phantom: fig1
+  - override /reward: full
+  - override /obs: image
+  - override /action: discrete
+
+train:
+  total_steps: 50000
+  eval_every: 5000
+  eval_episodes: 10
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: outputs/multirun/paper_fig5/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      algo: dsac_ae,sac_discrete
+      seed: 0,1,2
+  callbacks:
+    report:
+      _target_: vasctk.report.callback.ReportWhenSweepEnds

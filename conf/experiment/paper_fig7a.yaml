@@ -1,0 +1,26 @@
+# @package _global_
+# DSAC-AE with focal vs cross-entropy reconstruction loss (Li et al. Fig. 6, 7a), reward full,
+# 3 seeds, 50k steps. One command: `vasctk train experiment=paper_fig7a`
+# (add budget=cpu for a scaled-down CPU run). Ends with a report in the sweep directory.
+defaults:
+  - override /phantom: fig1
+  - override /reward: full
+  - override /obs: image
+  - override /action: discrete
+
+train:
+  total_steps: 50000
+  eval_every: 5000
+  eval_episodes: 10
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: outputs/multirun/paper_fig7a/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      algo: dsac_ae
+      algo.aux_loss: focal,ce
+      seed: 0,1,2
+  callbacks:
+    report:
+      _target_: vasctk.report.callback.ReportWhenSweepEnds

@@ -1,0 +1,145 @@
+"""`vasctk export run=<dir> format=torchscript|onnx`: the actor for deployment.
+
+The exported model is encoder + policy head, deterministic: the action index for the
+discrete algorithms, tanh(μ) ∈ [-1, 1]² for continuous SAC. Input: a batch of observations
+as the env gives them (uint8 images or float features). The export is checked against the
+original on observations from real episodes (actions must agree) and timed.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from .env.core import make_env
+from .evaluation.policies import scripted
+from .train.artifacts import load_agent
+
+log = logging.getLogger(__name__)
+FORMATS = ("torchscript", "onnx")
+
+
+class DeployedActor(nn.Module):
+    def __init__(self, actor: nn.Module, discrete: bool) -> None:
+        super().__init__()
+        self.actor, self.discrete = actor, discrete
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        out = self.actor(obs)
+        return out.argmax(-1) if self.discrete else out
+
+
+def sample_observations(cfg, n: int, seed: int = 0) -> np.ndarray:
+    """Observations from random-policy episodes: what the deployed actor will see."""
+    env = make_env(cfg)
+    policy = scripted("random", cfg.action.kind == "discrete", seed=seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    while len(out) < n:
+        res = env.step(policy(obs))
+        obs = res.observation
+        if res.terminated or res.truncated:
+            obs, _ = env.reset(seed=seed + len(out))
+        out.append(obs)
+    env.close()
+    return np.stack(out)
+
+
+def _median_ms(fn, x, calls: int = 200) -> float:
+    for _ in range(10):
+        fn(x)
+    times = []
+    for _ in range(calls):
+        t0 = time.perf_counter()
+        fn(x)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times) * 1e3)
+
+
+def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None = None) -> dict:
+    if fmt not in FORMATS:
+        raise ValueError(f"format='{fmt}' is unknown: use torchscript or onnx")
+    run_dir = Path(run_dir)
+    if checkpoint == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
+        checkpoint = "last"
+    agent, cfg = load_agent(run_dir, checkpoint)
+    discrete = cfg.action.kind == "discrete"
+    model = DeployedActor(agent.actor, discrete).eval()
+    obs = torch.as_tensor(sample_observations(cfg, 64))
+    with torch.no_grad():
+        reference = model(obs)
+    out = (
+        Path(out)
+        if out
+        else run_dir / "export" / f"actor_{checkpoint}.{'pt' if fmt == 'torchscript' else 'onnx'}"
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    one = obs[:1]
+    if fmt == "torchscript":
+        with torch.no_grad():
+            traced = torch.jit.trace(model, one)
+        traced.save(str(out))
+        loaded = torch.jit.load(str(out))
+
+        def run_exported(x: torch.Tensor) -> np.ndarray:
+            with torch.no_grad():
+                return loaded(x).numpy()
+
+    else:
+        try:
+            import onnxruntime as ort
+        except ImportError as e:
+            raise RuntimeError("format=onnx needs ONNX: pip install 'vasctk[export]'") from e
+        torch.onnx.export(
+            model,
+            (one,),
+            str(out),
+            input_names=["observation"],
+            output_names=["action"],
+            dynamic_shapes={"obs": {0: torch.export.Dim("batch")}},
+        )
+        session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+
+        def run_exported(x: torch.Tensor) -> np.ndarray:
+            return session.run(None, {"observation": x.numpy()})[0]
+
+    got = run_exported(obs)
+    ref = reference.numpy()
+    if discrete:
+        agreement = float(np.mean(got == ref))
+        max_diff = 0.0
+    else:
+        max_diff = float(np.abs(got - ref).max())
+        agreement = float(np.mean(np.all(np.abs(got - ref) < 1e-4, axis=-1)))
+
+    def run_original(x: torch.Tensor) -> None:
+        with torch.no_grad():
+            model(x)
+
+    result = {
+        "format": fmt,
+        "file": str(out),
+        "checkpoint": checkpoint,
+        "observations_checked": len(obs),
+        "action_agreement": agreement,
+        "max_abs_diff": max_diff,
+        "latency_ms_original": _median_ms(run_original, one),
+        "latency_ms_exported": _median_ms(run_exported, one),
+    }
+    (out.parent / f"{out.name}.json").write_text(json.dumps(result, indent=2))
+    if agreement < 1.0:
+        raise RuntimeError(
+            f"exported actions differ from the original on {100 * (1 - agreement):.1f}% of "
+            f"{len(obs)} observations (max diff {max_diff:.2e}); {out} is not trustworthy"
+        )
+    log.info(
+        "exported %s -> %s: actions agree on %d observations; latency %.3f ms (original %.3f ms)",
+        checkpoint, out, len(obs), result["latency_ms_exported"], result["latency_ms_original"],
+    )  # fmt: skip
+    return result
