@@ -59,7 +59,7 @@ def test_phantom_show_writes_png(tmp_path):
 
 
 def test_unbuilt_commands_say_so_and_fail():
-    res = run_cli("report")
+    res = run_cli("record")
     assert res.returncode == 2 and "not available yet" in res.stdout + res.stderr
 
 
@@ -67,3 +67,19 @@ def test_cfg_job_prints_composed_config():
     res = run_cli("train", "--cfg", "job", "reward=dense", "seed=3")
     assert res.returncode == 0, res.stderr
     assert "seed: 3" in res.stdout and "name: dense" in res.stdout
+
+
+def test_anatomy_set_env_visits_every_anatomy_and_target():
+    from vasctk.env.multi import AnatomySetEnv
+
+    env = make_env(compose(["phantom.name=set:val", "phantom.set_order=cycle", "obs=state",
+                            "action=continuous"]))  # fmt: skip
+    assert isinstance(env, AnatomySetEnv)
+    seen = set()
+    for _ in range(len(env.pairs)):
+        _, info = env.reset()
+        seen.add((info["anatomy"], info["target"]))
+    assert seen == {(env.envs[i].phantom.name, t) for i, t in env.pairs}
+    assert {a for a, _ in seen} == {"proc100", "proc101"}
+    check_env_specs(GuidewireTorchEnv(env))
+    env.close()

@@ -62,3 +62,34 @@ def test_report_lists_a_deleted_job_as_missing(sweep, tmp_path):
 def test_report_on_nothing_fails_clearly(tmp_path):
     res = vasctk("report", str(tmp_path))
     assert res.returncode == 2 and "no vasctk training runs" in res.stdout + res.stderr
+
+
+TINY = [
+    "budget=cpu", "train.total_steps=100", "algo.random_steps=50", "algo.learning_starts=64",
+    "train.eval_every=100", "train.eval_episodes=1", "train.checkpoint_every=100",
+    "train.mode=sync", "train.progress=false", "hydra.sweeper.params.seed=0",
+]  # fmt: skip
+
+
+def test_paper_preset_is_one_command_ending_in_a_report(tmp_path):
+    sweep = tmp_path / "fig7a"
+    res = vasctk("train", "experiment=paper_fig7a", *TINY, f"hydra.sweep.dir={sweep}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    runs = pd.read_csv(sweep / "report" / "runs.csv")
+    assert sorted(runs.aux_loss) == ["ce", "focal"]  # the sweep the preset names
+    assert "Budget: CPU" in (sweep / "report" / "report.md").read_text()
+
+
+def test_thesis_preset_selects_on_val_and_reports_test(tmp_path):
+    sweep = tmp_path / "thesis"
+    res = vasctk(
+        "train", "experiment=thesis_split", *TINY, "eval.episodes=1",
+        "eval.targets_per_anatomy=1", "eval.max_steps=10", f"hydra.sweep.dir={sweep}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    (evaluation,) = (sweep / "0" / "eval").iterdir()
+    assert evaluation.name.startswith("split-step_")
+    assert (evaluation / "selection.csv").is_file()
+    ev = pd.read_csv(sweep / "report" / "eval.csv")
+    assert set(ev.split) == {"train", "val", "test"}
+    assert ev.set_index("split").loc["test", "episodes"] == 5  # 5 unseen anatomies

@@ -14,10 +14,14 @@ from ..physics.pybullet_backend import WireParams
 
 @dataclass
 class PhantomConfig:
-    """``name``: a built-in (fig1, fig8), a generated anatomy (proc<seed>) or ``mask``."""
+    """``name``: a built-in (fig1, fig8, straight), a generated anatomy (proc<seed>), a
+    whole anatomy set (set:train, set:val, set:test: a new anatomy each episode) or
+    ``mask``."""
 
     name: str = "fig1"
     target: int = 0
+    set_order: str = "random"  # name=set:*: random | cycle over (anatomy, target) pairs
+    set_targets: int = 5  # name=set:*: targets used per anatomy (at most)
     depth: float = 3.0
     # name=mask: a PNG of white vessels on black, with outset and targets in pixels
     mask_path: str = ""

@@ -67,9 +67,9 @@ class GuidewireEnv:
         target_index: int = 0,
     ) -> None:
         self.phantom, self.backend, self.cfg = phantom, backend, env
-        self.tracker = PathTracker(phantom, target_index, target_radius_px=reward.target_radius_px)
+        self._obs_cfg, self._target_radius_px = obs, reward.target_radius_px
+        self.set_target(target_index)
         self.actions = make_actions(action, env.action_interval)
-        self.observe = make_observation(obs, phantom, self.tracker)
         self.reward = make_reward(reward)
         self.rng = np.random.default_rng()
         self.steps = 0
@@ -77,6 +77,13 @@ class GuidewireEnv:
         self._tel: Telemetry | None = None
         self._prev_action = np.zeros(2)
         self._best_s = 0.0
+
+    def set_target(self, index: int) -> None:
+        """Aim at another target of the same phantom (takes effect at the next reset)."""
+        self.target_index = index
+        self.tracker = PathTracker(self.phantom, index, target_radius_px=self._target_radius_px)
+        self.observe = make_observation(self._obs_cfg, self.phantom, self.tracker)
+        self._info = None
 
     @property
     def observation_shape(self) -> tuple[int, ...]:
@@ -153,10 +160,16 @@ def make_backend(cfg, phantom: VesselTree) -> Backend:
     )
 
 
-def make_env(cfg) -> GuidewireEnv:
-    """The env a composed :class:`~vasctk.config.schema.Config` describes."""
+def make_env(cfg):
+    """The env a composed :class:`~vasctk.config.schema.Config` describes:
+    ``phantom.name=set:<train|val|test>`` gives a :class:`~vasctk.env.multi.AnatomySetEnv`
+    over that anatomy set, anything else one :class:`GuidewireEnv`."""
     from .. import phantoms
 
+    if cfg.phantom.name.startswith("set:"):
+        from .multi import AnatomySetEnv
+
+        return AnatomySetEnv.from_config(cfg)
     tree = phantoms.load(cfg.phantom)
     backend = make_backend(cfg.backend, tree)
     return GuidewireEnv(

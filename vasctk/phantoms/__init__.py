@@ -48,7 +48,8 @@ def load(cfg) -> VesselTree:
         )
     else:
         raise PhantomError(
-            f"unknown phantom '{name}': use one of fig1, fig8, proc<seed> (e.g. proc0) or mask"
+            f"unknown phantom '{name}': use one of {', '.join(sorted(BUILTIN))}, proc<seed> "
+            "(e.g. proc0), mask, or for training across anatomies set:train / set:val / set:test"
         )
     tree.depth = cfg.depth
     tree.correct_path(cfg.target)  # fail now, not mid-episode, on a bad target index

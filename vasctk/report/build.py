@@ -26,6 +26,7 @@ from .runs import Run, find_runs
 log = logging.getLogger(__name__)
 
 WINDOW = 10  # the paper's "mean reward of the last 10 trajectories"
+EVAL_SHOWN = ["success", "progress", "steps", "reward_per_step", "safety_violations"]
 
 
 def episode_curve(run: Run, metric: str) -> pd.Series:
@@ -115,7 +116,7 @@ def eval_table(runs: list[Run]) -> pd.DataFrame:
             wide.insert(0, "evaluation", f.parent.name)
             wide.insert(0, "group", r.group)
             wide.insert(1, "seed", r.tags.get("seed"))
-            wide["episodes"] = s.groupby("split", sort=False).n.first().values
+            wide["episodes"] = wide.split.map(s.groupby("split").n.first())
             frames.append(wide)
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
@@ -294,7 +295,9 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
     md += [f"{len(runs)} runs found under {', '.join(str(p) for p in paths)}.", ""]
     for title, name in figures:
         md += [f"## {title}", "", f"![{title}]({name})", ""]
-    md += ["## Evaluation", "", _md_table(ev.round(3) if not ev.empty else ev)]
+    shown = ["group", "seed", "evaluation", "split", "episodes", *EVAL_SHOWN]
+    ev_md = ev[[c for c in shown if c in ev.columns]] if not ev.empty else ev
+    md += ["## Evaluation", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
     md += [
         "## Runs",
         "",

@@ -13,12 +13,28 @@ log = logging.getLogger(__name__)
 
 
 class ReportWhenSweepEnds(Callback):
-    """`vasctk train experiment=paper_fig5` ends with ``<sweep dir>/report/report.md``."""
+    """`vasctk train experiment=paper_fig5` ends with ``<sweep dir>/report/report.md``.
+
+    ``evaluate``: `vasctk eval` overrides to run on every job first (e.g. ``[eval=split]``
+    for the thesis protocol: checkpoint selection on val, results on test).
+    """
+
+    def __init__(self, evaluate: list[str] | None = None) -> None:
+        self.evaluate = list(evaluate or [])
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from .build import build_report
+        from .runs import find_runs
 
         sweep = Path(config.hydra.sweep.dir)
+        if self.evaluate:
+            from ..evaluation.command import evaluate_run
+
+            for run in find_runs([sweep])[0]:
+                try:
+                    evaluate_run(str(run.path), self.evaluate, progress=False)
+                except Exception as e:  # one failed job must not stop the others' results
+                    log.error("evaluation of %s failed: %s", run.path, e)
         try:
             build_report([sweep], sweep / "report", note=str(config.get("budget_note", "")))
         except Exception as e:  # the runs are safe on disk; a report can be made again

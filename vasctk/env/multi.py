@@ -1,0 +1,91 @@
+"""Training across anatomies (thesis Sec. 3.1): a new anatomy and target every episode."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .. import phantoms
+from .core import GuidewireEnv, StepResult
+
+
+class AnatomySetEnv:
+    """One :class:`GuidewireEnv` per anatomy of a set, built once (each has its own physics
+    world); every reset moves to the next (anatomy, target) pair, in order (``cycle``) or
+    drawn at random from the episode seed (``random``). Same interface as GuidewireEnv."""
+
+    def __init__(self, envs: list[GuidewireEnv], pairs: list[tuple[int, int]], order: str):
+        if order not in ("cycle", "random"):
+            raise ValueError(f"phantom.set_order='{order}' is unknown: use cycle or random")
+        shapes = {e.observation_shape for e in envs}
+        if len(shapes) != 1:
+            raise ValueError(f"anatomies give different observation shapes {shapes}")
+        self.envs, self.pairs, self.order = envs, pairs, order
+        self.rng = np.random.default_rng()
+        self._next = 0
+        self.current = envs[0]
+
+    @classmethod
+    def from_config(cls, cfg) -> AnatomySetEnv:
+        from .core import make_env
+
+        set_name = cfg.phantom.name.split(":", 1)[1]
+        envs, pairs = [], []
+        for i, name in enumerate(phantoms.anatomy_set(set_name)):
+            sub = dataclasses.replace(
+                cfg, phantom=dataclasses.replace(cfg.phantom, name=name, target=0)
+            )
+            env = make_env(sub)
+            envs.append(env)
+            n = min(cfg.phantom.set_targets, len(env.phantom.targets))
+            pairs += [(i, t) for t in range(n)]
+        return cls(envs, pairs, cfg.phantom.set_order)
+
+    # the GuidewireEnv interface, delegated to the current anatomy
+    @property
+    def observation_shape(self) -> tuple[int, ...]:
+        return self.envs[0].observation_shape
+
+    @property
+    def actions(self):
+        return self.current.actions
+
+    @property
+    def phantom(self):
+        return self.current.phantom
+
+    @property
+    def tracker(self):
+        return self.current.tracker
+
+    @property
+    def telemetry(self):
+        return self.current.telemetry
+
+    def seed(self, seed: int | None) -> None:
+        self.rng = np.random.default_rng(seed)
+        for e in self.envs:
+            e.seed(seed)
+
+    def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict]:
+        if seed is not None:
+            self.seed(seed)
+        if self.order == "random":
+            k = int(self.rng.integers(len(self.pairs)))
+        else:
+            k, self._next = self._next, (self._next + 1) % len(self.pairs)
+        env_i, target = self.pairs[k]
+        self.current = self.envs[env_i]
+        if self.current.target_index != target:
+            self.current.set_target(target)
+        obs, info = self.current.reset(seed=None if seed is None else int(self.rng.integers(2**31)))
+        info["anatomy"], info["target"] = self.current.phantom.name, target
+        return obs, info
+
+    def step(self, action) -> StepResult:
+        return self.current.step(action)
+
+    def close(self) -> None:
+        for e in self.envs:
+            e.close()
