@@ -25,7 +25,8 @@ commands:
   eval                evaluate run=<dir> or a scripted policy=forward under eval=paper|split
   report PATH...      report on run / multirun dirs [out=DIR] (md, html, PNG, CSV)
   export              run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]
-  record              record episodes           (not available yet: recordings issue)
+  record              record episodes: policy=random|forward|...|checkpoint:<run> episodes=N out=DIR
+  record info|check   summarise / validate a recording folder
   robot               drive a serial robot      (not available yet: real-robot issue)
 
 Config groups: phantom, backend, obs, action, reward, algo, eval, experiment.
@@ -35,7 +36,6 @@ Examples: vasctk phantom show phantom=fig8
 """
 
 NOT_YET = {
-    "record": "recordings and the replay backend land with the recordings issue",
     "robot": "the serial robot driver lands with the real-robot issue",
 }
 
@@ -192,6 +192,55 @@ def _export(args: list[str]) -> int:
     return 0
 
 
+def _record(cfg: DictConfig) -> None:
+    from .evaluation.policies import agent_policy, scripted
+    from .recordings import RecordingError
+    from .recordings.recorder import record
+    from .train.artifacts import load_agent
+    from .train.checkpoint import CheckpointError
+
+    c = _typed(cfg)
+    try:
+        if not c.out:
+            raise ValueError("vasctk record needs out=<recording folder>")
+        name = c.policy or "random"
+        discrete = c.action.kind == "discrete"
+        if name.startswith("checkpoint:"):
+            agent, _ = load_agent(Path(name.split(":", 1)[1]), "best" if "best" in name else "last")
+            policy = agent_policy(agent, discrete)
+        else:
+            policy = scripted(name, discrete, seed=c.seed)
+        record(c, Path(c.out), policy, c.episodes)
+    except (RecordingError, CheckpointError, ValueError) as e:
+        log.error("%s", e)
+        raise SystemExit(2) from e
+
+
+def _record_inspect(action: str, args: list[str]) -> int:
+    """`vasctk record info|check <path>`."""
+    import json
+
+    from .recordings import Recording, RecordingError
+
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if len(args) != 1:
+        sys.stderr.write(f"usage: vasctk record {action} <recording folder>\n")
+        return 2
+    try:
+        rec = Recording(Path(args[0]))
+        if action == "info":
+            sys.stdout.write(json.dumps(rec.info(), indent=2) + "\n")
+            return 0
+        problems = rec.check()
+    except RecordingError as e:
+        log.error("%s", e)
+        return 2
+    for p in problems:
+        log.error("%s", p)
+    log.info("%s: %d episodes checked, %d problems", args[0], len(rec), len(problems))
+    return 1 if problems else 0
+
+
 def _not_yet(name: str) -> Callable[[DictConfig], None]:
     def task(cfg: DictConfig) -> None:
         log.error("`vasctk %s` is not available yet: %s.", name, NOT_YET[name])
@@ -239,6 +288,10 @@ def main(argv: list[str] | None = None) -> int:
         return _report(rest)
     if cmd == "export":
         return _export(rest)
+    if cmd == "record":
+        if rest and rest[0] in ("info", "check"):
+            return _record_inspect(rest[0], rest[1:])
+        return _hydra(_record, "vasctk-record", rest)
     if cmd in NOT_YET:
         return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")

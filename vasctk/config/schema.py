@@ -42,6 +42,16 @@ class PyBulletBackendConfig:
 
 
 @dataclass
+class ReplayBackendConfig:
+    """``backend=replay``: serve a recording (``vasctk record ...``) through the env."""
+
+    name: str = "replay"
+    path: str = ""
+    order: str = "sequential"  # sequential | shuffle (seeded by the episode seed)
+    on_mismatch: str = "follow"  # follow: ignore the agent, report agreement | strict: end
+
+
+@dataclass
 class ObsConfig:
     """``kind``: image (2 × size × size binary vessel and wire) or state (path features)."""
 
@@ -216,6 +226,7 @@ class Config:
     run: str = ""  # `vasctk eval run=<run dir>`: the run to evaluate
     policy: str = ""  # `vasctk eval policy=forward|backward|random|forward_turning`: scripted
     video: bool = False  # `vasctk eval ... video=true`: episode videos next to the tables
+    episodes: int = 10  # `vasctk record ... episodes=N`
     budget_note: str = ""  # set by config group `budget`; printed at the top of reports
     seed: int = 0
     device: str = "auto"
@@ -227,6 +238,7 @@ def register_configs() -> None:
     cs.store(name="config_schema", node=Config)
     cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
     cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
+    cs.store(group="backend", name="replay_schema", node=ReplayBackendConfig)
     cs.store(group="obs", name="obs_schema", node=ObsConfig)
     cs.store(group="action", name="action_schema", node=ActionConfig)
     cs.store(group="reward", name="reward_schema", node=RewardConfig)

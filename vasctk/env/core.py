@@ -126,13 +126,13 @@ class GuidewireEnv:
         total, parts = self.reward(prev, cur, alignment=alignment, radius_cm=radius_cm)
         self.steps += 1
         terminated = cur.reached_target or not cur.in_model
-        truncated = (not terminated) and self.steps >= self.cfg.max_steps
+        truncated = (not terminated) and (self.steps >= self.cfg.max_steps or tel.end_of_data)
         self._prev_action = self.actions.as_vector(action)
         obs = self.observe(tel, cur, self._prev_action)
         self._tel, self._info = tel, cur
-        return StepResult(
-            obs, total, bool(terminated), bool(truncated), self._info_dict(cur, parts)
-        )
+        info = self._info_dict(cur, parts)
+        info.update(tel.extras)
+        return StepResult(obs, total, bool(terminated), bool(truncated), info)
 
     def _info_dict(self, info: StepInfo, parts: dict) -> dict:
         d = info.as_dict()
@@ -148,15 +148,19 @@ class GuidewireEnv:
         self.backend.close()
 
 
-def make_backend(cfg, phantom: VesselTree) -> Backend:
+def make_backend(cfg, phantom: VesselTree, action_kind: str | None = None) -> Backend:
     """The backend named by ``cfg.name`` (config group ``backend``)."""
     if cfg.name == "pybullet":
         from ..physics.pybullet_backend import PyBulletBackend
 
         return PyBulletBackend(phantom, cfg.wire)
+    if cfg.name == "replay":
+        from ..recordings.replay import ReplayBackend
+
+        return ReplayBackend(phantom, cfg.path, cfg.order, cfg.on_mismatch, action_kind)
     raise ValueError(
-        f"backend '{cfg.name}' is not available: this version has backend=pybullet "
-        "(replay and serial come with the recording and robot features)"
+        f"backend '{cfg.name}' is not available: use backend=pybullet or backend=replay "
+        "(serial comes with the robot feature)"
     )
 
 
@@ -171,7 +175,7 @@ def make_env(cfg):
 
         return AnatomySetEnv.from_config(cfg)
     tree = phantoms.load(cfg.phantom)
-    backend = make_backend(cfg.backend, tree)
+    backend = make_backend(cfg.backend, tree, cfg.action.kind)
     return GuidewireEnv(
         tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env, target_index=cfg.phantom.target
     )

@@ -8,7 +8,7 @@ and a serial robot are interchangeable behind it.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,7 +38,9 @@ class Telemetry:
     ``wire_points`` is the wire's centerline from proximal to tip, where the backend knows it
     (simulation, replay); a camera-only backend can give ``wire_mask`` instead.
     ``force`` is the robot-wire force along the insertion axis (N), the analogue of the paper's
-    motor current.
+    motor current. ``end_of_data`` says the backend cannot go on (a replayed episode is over);
+    the env then truncates the episode. ``extras`` are backend facts the env passes on in its
+    step info (e.g. whether the agent's action agreed with a recording's).
     """
 
     tip: np.ndarray
@@ -50,6 +52,8 @@ class Telemetry:
     time: float
     wire_mask: np.ndarray | None = None
     bend_angles: np.ndarray | None = None
+    end_of_data: bool = False
+    extras: dict[str, float] = field(default_factory=dict)
 
 
 class Backend(ABC):

@@ -51,12 +51,16 @@ class MetricsWriter:
         self.tb = None
         if tensorboard is not None:
             try:
-                from torch.utils.tensorboard import SummaryWriter
+                from torchrl.record.loggers import TensorboardLogger
+
+                self.tb = TensorboardLogger(
+                    exp_name=tensorboard.name, log_dir=str(tensorboard.parent)
+                )
             except ImportError as e:
                 raise RuntimeError(
-                    "train.tensorboard=true needs the tensorboard package: pip install tensorboard"
+                    "train.tensorboard=true needs the tensorboard package: "
+                    "pip install 'vasctk[tensorboard]'"
                 ) from e
-            self.tb = SummaryWriter(str(tensorboard))
 
     def wall_time(self) -> float:
         return self._offset + time.time() - self.t0
@@ -74,7 +78,7 @@ class MetricsWriter:
                 }
             )
             if self.tb is not None:
-                self.tb.add_scalar(f"{phase}/{k}", float(v), int(step))
+                self.tb.log_scalar(f"{phase}/{k}", float(v), step=int(step))
 
     def frame(self) -> pd.DataFrame:
         df = pd.DataFrame(self.rows, columns=COLUMNS)
@@ -87,9 +91,9 @@ class MetricsWriter:
         self.frame().to_parquet(tmp, index=False)
         tmp.replace(self.path)
         if self.tb is not None:
-            self.tb.flush()
+            self.tb.experiment.flush()
 
     def close(self) -> None:
         self.flush()
         if self.tb is not None:
-            self.tb.close()
+            self.tb.experiment.close()

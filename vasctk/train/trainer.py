@@ -31,6 +31,7 @@ from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
 from ..env.core import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
+from ..evaluation.policies import agent_policy
 from . import checkpoint as ckpt
 from .metrics import MetricsWriter, run_tags
 from .policy import make_collector_policy
@@ -200,13 +201,8 @@ class Trainer:
 
     def evaluate(self) -> dict[str, float]:
         """Deterministic episodes on fixed seeds (argmax / mean action), phase ``eval``."""
-        agent, discrete = self.agent, self.cfg.action.kind == "discrete"
-
-        def policy(obs: np.ndarray):
-            a = agent.act(torch.as_tensor(obs).unsqueeze(0), deterministic=True)[0]
-            return int(a) if discrete else a.cpu().numpy()
-
-        seeds = [10_000 + i for i in range(self.cfg.train.eval_episodes)]
+        policy = agent_policy(self.agent, discrete=self.cfg.action.kind == "discrete")
+        seeds = [self.cfg.eval.seed + i for i in range(self.cfg.train.eval_episodes)]
         episodes = run_episodes(self.eval_env, policy, seeds, self.cfg.reward.force_threshold)
         summary = summarize(episodes)
         self.metrics.log(self.progress.env_steps, "eval", summary)

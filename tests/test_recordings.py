@@ -1,0 +1,159 @@
+"""Recordings: bit-for-bit replay, reward recomputation, crash safety, damaged files."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from vasctk.config.compose import compose
+from vasctk.env.core import make_env
+from vasctk.evaluation.policies import scripted
+from vasctk.recordings import Recording, RecordingError
+from vasctk.recordings.recorder import record
+
+from .conftest import vasctk
+
+BASE = ["env.max_steps=40", "obs.image_size=64"]
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec") / "fig1"
+    cfg = compose([*BASE, "reward=full"])
+    record(cfg, out, scripted("random", True, seed=0), episodes=3, progress=False)
+    return out
+
+
+def replay_env(path, *extra):
+    return make_env(compose([*BASE, "backend=replay", f"backend.path={path}", *extra]))
+
+
+def test_replay_gives_back_observations_rewards_and_telemetry_bit_for_bit(recording):
+    rec = Recording(recording)
+    env = replay_env(recording, "reward=full")
+    for k in range(len(rec)):
+        a = rec.episode(k).arrays
+        obs, _ = env.reset()
+        assert np.array_equal(obs, a["obs"][0])
+        for t in range(len(a["reward"])):
+            res = env.step(int(a["action"][t]))
+            assert np.array_equal(res.observation, a["obs"][t + 1])
+            assert res.reward == a["reward"][t]
+            assert np.array_equal(env.telemetry.tip, a["tip"][t + 1])
+            assert env.telemetry.force == a["force"][t + 1]
+            assert res.info["replay_agree"] == 1.0
+            assert (res.terminated, res.truncated) == (a["terminated"][t], a["truncated"][t])
+        assert res.terminated or res.truncated
+
+
+def test_rewards_recomputed_under_another_preset_match_live_pybullet(recording):
+    rec = Recording(recording)
+    replay = replay_env(recording, "reward=dense")
+    live = make_env(compose([*BASE, "reward=dense"]))
+    for k in range(len(rec)):
+        a = rec.episode(k).arrays
+        replay.reset()
+        live.reset(seed=k)  # `record` seeds episode k with seed + k (seed=0)
+        for t in range(len(a["reward"])):
+            r_replay = replay.step(int(a["action"][t])).reward
+            r_live = live.step(int(a["action"][t])).reward
+            assert r_replay == pytest.approx(r_live, abs=1e-9)
+
+
+def test_strict_replay_ends_at_the_first_disagreement(recording):
+    a = Recording(recording).episode(0).arrays
+    env = replay_env(recording, "backend.on_mismatch=strict")
+    env.reset()
+    other = (int(a["action"][0]) + 1) % 10
+    res = env.step(other)
+    assert res.truncated and res.info["replay_agree"] == 0.0
+    follow = replay_env(recording)
+    follow.reset()
+    res = follow.step(other)
+    assert not res.truncated and res.info["replay_agree"] == 0.0
+    assert np.array_equal(res.observation, a["obs"][1])  # the recording, not the agent
+
+
+def test_record_cli_info_and_check(recording, tmp_path):
+    out = tmp_path / "cli"
+    res = vasctk("record", "policy=forward", "episodes=2", *BASE, f"out={out}")
+    assert res.returncode == 0, res.stderr[-2000:]
+    info = vasctk("record", "info", str(out))
+    assert info.returncode == 0
+    summary = json.loads(info.stdout)
+    assert (
+        summary["episodes"] == 2 and summary["phantom"] == "fig1" and summary["format_version"] == 1
+    )
+    assert vasctk("record", "check", str(out)).returncode == 0
+
+
+def test_sigkill_mid_episode_keeps_earlier_episodes_and_reports_the_partial_one(tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vasctk.cli", "record", "policy=forward_turning", "episodes=1000",
+         "env.max_steps=150", f"out={out}"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    deadline = time.time() + 120
+    while time.time() < deadline and not mid_episode(out):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    rec = Recording(out)
+    assert len(rec) >= 2
+    for k in range(len(rec)):
+        assert rec.episode(k).steps > 0  # intact, checksums hold
+    problems = rec.check()
+    assert len(problems) == 1 and "interrupted episode" in problems[0]
+    res = vasctk("record", "check", str(out))
+    assert res.returncode == 1 and "interrupted episode" in res.stdout + res.stderr
+
+
+def mid_episode(out) -> bool:
+    """Two episodes finished and a third one has logged steps."""
+    index = out / "index.jsonl"
+    if not index.exists() or len(index.read_text().splitlines()) < 2:
+        return False
+    try:
+        return any(p.stat().st_size > 0 for p in out.glob("*.partial"))
+    except FileNotFoundError:  # the episode ended between glob and stat
+        return False
+
+
+def test_damaged_recordings_name_the_file_and_episode(recording, tmp_path):
+    import shutil
+
+    bad = tmp_path / "bad"
+    shutil.copytree(recording, bad)
+    f = bad / "ep_000001.npz"
+    data = bytearray(f.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    f.write_bytes(bytes(data))
+    with pytest.raises(RecordingError, match=r"episode 1: .*ep_000001.npz is corrupted"):
+        Recording(bad).episode(1)
+    f2 = bad / "ep_000002.npz"
+    f2.write_bytes(f2.read_bytes()[:500])
+    with pytest.raises(RecordingError, match=r"episode 2: .*truncated"):
+        Recording(bad).episode(2)
+    # replay skips the damaged episodes with a warning and goes on with the good one
+    env = replay_env(bad)
+    for _ in range(3):
+        env.reset()
+    assert env.backend.skipped >= 2
+    meta = json.loads((bad / "meta.json").read_text())
+    (bad / "meta.json").write_text(json.dumps({**meta, "format_version": 99}))
+    with pytest.raises(RecordingError, match="format version 99"):
+        Recording(bad)
+    with pytest.raises(RecordingError, match="does not exist"):
+        Recording(tmp_path / "nowhere")
+
+
+def test_replay_refuses_a_recording_of_another_phantom_or_action_space(recording):
+    with pytest.raises(RecordingError, match="phantom=fig1"):
+        replay_env(recording, "phantom=fig8")
+    with pytest.raises(RecordingError, match="action=discrete"):
+        replay_env(recording, "action=continuous")

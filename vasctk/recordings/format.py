@@ -1,0 +1,244 @@
+"""The on-disk recording format, version 1: one folder per recording session.
+
+::
+
+    <recording>/
+      meta.json             format version, phantom reference, backend, obs/action config,
+                            calibration (if any), the composed config, creation time
+      phantom.png           the vessel mask, when the phantom came from a mask file
+      index.jsonl           one line per finished episode: file, steps, bytes, sha256
+      ep_000000.npz         one compressed file per finished episode (arrays below)
+      ep_000001.partial     a step log of the episode being recorded (removed when it ends)
+
+Why a folder of per-episode files: each episode is written to a temporary name, flushed and
+renamed only when it ends, and only then listed in ``index.jsonl``; a crash or power loss
+can only lose the episode in progress, and every listed episode carries a checksum. Binary
+masks compress well in ``npz``; telemetry is kept in float64 so a replay re-renders
+observations bit for bit. The ``.partial`` step log (one JSON line per step: tip, force,
+action) says how far an interrupted episode got.
+
+Arrays of an episode with T steps (index 0 is the state after reset):
+``obs`` (T+1, …), ``action`` (T, …), ``command`` (T, 2: mm/s, rad/s), ``reward`` (T,),
+``reward_<term>`` (T,), ``terminated``/``truncated`` (T,), and telemetry ``tip``,
+``tip_direction`` (T+1, 2), ``wire_points`` (T+1, n, 2), ``force``, ``insertion``,
+``rotation``, ``time`` (T+1,), ``bend_angles`` (T+1, k) when the backend has them, and
+``frames`` (T+1, H, W, 3) raw camera frames when it has a camera.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMAT_VERSION = 1
+TELEMETRY = ("tip", "tip_direction", "wire_points", "force", "insertion", "rotation", "time")
+
+
+class RecordingError(RuntimeError):
+    pass
+
+
+def _fsync_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    tmp.replace(path)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+class RecordingWriter:
+    """Appends episodes to a recording folder (new, or an existing one of the same kind)."""
+
+    def __init__(self, path: Path, meta: dict) -> None:
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+        meta_file = self.path / "meta.json"
+        if meta_file.exists():
+            old = read_meta(self.path)
+            for key in ("phantom", "obs", "action"):
+                if old.get(key) != meta.get(key):
+                    raise RecordingError(
+                        f"{self.path} holds a recording with {key}={old.get(key)}; this one has "
+                        f"{key}={meta.get(key)}: record into a new folder"
+                    )
+        else:
+            _fsync_write(
+                meta_file, json.dumps({"format_version": FORMAT_VERSION, **meta}, indent=2).encode()
+            )
+        self.next_index = len(read_index(self.path))
+        self._steps: list[dict] | None = None
+        self._partial = None
+
+    # one episode ------------------------------------------------------------------
+
+    def begin(self, first: dict) -> None:
+        """Start an episode with the state after reset (obs and telemetry arrays)."""
+        self._steps = [first]
+        self._partial = open(self.path / f"ep_{self.next_index:06d}.partial", "a")  # noqa: SIM115
+
+    def add(self, step: dict, log: dict) -> None:
+        """One step: arrays for the episode file, and a small JSON record for the step log."""
+        if self._steps is None:
+            raise RecordingError("add() before begin()")
+        self._steps.append(step)
+        self._partial.write(json.dumps(log) + "\n")
+        self._partial.flush()
+
+    def end(self) -> Path:
+        """Write the finished episode; returns its file."""
+        steps, self._steps = self._steps, None
+        arrays: dict[str, np.ndarray] = {}
+        keys = {k for s in steps for k in s}
+        for k in sorted(keys):
+            vals = [s[k] for s in steps if k in s]
+            arrays[k] = np.asarray(vals)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        data = buf.getvalue()
+        name = f"ep_{self.next_index:06d}.npz"
+        _fsync_write(self.path / name, data)
+        entry = {
+            "episode": self.next_index,
+            "file": name,
+            "steps": len(steps) - 1,
+            "bytes": len(data),
+            "sha256": _sha256(data),
+        }
+        with open(self.path / "index.jsonl", "a") as f:
+            f.write(json.dumps(entry) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        self._partial.close()
+        (self.path / f"ep_{self.next_index:06d}.partial").unlink(missing_ok=True)
+        self.next_index += 1
+        return self.path / name
+
+    def close(self) -> None:
+        if self._partial is not None and not self._partial.closed:
+            self._partial.close()
+
+
+def read_meta(path: Path) -> dict:
+    path = Path(path)
+    f = path / "meta.json"
+    if not path.exists():
+        raise RecordingError(f"recording {path} does not exist")
+    if not f.is_file():
+        raise RecordingError(f"{path} is not a vasctk recording: it has no meta.json")
+    try:
+        meta = json.loads(f.read_text())
+    except json.JSONDecodeError as e:
+        raise RecordingError(f"{f} is damaged: {e}") from e
+    version = meta.get("format_version")
+    if version != FORMAT_VERSION:
+        raise RecordingError(
+            f"{f} has format version {version}; this vasctk reads version {FORMAT_VERSION}"
+        )
+    return meta
+
+
+def read_index(path: Path) -> list[dict]:
+    f = Path(path) / "index.jsonl"
+    if not f.is_file():
+        return []
+    out = []
+    for n, line in enumerate(f.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            # a torn last line from a crash while appending: that episode was never listed
+            if n == len(f.read_text().splitlines()):
+                break
+            raise RecordingError(f"{f} line {n} is damaged") from None
+    return out
+
+
+@dataclass
+class Episode:
+    index: int
+    file: Path
+    arrays: dict[str, np.ndarray]
+
+    @property
+    def steps(self) -> int:
+        return len(self.arrays["reward"])
+
+
+class Recording:
+    """Read access to a recording folder; every episode is checked against its checksum."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.meta = read_meta(self.path)
+        self.index = read_index(self.path)
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def partial_episodes(self) -> list[tuple[str, int]]:
+        """Interrupted episodes: (file, steps logged)."""
+        out = []
+        for p in sorted(self.path.glob("ep_*.partial")):
+            out.append((p.name, sum(1 for line in p.read_text().splitlines() if line.strip())))
+        return out
+
+    def episode(self, k: int) -> Episode:
+        if not 0 <= k < len(self.index):
+            raise RecordingError(f"{self.path} has {len(self.index)} episodes; no episode {k}")
+        entry = self.index[k]
+        f = self.path / entry["file"]
+        if not f.is_file():
+            raise RecordingError(f"episode {k}: {f} is missing")
+        data = f.read_bytes()
+        if len(data) != entry["bytes"]:
+            raise RecordingError(
+                f"episode {k}: {f} is truncated ({len(data)} of {entry['bytes']} bytes)"
+            )
+        if _sha256(data) != entry["sha256"]:
+            raise RecordingError(f"episode {k}: {f} is corrupted (checksum mismatch)")
+        with np.load(io.BytesIO(data)) as z:
+            arrays = {name: z[name] for name in z.files}
+        return Episode(k, f, arrays)
+
+    def check(self) -> list[str]:
+        """Problems found, one line each (empty: every episode is intact)."""
+        problems = []
+        for k in range(len(self.index)):
+            try:
+                ep = self.episode(k)
+                missing = {"obs", "action", "reward", "terminated", *TELEMETRY} - set(ep.arrays)
+                if missing:
+                    problems.append(f"episode {k}: {ep.file.name} lacks {sorted(missing)}")
+            except RecordingError as e:
+                problems.append(str(e))
+        for name, n in self.partial_episodes():
+            problems.append(f"{name}: interrupted episode ({n} steps logged, not replayable)")
+        return problems
+
+    def info(self) -> dict:
+        sizes = sum(e["bytes"] for e in self.index)
+        return {
+            "path": str(self.path),
+            "format_version": self.meta["format_version"],
+            "phantom": self.meta.get("phantom", {}).get("name"),
+            "backend": self.meta.get("backend"),
+            "obs": self.meta.get("obs", {}).get("kind"),
+            "action": self.meta.get("action", {}).get("kind"),
+            "episodes": len(self.index),
+            "steps": sum(e["steps"] for e in self.index),
+            "bytes": sizes,
+            "interrupted_episodes": len(self.partial_episodes()),
+        }
