@@ -74,3 +74,18 @@ def test_path_following_algorithm3():
     # deviation 4 mm beyond a 2 mm radius is penalised, bend energy too, goal within 0.5 cm
     v = r(info(), info(deviation=4.0, bend=2.0, euclid=3.0), alignment=-1.0, radius_cm=0.2)
     assert v == pytest.approx(0.1 * (50 - 0.7 * 0.4 - 0.005 * 2.0 - 0.5))
+
+
+def test_end_on_unsafe_terminates_at_the_force_threshold():
+    from vasctk.config.compose import compose
+    from vasctk.env.core import make_env
+
+    base = ["phantom=straight", "reward.force_threshold=1e-9"]  # any force is over it
+    env = make_env(compose([*base, "env.end_on_unsafe=true"]))
+    env.reset(seed=0)
+    res = env.step(0)
+    assert res.terminated and res.info["reward_safe"] == -200.0
+    env = make_env(compose(base))  # the paper's rule: penalise, go on
+    env.reset(seed=0)
+    res = env.step(0)
+    assert not res.terminated and res.info["reward_safe"] == -200.0

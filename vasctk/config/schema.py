@@ -101,6 +101,9 @@ class EnvConfig:
     max_steps: int = 300
     start_min_px: float = 10.0  # episode start: tip 10-15 px past the outset (paper)
     start_max_px: float = 15.0
+    # End the episode when the force exceeds reward.force_threshold (what a real robot's
+    # current limit does). The paper only penalises (-200 per step), so the default is off.
+    end_on_unsafe: bool = False
 
 
 @dataclass

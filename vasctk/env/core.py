@@ -68,6 +68,7 @@ class GuidewireEnv:
     ) -> None:
         self.phantom, self.backend, self.cfg = phantom, backend, env
         self._obs_cfg, self._target_radius_px = obs, reward.target_radius_px
+        self._force_threshold = reward.force_threshold
         self.set_target(target_index)
         self.actions = make_actions(action, env.action_interval)
         self.reward = make_reward(reward)
@@ -125,7 +126,8 @@ class GuidewireEnv:
         radius_cm = float(self.tracker.radius[cur.path_index]) / 10.0
         total, parts = self.reward(prev, cur, alignment=alignment, radius_cm=radius_cm)
         self.steps += 1
-        terminated = cur.reached_target or not cur.in_model
+        unsafe = self.cfg.end_on_unsafe and tel.force > self._force_threshold
+        terminated = cur.reached_target or not cur.in_model or unsafe
         truncated = (not terminated) and (self.steps >= self.cfg.max_steps or tel.end_of_data)
         self._prev_action = self.actions.as_vector(action)
         obs = self.observe(tel, cur, self._prev_action)

@@ -121,6 +121,36 @@ def eval_table(runs: list[Run]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
+def training_eval_table(runs: list[Run]) -> pd.DataFrame:
+    """The last evaluation during training (phase ``eval``), mean ± std across seeds."""
+    rows = []
+    for r in runs:
+        if r.metrics is None:
+            continue
+        ev = r.metrics[r.metrics.phase == "eval"]
+        if ev.empty:
+            continue
+        last = ev[ev.step == ev.step.max()].set_index("metric").value
+        rows.append(
+            {"group": r.group, "seed": r.tags.get("seed"), "step": int(ev.step.max()), **last}
+        )
+    if not rows:
+        return pd.DataFrame()
+    df = pd.DataFrame(rows)
+    cols = [
+        c
+        for c in ("success_rate", "progress", "total_reward", "steps", "safety_violations")
+        if c in df
+    ]
+    out = []
+    for group, g in df.groupby("group"):
+        row = {"group": group, "seeds": len(g), "step": int(g.step.min())}
+        for c in cols:
+            row[c] = f"{g[c].mean():.2f} ± {g[c].std(ddof=0):.2f}"
+        out.append(row)
+    return pd.DataFrame(out)
+
+
 def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
     """Input / reconstruction pairs (paper Fig. 6b) from the first auto-encoder run."""
     ae = [
@@ -263,6 +293,8 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
     curves.to_csv(out_dir / "curves.csv", index=False)
     ev = eval_table(runs)
     ev.to_csv(out_dir / "eval.csv", index=False)
+    train_ev = training_eval_table(runs)
+    train_ev.to_csv(out_dir / "training_eval.csv", index=False)
 
     figures = []
     for metric, ylabel, title, name in (
@@ -297,7 +329,14 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
         md += [f"## {title}", "", f"![{title}]({name})", ""]
     shown = ["group", "seed", "evaluation", "split", "episodes", *EVAL_SHOWN]
     ev_md = ev[[c for c in shown if c in ev.columns]] if not ev.empty else ev
-    md += ["## Evaluation", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
+    md += [
+        "## Last evaluation during training",
+        "",
+        "Deterministic policy, `train.eval_episodes` episodes per run; mean ± std over seeds.",
+        "",
+        _md_table(train_ev),
+    ]
+    md += ["## Evaluation (`vasctk eval`)", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
     md += [
         "## Runs",
         "",
