@@ -157,3 +157,43 @@ def test_replay_refuses_a_recording_of_another_phantom_or_action_space(recording
         replay_env(recording, "phantom=fig8")
     with pytest.raises(RecordingError, match="action=discrete"):
         replay_env(recording, "action=continuous")
+
+
+def test_prefill_loads_the_recorded_transitions_and_skips_a_damaged_episode(recording, tmp_path):
+    import shutil
+
+    import torch
+
+    from vasctk.train.trainer import Trainer
+
+    rec = Recording(recording)
+    overrides = [*BASE, "reward=full", "experiment=smoke_train", "phantom=fig1",
+                 "obs.image_size=64", "train.eval_every=0", "algo.pretrain_ae_steps=5"]  # fmt: skip
+    trainer = Trainer(compose([*overrides, f"prefill={recording}"]), tmp_path / "run")
+    steps = [rec.episode(k).steps for k in range(len(rec))]
+    assert len(trainer.buffer) == sum(steps)
+    stored = trainer.buffer.storage[: steps[0]]
+    a = rec.episode(0).arrays
+    assert torch.equal(stored["observation"], torch.as_tensor(a["obs"][:-1]))
+    assert torch.equal(stored["next", "observation"], torch.as_tensor(a["obs"][1:]))
+    assert torch.allclose(stored["next", "reward"][:, 0].double(), torch.as_tensor(a["reward"]))
+    assert torch.equal(stored["action"].argmax(-1), torch.as_tensor(a["action"]))
+
+    bad = tmp_path / "bad"
+    shutil.copytree(recording, bad)
+    (bad / "ep_000001.npz").write_bytes(b"not an npz")
+    trainer = Trainer(compose([*overrides, f"prefill={bad}"]), tmp_path / "run2")
+    assert len(trainer.buffer) == steps[0] + steps[2]  # the damaged episode skipped
+    df = trainer.metrics.frame()
+    skipped = df[(df.phase == "prefill") & (df.metric == "skipped_episodes")].value
+    assert skipped.iloc[0] == 1
+
+
+def test_eval_on_replay_reports_agreement_with_the_recorded_actions(recording):
+    from vasctk.evaluation.episodes import run_episode
+
+    env = replay_env(recording)
+    forward = run_episode(env, scripted("forward", True), seed=0, force_threshold=7e-4)
+    a = Recording(recording).episode(0).arrays
+    expected = np.mean(a["action"][: forward.steps] == 0)
+    assert forward.action_agreement == pytest.approx(expected)

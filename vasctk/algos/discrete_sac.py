@@ -190,6 +190,23 @@ class DiscreteSAC(Agent):
         out["alpha"] = float(self.alpha.detach())
         return out
 
+    def pretrain_autoencoder(self, obs: torch.Tensor) -> float:
+        """One step of the reconstruction loss alone (encoder + decoder), e.g. on recorded
+        frames before online training. Uses the critic optimiser's encoder/decoder groups."""
+        if self.decoder is None:
+            raise ValueError(f"algo={self.name} has no decoder to pre-train")
+        logits = self.decoder(self.encoder(obs))
+        target = obs.float()
+        if self.cfg.aux_loss == "focal":
+            loss = focal_loss(logits, target, self.cfg.focal_tau)
+        else:
+            loss = cross_entropy_loss(logits, target)
+        opt = self.optimizers["critic"]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        return float(loss.detach())
+
     @torch.no_grad()
     def act(self, obs: torch.Tensor, deterministic: bool = True) -> torch.Tensor:
         logits = self.actor(obs.to(self.device))

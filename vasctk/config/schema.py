@@ -133,6 +133,7 @@ class DiscreteSACConfig:
     random_steps: int = 2000  # uniform random actions first (paper Sec. 3.1)
     learning_starts: int = 512  # updates begin once the buffer holds this many
     updates_per_step: float = 1.0
+    pretrain_ae_steps: int = 0  # auto-encoder updates on prefilled frames before training
 
 
 @dataclass
@@ -230,6 +231,7 @@ class Config:
     policy: str = ""  # `vasctk eval policy=forward|backward|random|forward_turning`: scripted
     video: bool = False  # `vasctk eval ... video=true`: episode videos next to the tables
     episodes: int = 10  # `vasctk record ... episodes=N`
+    prefill: str = ""  # `vasctk train prefill=<recording>`: recorded transitions first
     budget_note: str = ""  # set by config group `budget`; printed at the top of reports
     seed: int = 0
     device: str = "auto"

@@ -40,6 +40,7 @@ class EpisodeRecord:
     bend_energy: float  # mean Σψ² over the episode's steps
     terminated: bool
     truncated: bool
+    action_agreement: float = float("nan")  # backend=replay: share of recorded actions matched
 
 
 def run_episode(
@@ -58,7 +59,7 @@ def run_episode(
     on_path = bool(info["on_path"])
     start = float(info["progress"])  # the episode starts 10-15 px along the path
     total, steps, path_len, wrong = 0.0, 0, 0.0, 0
-    forces, bends = [], []
+    forces, bends, agree = [], [], []
     while True:
         res = env.step(policy(obs))
         obs, i = res.observation, res.info
@@ -74,6 +75,8 @@ def run_episode(
         on_path = bool(i["on_path"])
         forces.append(i["force"])
         bends.append(i["bend_energy"])
+        if "replay_agree" in i:
+            agree.append(i["replay_agree"])
         if res.terminated or res.truncated:
             break
     f = np.asarray(forces)
@@ -94,6 +97,7 @@ def run_episode(
         bend_energy=float(np.mean(bends)),
         terminated=res.terminated,
         truncated=res.truncated,
+        action_agreement=float(np.mean(agree)) if agree else float("nan"),
     )
 
 

@@ -38,6 +38,7 @@ METRICS = [
     "tip_path_length",
     "bend_energy",
     "wall_time",
+    "action_agreement",
 ]
 
 

@@ -61,8 +61,15 @@ class ReplayBackend(Backend):
         self.skipped = 0
         self.episode: Episode | None = None
         self._t = 0
+        self._pinned: int | None = None
+
+    def pin(self, k: int | None) -> None:
+        """Make the next reset start episode ``k`` exactly (no skipping), or unpin."""
+        self._pinned = k
 
     def _next_episode(self, seed: int | None) -> Episode:
+        if self._pinned is not None:
+            return self.recording.episode(self._pinned)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         for _ in range(len(self.recording)):
@@ -110,3 +117,52 @@ class ReplayBackend(Backend):
         self._t = min(self._t + 1, self.episode.steps)
         end = self._t >= self.episode.steps or (self.on_mismatch == "strict" and not agree)
         return self._telemetry(self._t, end, {"replay_agree": float(agree)})
+
+
+class RecordedTransitions:
+    """Every recorded episode replayed through the env under ``cfg``'s obs and reward
+    presets (so a recording made at another image size or reward still fits); iterating
+    yields one dict of stacked transitions per episode: obs, action, reward, next_obs,
+    terminated, done. Episodes that cannot be read are skipped with a warning and counted
+    in ``skipped``."""
+
+    def __init__(self, cfg, path: str) -> None:
+        self.cfg, self.path = cfg, str(path)
+        self.skipped = 0
+
+    def __iter__(self):
+        import dataclasses
+
+        from ..config.schema import ReplayBackendConfig
+        from ..env.core import make_env
+
+        cfg = self.cfg
+        env = make_env(dataclasses.replace(cfg, backend=ReplayBackendConfig(path=self.path)))
+        backend: ReplayBackend = env.backend
+        keys = ("obs", "action", "reward", "next_obs", "terminated", "done")
+        try:
+            for k in range(len(backend.recording)):
+                backend.pin(k)
+                try:
+                    obs, _ = env.reset()
+                except RecordingError as e:
+                    self.skipped += 1
+                    log.warning("prefill: skipping %s (%d skipped so far)", e, self.skipped)
+                    continue
+                rows: dict[str, list] = {key: [] for key in keys}
+                for a in backend.episode.arrays["action"]:
+                    action = int(a) if cfg.action.kind == "discrete" else np.asarray(a, np.float32)
+                    res = env.step(action)
+                    for key, v in zip(
+                        keys,
+                        (obs, action, res.reward, res.observation, res.terminated,
+                         res.terminated or res.truncated),
+                        strict=True,
+                    ):  # fmt: skip
+                        rows[key].append(v)
+                    obs = res.observation
+                    if res.terminated or res.truncated:
+                        break
+                yield {key: np.asarray(v) for key, v in rows.items()}
+        finally:
+            env.close()

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayBuffer
 from tqdm import tqdm
@@ -157,6 +158,8 @@ class Trainer:
         self.metrics = MetricsWriter(
             self.run_dir / "metrics.parquet", run_tags(cfg), tensorboard=tb
         )
+        if cfg.prefill and not resume:
+            self.prefill(cfg.prefill)
         self.eval_env = make_env(cfg) if cfg.train.eval_every > 0 else None
         self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
         self._successes: deque[float] = deque(maxlen=10)
@@ -196,6 +199,50 @@ class Trainer:
                 self.meta,
             )
         return last
+
+    # ------------------------------------------------------------------ offline data
+
+    def prefill(self, path: str) -> int:
+        """Recorded transitions into the buffer (re-rendered under this run's obs and
+        reward), then ``algo.pretrain_ae_steps`` auto-encoder updates on them."""
+        from ..recordings.replay import RecordedTransitions
+
+        transitions = RecordedTransitions(self.cfg, path)
+        n = episodes = 0
+        discrete = self.cfg.action.kind == "discrete"
+        for ep in transitions:
+            action = torch.as_tensor(ep["action"])
+            if discrete:
+                action = F.one_hot(action.long(), self.action_size)
+            steps = len(ep["reward"])
+            td = TensorDict(
+                {
+                    "observation": torch.as_tensor(ep["obs"]),
+                    "action": action,
+                    ("next", "observation"): torch.as_tensor(ep["next_obs"]),
+                    ("next", "reward"): torch.as_tensor(ep["reward"], dtype=torch.float32)[:, None],
+                    ("next", "terminated"): torch.as_tensor(ep["terminated"])[:, None],
+                    ("next", "done"): torch.as_tensor(ep["done"])[:, None],
+                },
+                batch_size=[steps],
+            )
+            self.buffer.extend(td)
+            n, episodes = n + steps, episodes + 1
+        log.info(
+            "prefill: %d transitions from %d episodes of %s (%d damaged episodes skipped)",
+            n, episodes, path, transitions.skipped,
+        )  # fmt: skip
+        self.metrics.log(0, "prefill", {"transitions": n, "episodes": episodes,
+                                        "skipped_episodes": transitions.skipped})  # fmt: skip
+        steps = getattr(self.cfg.algo, "pretrain_ae_steps", 0)
+        if steps and n:
+            for i in range(steps):
+                obs = self.buffer.sample()["observation"].to(self.device)
+                loss = self.agent.pretrain_autoencoder(obs)
+                if i % 50 == 0 or i == steps - 1:
+                    self.metrics.log(i, "pretrain", {"reconstruction": loss})
+            log.info("pre-trained the auto-encoder for %d steps (loss %.4f)", steps, loss)
+        return n
 
     # ------------------------------------------------------------------ evaluation
 
