@@ -95,3 +95,17 @@ def test_force_is_measured_and_grows_against_a_closed_end():
     backend.close()
     assert tel.tip[1] < 42.0  # held by the end wall (end cap: 40 mm + 2 mm radius)
     assert tel.force > 5 * max(free)
+
+
+@pytest.mark.parametrize("name", ["fig1", "fig8", "straight", "proc3", "proc101", "proc204"])
+def test_wire_reaches_every_target_of_the_phantom(name):
+    from vasctk.phantoms import load
+
+    cfg = compose([f"phantom={name}" if not name.startswith("proc") else f"phantom.name={name}"])
+    tree = load(cfg.phantom)
+    backend = PyBulletBackend(tree)
+    longest = max(tree.correct_path(i).length for i in range(len(tree.targets)))
+    # the insertion joint's travel (wire length less 5 mm of the robot's grip) covers the
+    # longest correct path, outset to target
+    assert backend.wire_length - 5.0 >= longest
+    backend.close()
