@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -39,6 +40,36 @@ def render_ms(n: int = 2000) -> float:
     return float(np.median(times) * 1e3)
 
 
+def recording_overhead(episodes: int = 5) -> dict[str, float]:
+    """What recording adds to a step: median per step and the cost at an episode's end."""
+    import tempfile
+
+    from ..recordings.format import RecordingWriter
+    from ..recordings.recorder import RecordingEnv, recording_meta
+
+    cfg = compose(["obs=image", "env.max_steps=100"])
+    with tempfile.TemporaryDirectory() as d:
+        env = RecordingEnv(make_env(cfg), RecordingWriter(Path(d), recording_meta(cfg)))
+        rng = np.random.default_rng(0)
+        step_times, ends = [], []
+        for ep in range(episodes):
+            env.reset(seed=ep)
+            while True:
+                t0 = time.perf_counter()
+                res = env.step(int(rng.integers(10)))
+                step_times.append(time.perf_counter() - t0)
+                if res.terminated or res.truncated:
+                    ends.append(env.write_seconds[-1])
+                    break
+        writes = np.asarray(env.write_seconds[: len(step_times)])
+        env.close()
+    return {
+        "record_write_ms_per_step_median": float(np.median(writes) * 1e3),
+        "record_write_ms_episode_end_median": float(np.median(ends) * 1e3),
+        "record_share_of_step_time_median": float(np.median(writes / np.asarray(step_times))),
+    }
+
+
 def run() -> dict[str, float]:
     import torch
 
@@ -47,4 +78,5 @@ def run() -> dict[str, float]:
         "env_steps_per_s_image": env_steps_per_second(["obs=image"]),
         "env_steps_per_s_state": env_steps_per_second(["obs=state"]),
         "render_observation_ms": render_ms(),
+        **recording_overhead(),
     }
