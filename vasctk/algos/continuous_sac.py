@@ -15,7 +15,7 @@ import torch
 import torch.nn.functional as F
 
 from .base import Agent, Batch, ema_update
-from .networks import FlatEncoder, GaussianActor, PixelEncoder, TwinQ
+from .networks import GaussianActor, TwinQ, make_encoder
 
 # ----------------------------------------------------------------------------- the equations
 
@@ -59,11 +59,7 @@ class ContinuousSAC(Agent):
     def __init__(self, cfg, obs_shape: tuple[int, ...], action_dim: int, device: torch.device):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.action_dim = action_dim
-        if len(obs_shape) == 3:
-            encoder = PixelEncoder(obs_shape[-1], list(cfg.encoder_channels), cfg.feature_dim)
-        else:
-            encoder = FlatEncoder(obs_shape[0])
-        self.encoder = encoder
+        self.encoder = encoder = make_encoder(obs_shape, cfg.encoder_channels, cfg.feature_dim)
         self.actor = GaussianActor(encoder, action_dim, cfg.hidden_units, cfg.hidden_layers)
         n_in = encoder.feature_dim + action_dim
         self.critic = TwinQ(n_in, 1, cfg.hidden_units, cfg.hidden_layers)

@@ -20,7 +20,7 @@ import torch
 import torch.nn.functional as F
 
 from .base import Agent, Batch, ema_update
-from .networks import DiscreteActor, FlatEncoder, PixelDecoder, PixelEncoder, TwinQ
+from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder
 
 # ----------------------------------------------------------------------------- the equations
 
@@ -85,11 +85,7 @@ class DiscreteSAC(Agent):
     def __init__(self, cfg, obs_shape: tuple[int, ...], n_actions: int, device: torch.device):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.n_actions = n_actions
-        if len(obs_shape) == 3:
-            encoder = PixelEncoder(obs_shape[-1], list(cfg.encoder_channels), cfg.feature_dim)
-        else:
-            encoder = FlatEncoder(obs_shape[0])
-        self.encoder = encoder
+        self.encoder = encoder = make_encoder(obs_shape, cfg.encoder_channels, cfg.feature_dim)
         self.actor = DiscreteActor(encoder, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.decoder = None

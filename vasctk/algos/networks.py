@@ -106,6 +106,13 @@ class FlatEncoder(nn.Module):
         return obs.float()
 
 
+def make_encoder(obs_shape: tuple[int, ...], channels: list[int], feature_dim: int) -> nn.Module:
+    """A pixel encoder for (C, H, W) images, the identity for feature vectors."""
+    if len(obs_shape) == 3:
+        return PixelEncoder(obs_shape[-1], list(channels), feature_dim)
+    return FlatEncoder(obs_shape[0])
+
+
 class DiscreteActor(nn.Module):
     """Encoder + policy head: what the actor process holds (paper Sec. 2.3)."""
 

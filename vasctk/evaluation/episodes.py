@@ -110,23 +110,31 @@ def run_episodes(
     return pd.DataFrame([asdict(run_episode(env, policy, s, force_threshold)) for s in seeds])
 
 
+# the per-episode columns that summaries average (success as a rate)
+METRICS = [
+    "success",
+    "progress",
+    "path_fraction",
+    "steps",
+    "total_reward",
+    "reward_per_step",
+    "max_force",
+    "mean_force",
+    "safety_violations",
+    "wrong_branch_entries",
+    "tip_path_length",
+    "bend_energy",
+    "wall_time",
+    "action_agreement",
+]
+
+
 def summarize(episodes: pd.DataFrame) -> dict[str, float]:
-    """Means of the per-episode metrics (success as a rate), plus the episode count."""
-    out = {
-        "success_rate": float(episodes["success"].mean()),
-        "episodes": float(len(episodes)),
-    }
-    for col in (
-        "progress",
-        "path_fraction",
-        "steps",
-        "total_reward",
-        "reward_per_step",
-        "max_force",
-        "safety_violations",
-        "wrong_branch_entries",
-        "tip_path_length",
-        "bend_energy",
-    ):
-        out[col] = float(episodes[col].mean())
+    """Means of the per-episode metrics (success as ``success_rate``), plus the count;
+    metrics a backend does not have (all NaN, e.g. action agreement off replay) are left out."""
+    out = {"success_rate": float(episodes["success"].mean()), "episodes": float(len(episodes))}
+    for col in METRICS[1:]:
+        v = episodes[col].astype(float)
+        if v.notna().any():
+            out[col] = float(v.mean())
     return out

@@ -19,27 +19,10 @@ from tqdm import tqdm
 
 from .. import phantoms
 from ..env.core import make_env
-from .episodes import run_episode
+from .episodes import METRICS, run_episode
 from .policies import Policy
 
 log = logging.getLogger(__name__)
-
-METRICS = [
-    "success",
-    "progress",
-    "path_fraction",
-    "steps",
-    "total_reward",
-    "reward_per_step",
-    "max_force",
-    "mean_force",
-    "safety_violations",
-    "wrong_branch_entries",
-    "tip_path_length",
-    "bend_energy",
-    "wall_time",
-    "action_agreement",
-]
 
 
 @dataclass(frozen=True)
