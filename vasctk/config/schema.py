@@ -171,6 +171,7 @@ class TrainConfig:
     mode: str = "async"
     num_collectors: int = 1
     sync_every: int = 50  # env steps between weight copies learner → actor
+    learner_threads: int = 0  # torch CPU threads of the learner; 0: cores − local actors
     eval_every: int = 5000  # env steps; 0 = never
     eval_episodes: int = 10
     checkpoint_every: int = 10_000  # env steps; 0 = only last and best

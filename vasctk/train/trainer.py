@@ -322,7 +322,9 @@ class Trainer:
         )
         collector = _make_collector(cfg, policy, frames)
         collector.set_seed(cfg.seed + p.env_steps)
-        if t.mode != "sync" and self.device.type == "cpu":
+        if t.learner_threads > 0:
+            torch.set_num_threads(t.learner_threads)
+        elif t.mode != "sync" and self.device.type == "cpu":
             # leave a core to each local actor process instead of fighting it for one
             torch.set_num_threads(max(1, (os.cpu_count() or 1) - t.num_collectors))
         next_log = p.env_steps + t.log_every
