@@ -59,7 +59,7 @@ def test_phantom_show_writes_png(tmp_path):
 
 
 def test_unbuilt_commands_say_so_and_fail():
-    res = run_cli("record")
+    res = run_cli("robot")
     assert res.returncode == 2 and "not available yet" in res.stdout + res.stderr
 
 
