@@ -303,15 +303,10 @@ class Trainer:
         self.metrics.flush()
         self._loss_sums, self._loss_count = {}, 0
 
-    def run(self) -> ckpt.Progress:
+    def _start_actor(self):
+        """The collector and the CPU policy copy it runs (random for the first steps)."""
         cfg, t, p = self.cfg, self.cfg.train, self.progress
-        remaining = t.total_steps - p.env_steps
-        if remaining <= 0:
-            log.info(
-                "run already has %d of %d env steps; nothing to do", p.env_steps, t.total_steps
-            )
-            return p
-        frames = math.ceil(remaining / t.sync_every) * t.sync_every
+        frames = math.ceil((t.total_steps - p.env_steps) / t.sync_every) * t.sync_every
         random_left = max(0, cfg.algo.random_steps - p.env_steps)
         workers = 1 if t.mode == "sync" else t.num_collectors
         policy = make_collector_policy(
@@ -327,25 +322,57 @@ class Trainer:
         elif t.mode != "sync" and self.device.type == "cpu":
             # leave a core to each local actor process instead of fighting it for one
             torch.set_num_threads(max(1, (os.cpu_count() or 1) - t.num_collectors))
-        next_log = p.env_steps + t.log_every
-        next_eval = p.env_steps + t.eval_every if t.eval_every > 0 else math.inf
-        next_ckpt = p.env_steps + t.checkpoint_every if t.checkpoint_every > 0 else math.inf
-        last = {"t": time.perf_counter(), "steps": p.env_steps, "updates": p.updates}
+        return collector, policy
 
-        def rates() -> tuple[float, float]:
-            """Log a train row: rates since the last row, mean losses over its updates."""
-            now = time.perf_counter()
-            dt = max(now - last["t"], 1e-9)
-            sps = (p.env_steps - last["steps"]) / dt
-            ups = (p.updates - last["updates"]) / dt
-            self._log_train(sps, ups)
-            last.update(t=now, steps=p.env_steps, updates=p.updates)
-            return sps, ups
+    def _log_rates(self) -> tuple[float, float]:
+        """A train row: env steps/s and updates/s since the last row, mean losses."""
+        p, now = self.progress, time.perf_counter()
+        dt = max(now - self._last["t"], 1e-9)
+        sps = (p.env_steps - self._last["steps"]) / dt
+        ups = (p.updates - self._last["updates"]) / dt
+        self._log_train(sps, ups)
+        self._last = {"t": now, "steps": p.env_steps, "updates": p.updates}
+        return sps, ups
 
+    def _periodic(self, bar: tqdm) -> None:
+        """Logging, evaluation and checkpoints, each when its interval has passed."""
+        t, p = self.cfg.train, self.progress
+        if p.env_steps >= self._next["log"]:
+            sps, ups = self._log_rates()
+            self._next["log"] += t.log_every
+            bar.set_postfix(
+                steps_s=f"{sps:.0f}",
+                upd_s=f"{ups:.0f}",
+                R10=f"{np.mean(self._returns):.0f}" if self._returns else "-",
+                succ10=f"{np.mean(self._successes):.0%}" if self._successes else "-",
+            )
+        if p.env_steps >= self._next["eval"]:
+            s = self.evaluate()
+            log.info(
+                "eval at %d steps: success %.0f%%, reward %.1f, progress %.2f",
+                p.env_steps, 100 * s["success_rate"], s["total_reward"], s["progress"],
+            )  # fmt: skip
+            self._next["eval"] += t.eval_every
+        if p.env_steps >= self._next["checkpoint"]:
+            self.save(periodic=True)
+            self.metrics.flush()
+            self._next["checkpoint"] += t.checkpoint_every
+
+    def run(self) -> ckpt.Progress:
+        t, p = self.cfg.train, self.progress
+        if p.env_steps >= t.total_steps:
+            log.info(
+                "run already has %d of %d env steps; nothing to do", p.env_steps, t.total_steps
+            )
+            return p
+        collector, policy = self._start_actor()
+        every = {"log": t.log_every, "eval": t.eval_every, "checkpoint": t.checkpoint_every}
+        self._next = {k: p.env_steps + v if v > 0 else math.inf for k, v in every.items()}
+        self._last = {"t": time.perf_counter(), "steps": p.env_steps, "updates": p.updates}
         bar = tqdm(
             total=t.total_steps,
             initial=p.env_steps,
-            desc=f"train {cfg.algo.name}",
+            desc=f"train {self.cfg.algo.name}",
             unit="step",
             disable=not t.progress,
             dynamic_ncols=True,
@@ -364,29 +391,7 @@ class Trainer:
                 policy.module.actor.load_state_dict(self.agent.actor.state_dict())
                 collector.update_policy_weights_(TensorDict.from_module(policy))
                 bar.update(n)
-                if p.env_steps >= next_log:
-                    sps, ups = rates()
-                    next_log += t.log_every
-                    bar.set_postfix(
-                        steps_s=f"{sps:.0f}",
-                        upd_s=f"{ups:.0f}",
-                        R10=f"{np.mean(self._returns):.0f}" if self._returns else "-",
-                        succ10=f"{np.mean(self._successes):.0%}" if self._successes else "-",
-                    )
-                if p.env_steps >= next_eval:
-                    s = self.evaluate()
-                    log.info(
-                        "eval at %d steps: success %.0f%%, reward %.1f, progress %.2f",
-                        p.env_steps,
-                        100 * s["success_rate"],
-                        s["total_reward"],
-                        s["progress"],
-                    )
-                    next_eval += t.eval_every
-                if p.env_steps >= next_ckpt:
-                    self.save(periodic=True)
-                    self.metrics.flush()
-                    next_ckpt += t.checkpoint_every
+                self._periodic(bar)
                 if p.env_steps >= t.total_steps:
                     break
         except KeyboardInterrupt:
@@ -394,9 +399,15 @@ class Trainer:
         finally:
             bar.close()
             collector.shutdown()
-        if p.env_steps > last["steps"]:
-            rates()
-        if not interrupted and t.eval_every > 0 and p.env_steps > next_eval - t.eval_every:
+        return self._finish(interrupted)
+
+    def _finish(self, interrupted: bool) -> ckpt.Progress:
+        """Last metrics, a final evaluation, ``last.pt``; exit 130 after Ctrl-C."""
+        t, p = self.cfg.train, self.progress
+        if p.env_steps > self._last["steps"]:
+            self._log_rates()
+        evaluated_at = self._next["eval"] - t.eval_every
+        if not interrupted and t.eval_every > 0 and p.env_steps > evaluated_at:
             self.evaluate()
         saved = self.save()
         self.metrics.close()
@@ -407,17 +418,11 @@ class Trainer:
             log.warning(
                 "interrupted at %d env steps; checkpoint %s saved. Continue with "
                 "`vasctk train resume=%s`",
-                p.env_steps,
-                saved,
-                self.run_dir,
-            )
+                p.env_steps, saved, self.run_dir,
+            )  # fmt: skip
             raise SystemExit(130)
         log.info(
             "trained %d env steps, %d updates, %d episodes in %.0f s -> %s",
-            p.env_steps,
-            p.updates,
-            p.episodes,
-            self.metrics.wall_time(),
-            self.run_dir,
-        )
+            p.env_steps, p.updates, p.episodes, self.metrics.wall_time(), self.run_dir,
+        )  # fmt: skip
         return p
