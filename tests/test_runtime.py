@@ -6,6 +6,7 @@ from tensordict import TensorDict
 
 from vasctk.algos import make_agent
 from vasctk.config.compose import compose
+from vasctk.env.core import make_env
 from vasctk.train.policy import make_collector_policy
 from vasctk.train.trainer import _make_collector, _spaces
 
@@ -16,7 +17,7 @@ SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
 
 def test_async_actor_process_takes_the_learners_weights():
     cfg = compose([*SMOKE, "train.mode=async", "train.sync_every=20"])
-    shape, n = _spaces(cfg)
+    shape, n = _spaces(make_env(cfg), cfg)
     agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
     policy = make_collector_policy(agent, len(shape), random_steps=0)
     collector = _make_collector(cfg, policy, frames=200)

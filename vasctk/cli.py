@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import sys
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 
 import hydra
@@ -79,6 +80,22 @@ def _rollout(cfg: DictConfig) -> None:
     run_rollout(_typed(cfg), _run_dir())
 
 
+@contextmanager
+def _exit_2_on(*errors: type[Exception]):
+    """A user's mistake (bad path, checkpoint, config) ends the command with its message and
+    status 2, not a traceback."""
+    try:
+        yield
+    except errors as e:
+        log.error("%s", e)
+        raise SystemExit(2) from e
+
+
+def _plain_logging(fmt: str = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s") -> None:
+    """Logging for the commands that run without Hydra (report, export, record info)."""
+    logging.basicConfig(level=logging.INFO, format=fmt)
+
+
 RESUMABLE = ("train.", "device=")
 
 
@@ -97,7 +114,7 @@ def _train(cfg: DictConfig) -> None:
     from .train.trainer import Trainer, TrainingError
 
     resume = bool(cfg.resume)
-    try:
+    with _exit_2_on(TrainingError, CheckpointError, PhantomError, ValueError):
         if resume:
             run_dir = Path(cfg.resume)
             if not (run_dir / "checkpoints" / "last.pt").is_file():
@@ -112,9 +129,6 @@ def _train(cfg: DictConfig) -> None:
         if not resume:
             (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
         trainer.run()
-    except (TrainingError, CheckpointError, PhantomError, ValueError) as e:
-        log.error("%s", e)
-        raise SystemExit(2) from e
 
 
 def _eval(cfg: DictConfig) -> None:
@@ -122,7 +136,7 @@ def _eval(cfg: DictConfig) -> None:
     from .phantoms import PhantomError
     from .train.checkpoint import CheckpointError
 
-    try:
+    with _exit_2_on(CheckpointError, PhantomError, ValueError):
         if cfg.run:
             evaluate_run(cfg.run, list(HydraConfig.get().overrides.task), video=cfg.video)
         elif cfg.policy:
@@ -132,18 +146,13 @@ def _eval(cfg: DictConfig) -> None:
                 "vasctk eval needs run=<run dir or checkpoint .pt> or a scripted "
                 "policy=forward|backward|random|forward_turning"
             )
-    except (CheckpointError, PhantomError, ValueError) as e:
-        log.error("%s", e)
-        raise SystemExit(2) from e
 
 
 def _report(args: list[str]) -> int:
     """`vasctk report PATH... [out=DIR] [note=TEXT]`: plain arguments, no config needed."""
     from .report import build_report
 
-    logging.basicConfig(
-        level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
-    )
+    _plain_logging()
     opts = dict(a.split("=", 1) for a in args if "=" in a)
     paths = [Path(a) for a in args if "=" not in a]
     unknown = set(opts) - {"out", "note"}
@@ -155,11 +164,8 @@ def _report(args: list[str]) -> int:
         )
         return 2
     out = Path(opts["out"]) if "out" in opts else paths[0] / "report"
-    try:
+    with _exit_2_on(FileNotFoundError):
         build_report(paths, out, note=opts.get("note", ""))
-    except FileNotFoundError as e:
-        log.error("%s", e)
-        return 2
     return 0
 
 
@@ -168,9 +174,7 @@ def _export(args: list[str]) -> int:
     from .export import export
     from .train.checkpoint import CheckpointError
 
-    logging.basicConfig(
-        level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
-    )
+    _plain_logging()
     opts = dict(a.split("=", 1) for a in args if "=" in a)
     unknown = set(opts) - {"run", "format", "checkpoint", "out"}
     if "run" not in opts or unknown or len(opts) != len(args):
@@ -179,16 +183,13 @@ def _export(args: list[str]) -> int:
             "[checkpoint=best|last|step_<N>] [out=FILE]\n"
         )
         return 2
-    try:
+    with _exit_2_on(CheckpointError, ValueError, RuntimeError):
         export(
             Path(opts["run"]),
             opts.get("format", "torchscript"),
             opts.get("checkpoint", "best"),
             Path(opts["out"]) if "out" in opts else None,
         )
-    except (CheckpointError, ValueError, RuntimeError) as e:
-        log.error("%s", e)
-        return 2
     return 0
 
 
@@ -200,20 +201,17 @@ def _record(cfg: DictConfig) -> None:
     from .train.checkpoint import CheckpointError
 
     c = _typed(cfg)
-    try:
+    with _exit_2_on(RecordingError, CheckpointError, ValueError):
         if not c.out:
             raise ValueError("vasctk record needs out=<recording folder>")
         name = c.policy or "random"
         discrete = c.action.kind == "discrete"
-        if name.startswith("checkpoint:"):
-            agent, _ = load_agent(Path(name.split(":", 1)[1]), "best" if "best" in name else "last")
+        if name.startswith("checkpoint:"):  # the run's best checkpoint (last if none)
+            agent, _ = load_agent(Path(name.split(":", 1)[1]), "best")
             policy = agent_policy(agent, discrete)
         else:
             policy = scripted(name, discrete, seed=c.seed)
         record(c, Path(c.out), policy, c.episodes)
-    except (RecordingError, CheckpointError, ValueError) as e:
-        log.error("%s", e)
-        raise SystemExit(2) from e
 
 
 def _record_inspect(action: str, args: list[str]) -> int:
@@ -222,19 +220,16 @@ def _record_inspect(action: str, args: list[str]) -> int:
 
     from .recordings import Recording, RecordingError
 
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    _plain_logging("%(message)s")
     if len(args) != 1:
         sys.stderr.write(f"usage: vasctk record {action} <recording folder>\n")
         return 2
-    try:
+    with _exit_2_on(RecordingError):
         rec = Recording(Path(args[0]))
         if action == "info":
             sys.stdout.write(json.dumps(rec.info(), indent=2) + "\n")
             return 0
         problems = rec.check()
-    except RecordingError as e:
-        log.error("%s", e)
-        return 2
     for p in problems:
         log.error("%s", p)
     log.info("%s: %d episodes checked, %d problems", args[0], len(rec), len(problems))

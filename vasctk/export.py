@@ -17,9 +17,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from .env.core import make_env
-from .evaluation.policies import scripted
-from .train.artifacts import load_agent
+from .evaluation.policies import sample_observations
+from .train.artifacts import load_agent, resolve_checkpoint
 
 log = logging.getLogger(__name__)
 FORMATS = ("torchscript", "onnx")
@@ -33,22 +32,6 @@ class DeployedActor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         out = self.actor(obs)
         return out.argmax(-1) if self.discrete else out
-
-
-def sample_observations(cfg, n: int, seed: int = 0) -> np.ndarray:
-    """Observations from random-policy episodes: what the deployed actor will see."""
-    env = make_env(cfg)
-    policy = scripted("random", cfg.action.kind == "discrete", seed=seed)
-    obs, _ = env.reset(seed=seed)
-    out = [obs]
-    while len(out) < n:
-        res = env.step(policy(obs))
-        obs = res.observation
-        if res.terminated or res.truncated:
-            obs, _ = env.reset(seed=seed + len(out))
-        out.append(obs)
-    env.close()
-    return np.stack(out)
 
 
 def _median_ms(fn, x, calls: int = 200) -> float:
@@ -66,8 +49,7 @@ def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None =
     if fmt not in FORMATS:
         raise ValueError(f"format='{fmt}' is unknown: use torchscript or onnx")
     run_dir = Path(run_dir)
-    if checkpoint == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
-        checkpoint = "last"
+    checkpoint = resolve_checkpoint(run_dir, checkpoint)
     agent, cfg = load_agent(run_dir, checkpoint)
     discrete = cfg.action.kind == "discrete"
     model = DeployedActor(agent.actor, discrete).eval()

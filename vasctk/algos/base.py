@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import math
 from dataclasses import dataclass
 
 import torch
@@ -66,8 +68,37 @@ class Agent:
     def alpha(self) -> torch.Tensor:
         return self.log_alpha.exp()
 
-    def update(self, batch: Batch) -> dict[str, float]:
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One learner step. Returns detached scalar tensors: turning them into floats here
+        would force a device sync per loss per update; the trainer converts when it logs."""
         raise NotImplementedError
+
+    def _add_targets_and_alpha(self, init_alpha: float, extra: dict[str, nn.Module]) -> None:
+        """What every SAC variant shares once its encoder, actor and critic exist: EMA target
+        copies of encoder and critic, the module table for checkpoints, the device, α."""
+        self.target_encoder = copy.deepcopy(self.encoder).requires_grad_(False)
+        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
+        self.modules = {
+            "actor": self.actor,  # includes the shared encoder
+            "critic": self.critic,
+            "target_encoder": self.target_encoder,
+            "target_critic": self.target_critic,
+            **extra,
+        }
+        for m in self.modules.values():
+            m.to(self.device)
+        self.log_alpha = torch.tensor(math.log(init_alpha), device=self.device, requires_grad=True)
+        self.updates = 0
+
+    def _descend(self, optimizer: str, loss: torch.Tensor) -> None:
+        opt = self.optimizers[optimizer]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+
+    def _follow_targets(self, tau: float) -> None:
+        ema_update(self.target_encoder, self.encoder, tau)
+        ema_update(self.target_critic, self.critic, tau)
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, deterministic: bool = True) -> torch.Tensor:

@@ -8,13 +8,10 @@ DSAC-AE gradient rule: trained by the critic loss, read detached by the actor.
 
 from __future__ import annotations
 
-import copy
-import math
-
 import torch
 import torch.nn.functional as F
 
-from .base import Agent, Batch, ema_update
+from .base import Agent, Batch
 from .networks import GaussianActor, TwinQ, make_encoder
 
 # ----------------------------------------------------------------------------- the equations
@@ -63,17 +60,7 @@ class ContinuousSAC(Agent):
         self.actor = GaussianActor(encoder, action_dim, cfg.hidden_units, cfg.hidden_layers)
         n_in = encoder.feature_dim + action_dim
         self.critic = TwinQ(n_in, 1, cfg.hidden_units, cfg.hidden_layers)
-        self.target_encoder = copy.deepcopy(encoder).requires_grad_(False)
-        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        self.modules = {
-            "actor": self.actor,
-            "critic": self.critic,
-            "target_encoder": self.target_encoder,
-            "target_critic": self.target_critic,
-        }
-        for m in self.modules.values():
-            m.to(device)
-        self.log_alpha = torch.tensor(math.log(cfg.init_alpha), device=device, requires_grad=True)
+        self._add_targets_and_alpha(cfg.init_alpha, {})
         self.target_entropy = (
             -float(action_dim) if cfg.target_entropy is None else float(cfg.target_entropy)
         )
@@ -86,7 +73,6 @@ class ContinuousSAC(Agent):
             "actor": torch.optim.Adam(self.actor.trunk.parameters(), lr=cfg.lr_actor),
             "alpha": torch.optim.Adam([self.log_alpha], lr=cfg.lr_alpha),
         }
-        self.updates = 0
 
     def critic_losses(self, b: Batch) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
         alpha = self.alpha.detach()
@@ -111,28 +97,19 @@ class ContinuousSAC(Agent):
             "entropy": -log_pi.detach().mean(),
         }
 
-    def update(self, b: Batch) -> dict[str, float]:
-        c = self.cfg
+    def update(self, b: Batch) -> dict[str, torch.Tensor]:
         losses, h = self.critic_losses(b)
-        opt = self.optimizers["critic"]
-        opt.zero_grad(set_to_none=True)
-        losses["critic"].backward()
-        opt.step()
-        out = {k: float(v.detach()) for k, v in losses.items()}
-
+        self._descend("critic", losses["critic"])
+        out = {k: v.detach() for k, v in losses.items()}
         # delayed actor and temperature updates (thesis Table 3.5: every other step)
-        if self.updates % c.policy_every == 0:
+        if self.updates % self.cfg.policy_every == 0:
             a_losses = self.actor_losses(h)
-            for key, loss_key in (("actor", "policy"), ("alpha", "alpha_loss")):
-                self.optimizers[key].zero_grad(set_to_none=True)
-                a_losses[loss_key].backward()
-                self.optimizers[key].step()
-            out.update({k: float(v.detach()) for k, v in a_losses.items()})
-
-        ema_update(self.target_encoder, self.encoder, c.target_ema)
-        ema_update(self.target_critic, self.critic, c.target_ema)
+            self._descend("actor", a_losses["policy"])
+            self._descend("alpha", a_losses["alpha_loss"])
+            out.update({k: v.detach() for k, v in a_losses.items()})
+        self._follow_targets(self.cfg.target_ema)
         self.updates += 1
-        out["alpha"] = float(self.alpha.detach())
+        out["alpha"] = self.alpha.detach()
         return out
 
     @torch.no_grad()

@@ -13,13 +13,12 @@ being shared.
 
 from __future__ import annotations
 
-import copy
 import math
 
 import torch
 import torch.nn.functional as F
 
-from .base import Agent, Batch, ema_update
+from .base import Agent, Batch
 from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder
 
 # ----------------------------------------------------------------------------- the equations
@@ -93,19 +92,8 @@ class DiscreteSAC(Agent):
             if len(obs_shape) != 3:
                 raise ValueError(f"algo={cfg.name} reconstructs images: it needs obs=image")
             self.decoder = PixelDecoder(encoder, list(cfg.decoder_channels))
-        self.target_encoder = copy.deepcopy(encoder).requires_grad_(False)
-        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
-        self.modules = {
-            "actor": self.actor,  # includes the shared encoder
-            "critic": self.critic,
-            "target_encoder": self.target_encoder,
-            "target_critic": self.target_critic,
-        }
-        if self.decoder is not None:
-            self.modules["decoder"] = self.decoder
-        for m in self.modules.values():
-            m.to(device)
-        self.log_alpha = torch.tensor(math.log(cfg.init_alpha), device=device, requires_grad=True)
+        decoder = {"decoder": self.decoder} if self.decoder is not None else {}
+        self._add_targets_and_alpha(cfg.init_alpha, decoder)
         self.target_entropy = cfg.target_entropy_ratio * math.log(n_actions)
         # Adam per parameter group = one Adam per network with its own learning rate
         groups = [
@@ -120,7 +108,6 @@ class DiscreteSAC(Agent):
             "actor": torch.optim.Adam(self.actor.policy.parameters(), lr=cfg.lr_actor),
             "alpha": torch.optim.Adam([self.log_alpha], lr=cfg.lr_alpha),
         }
-        self.updates = 0
 
     # the two halves of one update, apart so tests can follow each gradient
 
@@ -139,12 +126,7 @@ class DiscreteSAC(Agent):
         losses = {"critic": critic_loss(taken, b.reward, b.not_terminal, v_next, self.cfg.gamma)}
         losses["q_mean"] = taken[0].detach().mean()
         if self.decoder is not None:
-            logits = self.decoder(h)
-            target = b.obs.float()
-            if self.cfg.aux_loss == "focal":
-                losses["reconstruction"] = focal_loss(logits, target, self.cfg.focal_tau)
-            else:
-                losses["reconstruction"] = cross_entropy_loss(logits, target)
+            losses["reconstruction"] = self.reconstruction_loss(h, b.obs)
         return losses, h
 
     def actor_losses(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -162,45 +144,36 @@ class DiscreteSAC(Agent):
             "entropy": -(pi * log_pi).sum(-1).mean().detach(),
         }
 
-    def update(self, b: Batch) -> dict[str, float]:
-        c = self.cfg
+    def reconstruction_loss(self, h: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        """Eq. 8 (``aux_loss=focal``) or binary cross-entropy of the decoded embedding."""
+        logits, target = self.decoder(h), obs.float()
+        if self.cfg.aux_loss == "focal":
+            return focal_loss(logits, target, self.cfg.focal_tau)
+        return cross_entropy_loss(logits, target)
+
+    def update(self, b: Batch) -> dict[str, torch.Tensor]:
         losses, h = self.critic_losses(b)
         total = losses["critic"]
         if "reconstruction" in losses:
-            total = total + c.aux_weight * losses["reconstruction"]
-        opt = self.optimizers["critic"]
-        opt.zero_grad(set_to_none=True)
-        total.backward()
-        opt.step()
-
+            total = total + self.cfg.aux_weight * losses["reconstruction"]
+        self._descend("critic", total)
         a_losses = self.actor_losses(h)
-        for key, loss_key in (("actor", "policy"), ("alpha", "alpha_loss")):
-            self.optimizers[key].zero_grad(set_to_none=True)
-            a_losses[loss_key].backward()
-            self.optimizers[key].step()
-
-        ema_update(self.target_encoder, self.encoder, c.target_ema)
-        ema_update(self.target_critic, self.critic, c.target_ema)
+        self._descend("actor", a_losses["policy"])
+        self._descend("alpha", a_losses["alpha_loss"])
+        self._follow_targets(self.cfg.target_ema)
         self.updates += 1
-        out = {k: float(v.detach()) for k, v in {**losses, **a_losses}.items()}
-        out["alpha"] = float(self.alpha.detach())
-        return out
+        return {
+            **{k: v.detach() for k, v in {**losses, **a_losses}.items()},
+            "alpha": self.alpha.detach(),
+        }
 
     def pretrain_autoencoder(self, obs: torch.Tensor) -> float:
         """One step of the reconstruction loss alone (encoder + decoder), e.g. on recorded
         frames before online training. Uses the critic optimiser's encoder/decoder groups."""
         if self.decoder is None:
             raise ValueError(f"algo={self.name} has no decoder to pre-train")
-        logits = self.decoder(self.encoder(obs))
-        target = obs.float()
-        if self.cfg.aux_loss == "focal":
-            loss = focal_loss(logits, target, self.cfg.focal_tau)
-        else:
-            loss = cross_entropy_loss(logits, target)
-        opt = self.optimizers["critic"]
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
+        loss = self.reconstruction_loss(self.encoder(obs), obs)
+        self._descend("critic", loss)
         return float(loss.detach())
 
     @torch.no_grad()

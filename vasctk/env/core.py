@@ -115,6 +115,7 @@ class GuidewireEnv:
         if self._info is None:
             raise RuntimeError("call reset() before step()")
         command = self.actions.command(action)
+        self.last_command = command  # what the robot was sent (recordings keep it)
         prev_tel, prev = self._tel, self._info
         tel = self.backend.step(command, self.cfg.action_interval)
         cur = self.tracker.query(tel, self._best_s)

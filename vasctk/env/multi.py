@@ -42,26 +42,12 @@ class AnatomySetEnv:
             pairs += [(i, t) for t in range(n)]
         return cls(envs, pairs, cfg.phantom.set_order)
 
-    # the GuidewireEnv interface, delegated to the current anatomy
-    @property
-    def observation_shape(self) -> tuple[int, ...]:
-        return self.envs[0].observation_shape
-
-    @property
-    def actions(self):
-        return self.current.actions
-
-    @property
-    def phantom(self):
-        return self.current.phantom
-
-    @property
-    def tracker(self):
-        return self.current.tracker
-
-    @property
-    def telemetry(self):
-        return self.current.telemetry
+    def __getattr__(self, name: str):
+        # the rest of the GuidewireEnv interface (actions, phantom, tracker, telemetry,
+        # steps, last_command, ...) is the current anatomy's
+        if name == "current":  # not set yet: no recursion during construction
+            raise AttributeError(name)
+        return getattr(self.current, name)
 
     def seed(self, seed: int | None) -> None:
         self.rng = np.random.default_rng(seed)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..train import checkpoint as ckpt
-from ..train.artifacts import load_agent, load_run_config
+from ..train.artifacts import load_agent, load_run_config, resolve_checkpoint
 from .policies import agent_policy, scripted
 from .protocols import cases, run_cases, select_checkpoint, write_outputs
 
@@ -54,10 +54,7 @@ def evaluate_run(
         chosen, selection = select_checkpoint(cfg, saved_checkpoints(run_dir), policy_for, progress)
         log.info("selected checkpoint %s on val", chosen)
     elif chosen is None:
-        chosen = ev.checkpoint
-        if chosen == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
-            log.warning("%s has no best.pt (no evaluation during training): using last", run_dir)
-            chosen = "last"
+        chosen = resolve_checkpoint(run_dir, ev.checkpoint)
     out_dir = run_dir / "eval" / f"{ev.name}-{chosen}"
     video_dir = out_dir / "videos" if video else None
     episodes = run_cases(cfg, policy_for(chosen), cases(cfg), chosen, progress, video_dir)

@@ -38,3 +38,22 @@ def agent_policy(agent: Agent, discrete: bool, stochastic: bool = False) -> Poli
         return int(a) if discrete else a.cpu().numpy()
 
     return act
+
+
+def sample_observations(cfg, n: int, seed: int = 0, policy: str = "random") -> np.ndarray:
+    """``n`` observations along episodes of a scripted policy (a new episode when one ends):
+    realistic inputs for checking an exported actor or showing reconstructions."""
+    from ..env.core import make_env
+
+    env = make_env(cfg)
+    act = scripted(policy, cfg.action.kind == "discrete", seed=seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    while len(out) < n:
+        res = env.step(act(obs))
+        obs = res.observation
+        if res.terminated or res.truncated:
+            obs, _ = env.reset(seed=seed + len(out))
+        out.append(obs)
+    env.close()
+    return np.stack(out)

@@ -152,15 +152,15 @@ def read_index(path: Path) -> list[dict]:
     f = Path(path) / "index.jsonl"
     if not f.is_file():
         return []
+    lines = f.read_text().splitlines()
     out = []
-    for n, line in enumerate(f.read_text().splitlines(), 1):
+    for n, line in enumerate(lines, 1):
         if not line.strip():
             continue
         try:
             out.append(json.loads(line))
         except json.JSONDecodeError:
-            # a torn last line from a crash while appending: that episode was never listed
-            if n == len(f.read_text().splitlines()):
+            if n == len(lines):  # torn by a crash while appending: never listed
                 break
             raise RecordingError(f"{f} line {n} is damaged") from None
     return out

@@ -73,8 +73,8 @@ class RecordingEnv:
         return obs, info
 
     def step(self, action) -> StepResult:
-        command = self.env.actions.command(action)
         res = self.env.step(action)
+        command = self.env.last_command
         t0 = time.perf_counter()
         tel = self.env.telemetry
         step = {

@@ -162,24 +162,13 @@ def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
         return None
     import torch
 
-    from ..env.core import make_env
+    from ..evaluation.policies import sample_observations
     from ..train.artifacts import load_agent
 
     run = ae[0]
     agent, cfg = load_agent(run.path, "last")
-    env = make_env(cfg)
-    rng = np.random.default_rng(0)
-    frames = []
-    obs, _ = env.reset(seed=0)
-    while len(frames) < n:
-        for _ in range(int(rng.integers(3, 12))):
-            res = env.step(int(rng.integers(5)))  # forward actions: the wire moves along
-            obs = res.observation
-            if res.terminated or res.truncated:
-                obs, _ = env.reset(seed=len(frames) + 1)
-                break
-        frames.append(obs)
-    env.close()
+    # every 8th frame of inserting while turning: the wire moves along between them
+    frames = sample_observations(cfg, 8 * n, policy="forward_turning")[7::8]
     x = torch.as_tensor(np.stack(frames))
     with torch.no_grad():
         recon = torch.sigmoid(agent.decoder(agent.encoder(x))).numpy()

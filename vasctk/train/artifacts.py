@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import yaml
@@ -9,6 +10,8 @@ import yaml
 from ..algos import Agent, make_agent, resolve_device
 from ..config.compose import compose
 from . import checkpoint as ckpt
+
+log = logging.getLogger(__name__)
 
 
 def run_overrides(run_dir: Path) -> list[str]:
@@ -26,13 +29,21 @@ def load_run_config(run_dir: Path, extra: list[str] | None = None):
     return compose(run_overrides(run_dir) + list(extra or []))
 
 
+def resolve_checkpoint(run_dir: Path, name: str) -> str:
+    """``best`` falls back to ``last`` for a run that never evaluated during training."""
+    if name == "best" and not (Path(run_dir) / "checkpoints" / "best.pt").is_file():
+        log.warning("%s has no best.pt (no evaluation during training): using last", run_dir)
+        return "last"
+    return name
+
+
 def load_agent(
     run_dir: Path, checkpoint: str = "last", device: str = "cpu"
 ) -> tuple[Agent, object]:
     """The agent of ``checkpoints/<checkpoint>.pt`` (last, best or step_<N>) and the config."""
     run_dir = Path(run_dir)
     cfg = load_run_config(run_dir)
-    path = run_dir / "checkpoints" / f"{checkpoint}.pt"
+    path = run_dir / "checkpoints" / f"{resolve_checkpoint(run_dir, checkpoint)}.pt"
     blob = ckpt.read(path)
     meta = blob["meta"]
     agent = make_agent(

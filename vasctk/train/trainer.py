@@ -76,14 +76,8 @@ def make_buffer(cfg, run_dir: Path) -> TensorDictReplayBuffer:
     return TensorDictReplayBuffer(storage=storage, batch_size=cfg.algo.batch_size)
 
 
-def _spaces(cfg) -> tuple[tuple[int, ...], int]:
-    env = make_env(cfg)
-    try:
-        shape = env.observation_shape
-        size = env.actions.n if cfg.action.kind == "discrete" else 2
-    finally:
-        env.close()
-    return shape, size
+def _spaces(env, cfg) -> tuple[tuple[int, ...], int]:
+    return env.observation_shape, (env.actions.n if cfg.action.kind == "discrete" else 2)
 
 
 def _make_collector(cfg, policy, frames: int):
@@ -143,7 +137,14 @@ class Trainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         seed_everything(cfg.seed)
         self.device = resolve_device(cfg.device)
-        self.obs_shape, self.action_size = _spaces(cfg)
+        # one env in this process: the spaces are read off it, and it evaluates if asked to
+        env = make_env(cfg)
+        self.obs_shape, self.action_size = _spaces(env, cfg)
+        if cfg.train.eval_every > 0:
+            self.eval_env = env
+        else:
+            self.eval_env = None
+            env.close()
         self.agent: Agent = make_agent(cfg.algo, self.obs_shape, self.action_size, self.device)
         self.meta = {
             "algo": cfg.algo.name,
@@ -160,10 +161,9 @@ class Trainer:
         )
         if cfg.prefill and not resume:
             self.prefill(cfg.prefill)
-        self.eval_env = make_env(cfg) if cfg.train.eval_every > 0 else None
         self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
         self._successes: deque[float] = deque(maxlen=10)
-        self._loss_sums: dict[str, float] = {}
+        self._loss_sums: dict[str, torch.Tensor] = {}  # summed on the learner's device
         self._loss_count = 0
         self._update_credit = 0.0
         self.first_batch_at: float | None = None  # steady-state timing (benchmarks)
@@ -288,14 +288,14 @@ class Trainer:
         for _ in range(n_updates):
             out = self.agent.update(Batch.from_tensordict(self.buffer.sample(), self.device))
             for k, v in out.items():
-                self._loss_sums[k] = self._loss_sums.get(k, 0.0) + v
+                self._loss_sums[k] = self._loss_sums[k] + v if k in self._loss_sums else v
             self._loss_count += 1
             self.progress.updates += 1
 
     def _log_train(self, steps_per_s: float, updates_per_s: float) -> None:
         values = {"steps_per_s": steps_per_s, "updates_per_s": updates_per_s}
         if self._loss_count:
-            values.update({k: v / self._loss_count for k, v in self._loss_sums.items()})
+            values.update({k: float(v) / self._loss_count for k, v in self._loss_sums.items()})
         if self._returns:
             values["mean_reward_last10"] = float(np.mean(self._returns))
             values["success_rate_last10"] = float(np.mean(self._successes))
