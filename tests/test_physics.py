@@ -51,18 +51,28 @@ def test_rotating_turns_the_tip_heading(env):
     assert np.ptp(headings) > 20.0
 
 
-def test_tip_never_leaves_the_lumen_through_a_wall(env):
+@pytest.mark.parametrize("phantom", ["fig1", "fig8"])
+def test_tip_never_leaves_the_lumen_through_a_wall(phantom):
+    env = make_env(compose([f"phantom={phantom}", "obs=state", "env.max_steps=300"]))
     rng = np.random.default_rng(0)
     env.reset(seed=3)
-    tracker = env.tracker
+    tracker, blow_ups = env.tracker, 0
     for _ in range(2000):
         res = env.step(int(rng.integers(10)))
         tip = env.telemetry.tip
-        # out of the model only through an open end: outside the plate (an open vessel end
-        # or back out through the outset), never through a wall inside it
-        assert tracker.in_lumen(tip) or not tracker.inside_plate(tip), tip
+        if "diverged" in res.info:
+            # a rare solver blow-up (about 1 in 5,000 random actions in fig8's bends) is
+            # caught and ends the episode; the flung tip is not a wall crossing
+            blow_ups += 1
+            assert res.truncated and not res.terminated
+        else:
+            # out of the model only through an open end: outside the plate (an open vessel
+            # end or back out through the outset), never through a wall inside it
+            assert tracker.in_lumen(tip) or not tracker.inside_plate(tip), tip
         if res.terminated or res.truncated:
             env.reset(seed=int(rng.integers(1000)))
+    env.close()
+    assert blow_ups <= 1
 
 
 def test_same_seed_same_trajectory():
@@ -109,3 +119,81 @@ def test_wire_reaches_every_target_of_the_phantom(name):
     # longest correct path, outset to target
     assert backend.wire_length - 5.0 >= longest
     backend.close()
+
+
+def _expert_successes(overrides: list[str], seeds: range, max_steps: int = 400) -> int:
+    from vasctk.evaluation.expert import ExpertPolicy
+
+    env = make_env(compose(["obs=state", f"env.max_steps={max_steps}", *overrides]))
+    expert, wins = ExpertPolicy(), 0
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        expert.bind(env)
+        while True:
+            res = env.step(expert(obs))
+            obs = res.observation
+            if res.terminated or res.truncated:
+                break
+        wins += int(res.info["success"])
+    env.close()
+    return wins
+
+
+@pytest.mark.parametrize(("phantom", "seeds", "needed"), [("fig1", 3, 2), ("fig8", 2, 1)])
+def test_steering_by_rotation_reaches_the_target_of_each_builtin_phantom(phantom, seeds, needed):
+    # the scripted expert only translates and rotates at the proximal end, like the robot:
+    # reaching the target means the bent tip can be turned into every branch on the path
+    assert _expert_successes([f"phantom={phantom}"], range(seeds)) >= needed
+
+
+@pytest.fixture
+def y_fork(monkeypatch):
+    """A straight vessel ending in a symmetric Y; the fork's daughters leave at ±35°."""
+    from vasctk.phantoms import builtin
+
+    def make(side: float) -> VesselTree:
+        fork = np.array([75.0, 60.0])
+        branches = [Branch(np.array([[75.0, 0.0], fork]), 2.2, None)]
+        for s in (-1.0, 1.0):
+            a = np.radians(35.0) * s
+            d = np.array([np.sin(a), np.cos(a)])
+            branches.append(Branch(np.array([fork, fork + 50 * d]), 1.9, 0))
+        a = np.radians(35.0) * side
+        target = fork + 40 * np.array([np.sin(a), np.cos(a)])
+        return VesselTree.from_branches("y_fork", branches, targets_mm=[tuple(target)])
+
+    for name, side in (("y_left", -1.0), ("y_right", 1.0)):
+        monkeypatch.setitem(builtin.BUILTIN, name, lambda side=side: make(side))
+
+
+@pytest.mark.parametrize("daughter", ["y_left", "y_right"])
+def test_rotation_steers_the_tip_into_either_daughter_of_a_fork(y_fork, daughter):
+    assert _expert_successes(["phantom=straight", f"phantom.name={daughter}"], range(2), 150) >= 1
+
+
+def test_a_simulator_blow_up_truncates_the_episode_without_reward():
+    # 6 substeps (83 ms) is too coarse for a jammed wire in fig8's bends: it blows up
+    env = make_env(compose(["phantom=fig8", "obs=state", "backend.wire.substeps=6"]))
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    for _ in range(3000):
+        res = env.step(int(rng.choice([FORWARD, BACKWARD])))
+        if "diverged" in res.info:
+            break
+        if res.terminated or res.truncated:
+            env.reset()
+    env.close()
+    assert "diverged" in res.info, "no blow-up provoked: the guard is untested"
+    assert res.truncated and not res.terminated and res.reward == 0.0
+
+
+def test_wall_slabs_lie_outside_the_lumen():
+    from vasctk.phantoms import load
+    from vasctk.physics.walls import wall_outline, wall_slabs
+
+    tree = load(compose(["phantom=fig8"]).phantom)
+    outline, inside = wall_outline(tree, 50.0, 0.75)
+    slabs = wall_slabs(outline, inside, 1.0)
+    assert len(slabs) == sum(len(p) for p in outline)
+    for quad in slabs:
+        assert not inside(quad.mean(axis=0))  # the slab's body is wall, not lumen

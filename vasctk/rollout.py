@@ -9,7 +9,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from .env.core import make_env
-from .evaluation.policies import scripted
+from .evaluation.policies import scripted, start_episode
 from .phantoms.render import show_phantom
 
 log = logging.getLogger(__name__)
@@ -24,6 +24,7 @@ def run_rollout(cfg, out_dir: Path) -> pd.DataFrame:
     with tqdm(total=total, desc="rollout", unit="step", leave=False) as bar:
         for ep in range(cfg.rollout.episodes):
             obs, _ = env.reset(seed=cfg.seed + ep)
+            start_episode(act, env)
             ep_return, steps = 0.0, 0
             while True:
                 res = env.step(act(obs))

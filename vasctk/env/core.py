@@ -130,6 +130,11 @@ class GuidewireEnv:
         unsafe = self.cfg.end_on_unsafe and tel.force > self._force_threshold
         terminated = cur.reached_target or not cur.in_model or unsafe
         truncated = (not terminated) and (self.steps >= self.cfg.max_steps or tel.end_of_data)
+        if tel.extras.get("diverged"):
+            # the simulator blew up: not an outcome of the action, so no reward and no
+            # terminal state to learn from, just the end of the episode
+            total, parts = 0.0, {k: 0.0 for k in parts}
+            terminated, truncated = False, True
         self._prev_action = self.actions.as_vector(action)
         obs = self.observe(tel, cur, self._prev_action)
         self._tel, self._info = tel, cur
@@ -146,6 +151,11 @@ class GuidewireEnv:
     @property
     def telemetry(self) -> Telemetry | None:
         return self._tel
+
+    @property
+    def step_info(self) -> StepInfo | None:
+        """Where the tip is relative to the correct path after the last reset or step."""
+        return self._info
 
     def close(self) -> None:
         self.backend.close()

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..env.core import GuidewireEnv
+from .policies import start_episode
 
 
 @dataclass
@@ -53,6 +54,7 @@ def run_episode(
     """One episode; ``video`` (an :class:`~vasctk.evaluation.video.EpisodeVideo`) records it."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
+    start_episode(policy, env)
     if video is not None:
         video.add(0)
     tip = np.array([info["tip_x"], info["tip_y"]])

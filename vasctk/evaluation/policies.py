@@ -10,13 +10,19 @@ import torch
 from ..algos import Agent
 
 Policy = Callable[[np.ndarray], object]
-SCRIPTED = ("forward", "backward", "random", "forward_turning")
+SCRIPTED = ("forward", "backward", "random", "forward_turning", "expert")
 
 
 def scripted(name: str, discrete: bool, seed: int = 0) -> Policy:
     """``forward``: insert straight; ``backward``: retract; ``random``: uniform actions;
-    ``forward_turning``: insert while turning slowly (sweeps the tip's heading)."""
+    ``forward_turning``: insert while turning slowly (sweeps the tip's heading); ``expert``:
+    steers along the correct path with privileged knowledge of it
+    (:class:`~vasctk.evaluation.expert.ExpertPolicy`)."""
     rng = np.random.default_rng(seed)
+    if name == "expert":
+        from .expert import ExpertPolicy
+
+        return ExpertPolicy()
     if name == "forward":
         return (lambda obs: 0) if discrete else (lambda obs: np.array([1.0, 0.0]))
     if name == "backward":
@@ -28,6 +34,13 @@ def scripted(name: str, discrete: bool, seed: int = 0) -> Policy:
             return lambda obs: int(rng.integers(10))
         return lambda obs: rng.uniform(-1.0, 1.0, size=2)
     raise ValueError(f"policy '{name}' is unknown: use one of {', '.join(SCRIPTED)}")
+
+
+def start_episode(policy: Policy, env) -> None:
+    """Tell a policy that reads the env itself (the expert) which env, at each episode start."""
+    bind = getattr(policy, "bind", None)
+    if bind is not None:
+        bind(env)
 
 
 def agent_policy(agent: Agent, discrete: bool, stochastic: bool = False) -> Policy:
@@ -48,12 +61,14 @@ def sample_observations(cfg, n: int, seed: int = 0, policy: str = "random") -> n
     env = make_env(cfg)
     act = scripted(policy, cfg.action.kind == "discrete", seed=seed)
     obs, _ = env.reset(seed=seed)
+    start_episode(act, env)
     out = [obs]
     while len(out) < n:
         res = env.step(act(obs))
         obs = res.observation
         if res.terminated or res.truncated:
             obs, _ = env.reset(seed=seed + len(out))
+            start_episode(act, env)
         out.append(obs)
     env.close()
     return np.stack(out)

@@ -15,72 +15,52 @@ def _branch(control: list[tuple[float, float]], r0: float, r1: float, parent: in
 def fig1() -> VesselTree:
     """A route through three bifurcations, like the paper's Fig. 1(c).
 
-    The wire enters at the bottom edge; the target sits in a right-hand side branch, so the
-    correct path passes a left turn-off, then takes the right turn-off and a further fork.
+    The wire enters at the bottom edge. The correct path goes right, right, then left; the
+    wrong branches leave the plate (left, top and right edges), where the wire can leave the
+    model. Every fork is Y-shaped, daughters 25-40 degrees either side of the parent, which is
+    the range in which a bent tip picks its branch by rotation (see ``docs/physics.md``).
     """
     branches = [
-        # 0: trunk, bottom edge → top edge (open at both plate edges)
-        _branch(
-            [(78, 0), (77, 18), (72, 38), (68, 58), (72, 80), (82, 102), (86, 126), (84, 150)],
-            2.3,
-            1.9,
-            None,
-        ),
-        # 1: left turn-off, leaves the plate at the left edge
-        _branch([(71, 42), (55, 52), (38, 56), (20, 66), (0, 72)], 1.9, 1.7, 0),
-        # 2: right turn-off towards the target region
-        _branch([(70, 72), (88, 70), (106, 64), (122, 68), (134, 80), (138, 96)], 1.9, 1.7, 0),
-        # 3: fork from branch 2, heading down-right (a wrong branch next to the target's)
-        _branch([(108, 64), (116, 50), (128, 40), (142, 30)], 1.7, 1.6, 2),
-        # 4: fork from branch 1, heading up (closed end)
-        _branch([(40, 56), (38, 76), (33, 96), (37, 116), (32, 132)], 1.7, 1.6, 1),
+        # 0: trunk from the bottom edge to the first fork
+        _branch([(78, 0), (77, 14), (76, 28), (76, 40)], 2.3, 2.2, None),
+        # 1: left daughter (wrong), winds out through the left edge
+        _branch([(76, 40), (69, 52), (58, 62), (42, 68), (22, 76), (0, 84)], 2.0, 1.8, 0),
+        # 2: right daughter (route) to the second fork
+        _branch([(76, 40), (81, 52), (87, 64), (92, 74)], 2.1, 2.0, 0),
+        # 3: second fork, left daughter (wrong), up through the top edge
+        _branch([(92, 74), (90, 90), (87, 108), (89, 128), (86, 150)], 1.9, 1.7, 2),
+        # 4: second fork, right daughter (route) to the third fork
+        _branch([(92, 74), (103, 80), (114, 86)], 2.0, 1.9, 2),
+        # 5: third fork, right daughter (wrong), out through the right edge
+        _branch([(114, 86), (126, 84), (138, 76), (150, 70)], 1.8, 1.7, 4),
+        # 6: third fork, left daughter (route): the target branch, closed end
+        _branch([(114, 86), (119, 98), (126, 110), (130, 124), (130, 134)], 1.8, 1.6, 4),
     ]
-    return VesselTree.from_branches("fig1", branches, targets_mm=[(137, 92)])
+    return VesselTree.from_branches("fig1", branches, targets_mm=[(130, 120)])
 
 
 def fig8() -> VesselTree:
-    """A more tortuous tree with more branches, like the paper's Fig. 8 test phantom."""
+    """A more tortuous tree with more forks, like the paper's Fig. 8 test phantom: five
+    bifurcations, two of them on the correct path, winding vessels between them."""
     branches = [
-        # 0: tortuous trunk
-        _branch(
-            [
-                (40, 0),
-                (44, 14),
-                (34, 28),
-                (46, 42),
-                (36, 58),
-                (50, 72),
-                (42, 88),
-                (56, 104),
-                (48, 120),
-                (60, 136),
-                (58, 150),
-            ],
-            2.4,
-            1.9,
-            None,
-        ),
-        # 1: right loop-like turn-off, winding to the right edge
-        _branch(
-            [(42, 40), (58, 38), (70, 46), (84, 38), (98, 46), (112, 38), (128, 46), (150, 42)],
-            2.0,
-            1.7,
-            0,
-        ),
-        # 2: upper right turn-off → target branch
-        _branch(
-            [(47, 90), (64, 92), (76, 84), (90, 94), (104, 86), (116, 96), (126, 110)], 2.0, 1.7, 0
-        ),
-        # 3: fork from 2 going down (wrong branch)
-        _branch([(91, 93), (96, 78), (104, 68), (118, 64), (130, 70)], 1.7, 1.6, 2),
-        # 4: fork from 2 going up (wrong branch)
-        _branch([(106, 88), (104, 104), (96, 118), (100, 134), (94, 148)], 1.7, 1.6, 2),
-        # 5: left turn-off from the trunk
-        _branch([(36, 56), (22, 62), (16, 78), (6, 90)], 1.9, 1.7, 0),
-        # 6: fork from branch 1 going down
-        _branch([(84, 39), (88, 24), (100, 14), (112, 8)], 1.8, 1.6, 1),
+        # 0: tortuous trunk to the first fork
+        _branch([(40, 0), (43, 12), (39, 24), (43, 36), (40, 48)], 2.4, 2.2, None),
+        # 1: first fork, left daughter (wrong): winds to the left edge
+        _branch([(40, 48), (33, 60), (22, 66), (14, 78), (4, 84), (0, 86)], 2.0, 1.8, 0),
+        # 2: first fork, right daughter (route), tortuous
+        _branch([(40, 48), (47, 59), (51, 70), (57, 80), (61, 91), (66, 100)], 2.1, 2.0, 0),
+        # 3: fork off the wrong branch 1 (both daughters wrong), closed
+        _branch([(22, 66), (20, 80), (25, 94), (20, 108)], 1.7, 1.6, 1),
+        # 4: second fork, left daughter (wrong): up and out of the top edge
+        _branch([(66, 100), (64, 114), (70, 126), (66, 138), (70, 150)], 1.9, 1.7, 2),
+        # 5: second fork, right daughter (route), winding right
+        _branch([(66, 100), (77, 106), (88, 106), (98, 109), (106, 108)], 1.9, 1.8, 2),
+        # 6: third fork, left daughter (route): the target branch, closed end
+        _branch([(106, 108), (116, 114), (122, 124), (124, 138)], 1.8, 1.6, 5),
+        # 7: third fork, right daughter (wrong): winds down-right and out
+        _branch([(106, 108), (115, 101), (123, 92), (136, 84), (150, 80)], 1.8, 1.6, 5),
     ]
-    return VesselTree.from_branches("fig8", branches, targets_mm=[(124, 106)])
+    return VesselTree.from_branches("fig8", branches, targets_mm=[(123, 130)])
 
 
 def straight() -> VesselTree:

@@ -57,6 +57,7 @@ class _Grower:
         max_len: float,
         branch: int,
         ignore: set[int],
+        straight: float = 0.0,
     ) -> tuple[np.ndarray, bool]:
         """Random-walk a centerline; returns points and whether it left the plate (open end).
 
@@ -74,6 +75,8 @@ class _Grower:
         while length < max_len:
             curvature = 0.8 * curvature + self.rng.normal(0.0, k)
             curvature = float(np.clip(curvature, -0.06, 0.06))
+            if length < straight:  # keep a fork's angle: no winding right after it
+                curvature = 0.0
             heading += curvature * self.p.step + 0.04 * (h0 - heading)
             nxt = pts[-1] + self.p.step * np.array([np.cos(heading), np.sin(heading)])
             if not self.inside(nxt):
@@ -91,8 +94,18 @@ class _Grower:
         return np.array(pts), exited
 
 
+# Daughters leave a fork this far either side of the parent's heading: the range in which a
+# bent tip picks its branch by rotation (wider, the wire slides past the opening).
+FORK_HALF_ANGLE = (np.radians(25), np.radians(32))
+
+
 def generate(seed: int, params: GeneratorParams | None = None) -> VesselTree:
-    """A distinct planar vessel tree for each ``seed``; the same seed gives the same tree."""
+    """A distinct planar vessel tree for each ``seed``; the same seed gives the same tree.
+
+    The trunk grows up from the bottom edge; each bifurcation ends a vessel in a Y-shaped
+    fork whose two daughters leave 25-40 degrees either side of it, as at most anatomical
+    bifurcations, until ``n_bifurcations`` forks are placed. Vessels wind by a random walk.
+    """
     p = params or GeneratorParams()
     if p.n_bifurcations < 1:
         raise PhantomError("procedural phantom: n_bifurcations must be at least 1")
@@ -104,41 +117,34 @@ def generate(seed: int, params: GeneratorParams | None = None) -> VesselTree:
         g = _Grower(p, rng)
         x0 = rng.uniform(0.3 * w, 0.7 * w)
         r_trunk = rng.uniform(0.8 * p.radius_max, p.radius_max)
-        trunk, _ = g.grow(
-            np.array([x0, 0.0]), np.pi / 2 + rng.normal(0, 0.15), r_trunk, 1.4 * h, 0, set()
+        trunk, exited = g.grow(
+            np.array([x0, 0.0]),
+            np.pi / 2 + rng.normal(0, 0.15),
+            r_trunk,
+            rng.uniform(0.2, 0.35) * h,
+            0,
+            set(),
         )
-        if len(trunk) < 0.5 * h / p.step:
+        if exited or len(trunk) < 8:
             continue
         branches = [Branch(trunk, r_trunk, None)]
-        for q in trunk:
-            g.occupied.append((q, r_trunk, 0))
-        tries = 0
-        while len(branches) - 1 < p.n_bifurcations and tries < 200:
+        g.occupied += [(q, r_trunk, 0) for q in trunk]
+        open_ends = [0]  # vessels that end inside the plate and may fork
+        forks, tries = 0, 0
+        while forks < p.n_bifurcations and open_ends and tries < 200:
             tries += 1
-            parent = int(rng.integers(len(branches)))
-            pb = branches[parent]
-            n = len(pb.points)
-            if n < 12:
+            parent = open_ends.pop(int(rng.integers(len(open_ends))))
+            kids = _fork(g, branches, parent, rng)
+            if kids is None:
                 continue
-            j = int(rng.integers(5, n - 5))
-            d = pb.points[j + 1] - pb.points[j - 1]
-            side = rng.choice([-1.0, 1.0])
-            heading = np.arctan2(d[1], d[0]) + side * rng.uniform(np.radians(35), np.radians(70))
-            r = float(np.clip(pb.radius[j] * rng.uniform(0.75, 0.9), p.radius_min, p.radius_max))
-            start = pb.points[j].copy()
-            idx = len(branches)
-            pts, exited = g.grow(start, heading, r, rng.uniform(40, 90), idx, {parent})
-            if len(pts) < 12:
-                continue
-            if not exited:
-                # closed ends must keep clear of the plate edge
-                end = pts[-1]
-                if min(end[0], end[1], w - end[0], h - end[1]) < p.margin:
-                    continue
-            branches.append(Branch(pts, r, parent))
-            for q in pts:
-                g.occupied.append((q, r, idx))
-        if len(branches) - 1 < p.n_bifurcations:
+            for pts, r, child_exited in kids:
+                idx = len(branches)
+                branches.append(Branch(pts, r, parent))
+                g.occupied += [(q, r, idx) for q in pts]
+                if not child_exited:
+                    open_ends.append(idx)
+            forks += 1
+        if forks < p.n_bifurcations:
             continue
         targets = _pick_targets(branches, p, rng)
         if not targets:
@@ -152,13 +158,49 @@ def generate(seed: int, params: GeneratorParams | None = None) -> VesselTree:
     )
 
 
+def _fork(
+    g: _Grower, branches: list[Branch], parent: int, rng: np.random.Generator
+) -> list[tuple[np.ndarray, float, bool]] | None:
+    """Grow two daughters from the end of ``parent``, or None if they do not fit."""
+    p, pb = g.p, branches[parent]
+    w, h = p.plate_size
+    end = pb.points[-1]
+    d = pb.points[-1] - pb.points[-3]
+    heading = float(np.arctan2(d[1], d[0]))
+    r = float(np.clip(pb.radius[-1] * rng.uniform(0.85, 0.95), p.radius_min, p.radius_max))
+    kids = []
+    for side in (-1.0, 1.0):
+        child = heading + side * rng.uniform(*FORK_HALF_ANGLE)
+        # the sibling is grown first and shares the fork point: ignore it near the start
+        pts, exited = g.grow(end.copy(), child, r, rng.uniform(30, 70), -1, {parent, -1}, 12.0)
+        if len(pts) < 8:
+            return None
+        if not exited and min(pts[-1, 0], pts[-1, 1], w - pts[-1, 0], h - pts[-1, 1]) < p.margin:
+            return None  # closed ends must keep clear of the plate edge
+        kids.append((pts, r, exited))
+    # the two daughters must not run into each other beyond the fork
+    a, b = kids[0][0], kids[1][0]
+    far_a, far_b = (
+        a[np.linalg.norm(a - end, axis=1) > 4 * r],
+        b[np.linalg.norm(b - end, axis=1) > 4 * r],
+    )
+    if len(far_a) and len(far_b):
+        gap = np.min(np.linalg.norm(far_a[:, None] - far_b[None], axis=2))
+        if gap < 2 * r + 2.5:
+            return None
+    return kids
+
+
 def _pick_targets(
     branches: list[Branch], p: GeneratorParams, rng: np.random.Generator
 ) -> list[tuple[float, float]]:
-    """Targets near the far end of side branches, at least 5 mm inside the plate."""
+    """Targets near the far end of terminal vessels, at least 8 mm inside the plate."""
     w, h = p.plate_size
+    parents = {b.parent for b in branches}
     out = []
-    for b in branches[1:]:
+    for i, b in enumerate(branches):
+        if i in parents:
+            continue
         pts = b.points
         inside = [
             k

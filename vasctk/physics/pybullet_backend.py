@@ -17,6 +17,7 @@ Units inside the simulation: mm, g, s. Forces are reported in newtons.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +26,9 @@ from pybullet_utils.bullet_client import BulletClient
 
 from ..phantoms.tree import VesselTree
 from .backend import Backend, RobotCommand, StartState, Telemetry
-from .walls import wall_mesh, wall_outline
+from .walls import wall_mesh, wall_outline, wall_slabs
+
+log = logging.getLogger(__name__)
 
 N_PER_UNIT = 1e-6  # g·mm/s² in newtons
 MAX_DOF = 128  # Bullet's limit for one multibody
@@ -50,7 +53,7 @@ class WireParams:
     robot_max_force: float = (
         5.0e5  # 0.5 N: the robot stalls rather than push the tip through a wall
     )
-    substeps: int = 8
+    substeps: int = 12  # 8 (62 ms steps) made a jammed wire explode in tortuous vessels
     solver_iterations: int = 10
     # The plate lies flat and the wire floats in the fluid-filled channel; gravity on the
     # light tip links, against the planar shaft, made the tip whip when rolled.
@@ -58,6 +61,9 @@ class WireParams:
     linear_damping: float = 0.5
     angular_damping: float = 0.5
     channel_clearance: float = 0.3  # introducer: half-width = wire radius + clearance
+    divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
+    walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
+    wall_thickness: float = 1.0  # mm, of each slab
 
 
 class PyBulletBackend(Backend):
@@ -96,15 +102,20 @@ class PyBulletBackend(Backend):
     def _build_phantom(self) -> None:
         c, prm, tree = self.client, self.params, self.phantom
         intro_len = self.wire_length + 10.0
-        polylines, _ = wall_outline(tree, intro_len, prm.wire_radius + prm.channel_clearance)
-        verts, tris = wall_mesh(polylines, tree.depth)
-        walls = c.createCollisionShape(
-            p.GEOM_MESH,
-            vertices=verts.tolist(),
-            indices=tris.ravel().tolist(),
-            flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
-        )
-        self.walls = c.createMultiBody(0, walls)
+        polylines, inside = wall_outline(tree, intro_len, prm.wire_radius + prm.channel_clearance)
+        if prm.walls == "slab":
+            self.walls = self._slab_walls(wall_slabs(polylines, inside, prm.wall_thickness))
+        elif prm.walls == "mesh":
+            verts, tris = wall_mesh(polylines, tree.depth)
+            walls = c.createCollisionShape(
+                p.GEOM_MESH,
+                vertices=verts.tolist(),
+                indices=tris.ravel().tolist(),
+                flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+            )
+            self.walls = [c.createMultiBody(0, walls)]
+        else:
+            raise ValueError(f"backend.wire.walls='{prm.walls}' is unknown: use slab or mesh")
         w, h = tree.plate_size
         extent = max(w, h) + 2 * intro_len
         half = [extent, extent, 1.0]
@@ -112,8 +123,21 @@ class PyBulletBackend(Backend):
         centre = [w / 2, h / 2]
         self.floor = c.createMultiBody(0, slab, basePosition=[*centre, -1.0])
         self.ceiling = c.createMultiBody(0, slab, basePosition=[*centre, tree.depth + 1.0])
-        for body in (self.walls, self.floor, self.ceiling):
+        for body in (*self.walls, self.floor, self.ceiling):
             c.changeDynamics(body, -1, lateralFriction=prm.friction)
+
+    def _slab_walls(self, slabs: list[np.ndarray]) -> list[int]:
+        # One static body per slab: PyBullet's compound shapes hold at most 16 children.
+        c, depth = self.client, self.phantom.depth
+        bodies = []
+        for quad in slabs:
+            centre = quad.mean(axis=0)
+            local = quad - centre
+            # a little above and below the channel, so floor and ceiling meet the walls
+            verts = [[float(x), float(y), z] for z in (-depth, 2 * depth) for x, y in local]
+            shape = c.createCollisionShape(p.GEOM_MESH, vertices=verts)  # convex hull
+            bodies.append(c.createMultiBody(0, shape, basePosition=[*map(float, centre), 0.0]))
+        return bodies
 
     def _build_wire(self) -> None:
         c, prm, tree = self.client, self.params, self.phantom
@@ -233,7 +257,9 @@ class PyBulletBackend(Backend):
         c.setTimeStep(0.02)
         for _ in range(10):  # let the tip take its rest shape against floor, ceiling and walls
             c.stepSimulation()
-        return self._telemetry(0.0)
+        tel = self._telemetry(0.0)
+        self._last_tip = tel.tip
+        return tel
 
     def _set_roll(self) -> None:
         # Torsion is transmitted 1:1 (a torque-responsive wire): the distal roll joint follows
@@ -254,7 +280,22 @@ class PyBulletBackend(Backend):
             c.stepSimulation()
             forces[i] = c.getJointState(self.wire, self.insert_joint)[3]
         self._time += duration
-        return self._telemetry(float(np.mean(np.abs(forces))) * N_PER_UNIT)
+        tel = self._telemetry(float(np.mean(np.abs(forces))) * N_PER_UNIT)
+        # A solver blow-up flings links metres away in one step; nothing after it is physics.
+        # Report it (the env truncates the episode) rather than let a learner train on it.
+        reach = abs(command.translation_speed) * duration + self.params.divergence_mm
+        if not np.all(np.isfinite(tel.wire_points)) or (
+            np.linalg.norm(tel.tip - self._last_tip) > reach
+        ):
+            log.warning(
+                "simulation diverged at t=%.1f s (tip jumped %.0f mm): episode ends here",
+                self._time,
+                float(np.linalg.norm(tel.tip - self._last_tip)),
+            )
+            tel.end_of_data = True
+            tel.extras["diverged"] = 1.0
+        self._last_tip = tel.tip
+        return tel
 
     def _telemetry(self, force: float) -> Telemetry:
         c, prm = self.client, self.params

@@ -7,12 +7,17 @@ open by extending them past the edge: a wire can leave the model there, as on th
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import cv2
 import numpy as np
 
 from ..phantoms.tree import VesselTree
 
 EXTENSION_MM = 15.0
+# Outline simplification (raster px of 0.2 mm): walls deviate < 0.2 mm from the lumen edge,
+# and a long straight wall is one segment, which keeps the slab count (and step cost) low.
+OUTLINE_TOLERANCE_PX = 1.0
 
 
 def open_ends(tree: VesselTree, tolerance: float = 1.0) -> list[tuple[int, np.ndarray]]:
@@ -35,10 +40,10 @@ def open_ends(tree: VesselTree, tolerance: float = 1.0) -> list[tuple[int, np.nd
 
 def wall_outline(
     tree: VesselTree, introducer_length: float, introducer_half_width: float, res_mm: float = 0.2
-) -> tuple[list[np.ndarray], np.ndarray]:
+) -> tuple[list[np.ndarray], Callable[[np.ndarray], bool]]:
     """Closed wall polylines (mm) around the lumen, the introducer and the open-end extensions.
 
-    Returns the polylines and the raster (with its origin offset) for in-lumen look-ups.
+    Returns the polylines and a look-up ``inside(xy) -> bool`` on the raster they came from.
     """
     w, h = tree.plate_size
     pad = max(introducer_length, EXTENSION_MM) + 5.0
@@ -100,12 +105,18 @@ def wall_outline(
     contours, _ = cv2.findContours(img, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
     polylines = []
     for c in contours:
-        c = cv2.approxPolyDP(c, 0.6, True).reshape(-1, 2).astype(np.float64)
+        c = cv2.approxPolyDP(c, OUTLINE_TOLERANCE_PX, True).reshape(-1, 2).astype(np.float64)
         if len(c) < 3:
             continue
         xy = np.stack([c[:, 0] / s - pad, h + pad - c[:, 1] / s], axis=1)
         polylines.append(xy)
-    return polylines, img
+
+    def inside(xy: np.ndarray) -> bool:
+        c = int(round((xy[0] + pad) * s))
+        r = int(round((h + pad - xy[1]) * s))
+        return 0 <= r < height_px and 0 <= c < width_px and bool(img[r, c])
+
+    return polylines, inside
 
 
 def wall_mesh(polylines: list[np.ndarray], height: float) -> tuple[np.ndarray, np.ndarray]:
@@ -121,3 +132,36 @@ def wall_mesh(polylines: list[np.ndarray], height: float) -> tuple[np.ndarray, n
             tris.extend([(count, count + 1, count + 2), (count, count + 2, count + 3)])
             count += 4
     return np.asarray(verts, np.float64), np.asarray(tris, np.int64)
+
+
+def wall_slabs(
+    polylines: list[np.ndarray], inside: Callable[[np.ndarray], bool], thickness: float
+) -> list[np.ndarray]:
+    """A solid slab behind every outline segment, as the 4 corners (xy) of its footprint.
+
+    Zero-thickness triangles let a pushed wire slip through between two contact points; a
+    slab ``thickness`` deep behind the wall surface does not. Neighbouring slabs meet on the
+    bisector of their corner (mitred), so the wall has no seam to slip into at a corner.
+    """
+    slabs = []
+    for poly in polylines:
+        d = np.roll(poly, -1, axis=0) - poly  # segment i runs from poly[i] to poly[i + 1]
+        length = np.linalg.norm(d, axis=1)
+        keep = length > 1e-6
+        poly, d, length = poly[keep], d[keep], length[keep]
+        u = d / length[:, None]
+        n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        # point every normal out of the lumen (the polylines' orientation is not known)
+        for k in range(len(poly)):
+            if inside(poly[k] + 0.5 * d[k] + 0.3 * n[k]):
+                n[k] = -n[k]
+        # mitre at vertex k, between segment k - 1 and segment k
+        m = n + np.roll(n, 1, axis=0)
+        m /= np.linalg.norm(m, axis=1, keepdims=True) + 1e-12
+        cos_half = np.clip(np.sum(m * n, axis=1), 1.0 / 3.0, 1.0)
+        m *= (thickness / cos_half)[:, None]
+        m_next = np.roll(m, -1, axis=0)
+        q = np.roll(poly, -1, axis=0)
+        for k in range(len(poly)):
+            slabs.append(np.array([poly[k], q[k], q[k] + m_next[k], poly[k] + m[k]]))
+    return slabs

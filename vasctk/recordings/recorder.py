@@ -110,11 +110,13 @@ def record(cfg, out: Path, policy, episodes: int, progress: bool = True) -> Path
     from tqdm import tqdm
 
     from ..env.core import make_env
+    from ..evaluation.policies import start_episode
 
     env = RecordingEnv(make_env(cfg), RecordingWriter(out, recording_meta(cfg)))
     try:
         for ep in tqdm(range(episodes), desc="record", unit="ep", disable=not progress):
             obs, _ = env.reset(seed=cfg.seed + ep)
+            start_episode(policy, env)
             while True:
                 res = env.step(policy(obs))
                 obs = res.observation

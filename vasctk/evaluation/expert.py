@@ -1,0 +1,128 @@
+"""A scripted expert that steers with privileged knowledge of the correct path.
+
+It does what an interventionalist does with a bent-tip wire: advance while the tip points
+along the vessel ahead; near a turn, stop and rotate until the tip points into it; if the tip
+enters a wrong branch, pull back onto the correct path, turn the tip the other way and try
+again. It reads the env's telemetry and path tracker (not the observation), so it is an upper
+reference for learners, a check that every target of a phantom can be reached, and a source
+of demonstrations (``vasctk record policy=expert``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..env.spaces import DiscreteActions
+
+FORWARD, BACKWARD = 0, 5
+# offsets within a translation's five rotations (static, CCW slow, CCW fast, CW slow, CW fast)
+ROTATION_OFFSET = {(1, False): 1, (1, True): 2, (-1, False): 3, (-1, True): 4}
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle (rad, + counter-clockwise) that turns direction ``a`` onto ``b``."""
+    return float(np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b))
+
+
+class ExpertPolicy:
+    """Call :meth:`bind` with the env at the start of each episode, then call with the
+    observation (unused) for each action. Works with discrete and continuous actions."""
+
+    def __init__(
+        self,
+        lookahead_mm: float = 8.0,
+        align_deg: float = 12.0,
+        retreat_steps: int = 3,
+        turn_steps: int = 6,
+        stall_steps: int = 6,
+        overshoot: float = 0.7,
+        max_aim_deg: float = 40.0,
+        search_steps: int = 24,
+        off_path_steps: int = 1,
+    ) -> None:
+        self.search_steps, self.off_path_steps = search_steps, off_path_steps
+        self.overshoot, self.max_aim = overshoot, np.radians(max_aim_deg)
+        self.lookahead_mm, self.align = lookahead_mm, np.radians(align_deg)
+        self.retreat_steps, self.turn_steps, self.stall_steps = (
+            retreat_steps,
+            turn_steps,
+            stall_steps,
+        )
+        self.env = None
+
+    def bind(self, env) -> None:
+        self.env = env
+        self.discrete = isinstance(env.actions, DiscreteActions)
+        self._mode, self._count = "advance", 0
+        self._turn_dir, self._last_error = 1, None
+        self._wiggle = False
+        self._aim, self._worse, self._searched, self._off_path = None, 0, 0, 0
+        self._best_s, self._since_progress, self._pushed = -1.0, 0, False
+
+    def __call__(self, obs: np.ndarray):
+        if self.env is None:
+            raise RuntimeError("ExpertPolicy.bind(env) must be called before each episode")
+        tel, info, tracker = self.env.telemetry, self.env.step_info, self.env.tracker
+        if info.path_s > self._best_s + 0.5:
+            self._best_s, self._since_progress = info.path_s, 0
+        elif self._pushed:
+            self._since_progress += 1  # only straight pushes count towards a stall
+        self._pushed = False
+        self._off_path = 0 if info.on_path else self._off_path + 1
+        # At a fork the tip crosses the carina zone, where the nearest centerline may be the
+        # wrong daughter's for a step: give it a step more before calling it a wrong branch.
+        if self._mode == "advance" and (
+            self._off_path > self.off_path_steps or self._since_progress > self.stall_steps
+        ):
+            # wrong branch, or pushing without getting anywhere: back off and turn the tip
+            self._mode, self._count, self._since_progress = "retreat", 0, 0
+        if self._mode == "retreat":
+            self._count = self._count + 1 if info.on_path else 0
+            if self._count >= self.retreat_steps:
+                self._mode, self._count = "turn", 0
+                self._turn_dir = -self._turn_dir
+            return self._action(-1.0, 0)
+        if self._mode == "turn":
+            self._count += 1
+            if self._count >= self.turn_steps:
+                self._mode, self._last_error, self._aim = "advance", None, None
+            return self._rotate_in_place(self._turn_dir)
+        if self._aim is None:
+            self._aim, self._worse, self._searched = self._aim_heading(info, tracker), 0, 0
+        error = _signed_angle(tel.tip_direction, np.array([np.cos(self._aim), np.sin(self._aim)]))
+        if abs(error) < self.align or self._searched > self.search_steps:
+            # aligned (or no roll reaches the aim here): push, then aim afresh
+            self._aim, self._last_error, self._pushed = None, None, True
+            return self._action(1.0, 0)
+        if self._last_error is not None and abs(error) > abs(self._last_error) + 0.02:
+            self._worse += 1
+            if self._worse >= 2:  # two steps worse, not one: wiggling alone moves the tip
+                self._turn_dir, self._worse = -self._turn_dir, 0
+        else:
+            self._worse = 0
+        self._last_error = error
+        self._searched += 1
+        # fine turns near the aim, or each step overshoots it and the search oscillates
+        return self._rotate_in_place(self._turn_dir, fast=abs(error) > 2.5 * self.align)
+
+    def _aim_heading(self, info, tracker) -> float:
+        """The heading to point the tip at: past the path's turn ahead (overshoot), since
+        at a fork the tip must point well into the wanted daughter, not along the bisector
+        where the carina splits the two; at most ``max_aim`` off the path, which is what a
+        bent tip reaches."""
+        here = tracker.directions[info.path_index]
+        k = min(len(tracker.points) - 1, info.path_index + int(self.lookahead_mm / tracker.spacing))
+        turn = _signed_angle(here, tracker.directions[k])
+        aim = np.clip((1.0 + self.overshoot) * turn, -self.max_aim, self.max_aim)
+        return float(np.arctan2(here[1], here[0]) + aim)
+
+    def _rotate_in_place(self, direction: int, fast: bool = True):
+        # alternate a little forward and back so the wire turns without moving on
+        self._wiggle = not self._wiggle
+        return self._action(1.0 if self._wiggle else -1.0, direction, fast)
+
+    def _action(self, translation: float, rotation: int, fast: bool = True):
+        if self.discrete:
+            base = FORWARD if translation > 0 else BACKWARD
+            return base + (ROTATION_OFFSET[(rotation, fast)] if rotation else 0)
+        return np.array([translation, rotation * (1.0 if fast else 1.0 / 3.0)])
