@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import sys
 from collections.abc import Callable
@@ -28,7 +29,9 @@ commands:
   export              run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]
   record              record episodes: policy=random|forward|...|checkpoint:<run> episodes=N out=DIR
   record info|check   summarise / validate a recording folder
-  robot               drive a serial robot      (not available yet: real-robot issue)
+  robot emulate       a robot emulator on a pseudo-terminal, with a camera stream
+  robot calibrate     camera calibration from a reference frame (+ overlay PNG)
+  robot check         connect, report firmware and telemetry, bounded motion test
 
 Config groups: phantom, backend, obs, action, reward, algo, eval, experiment.
 Examples: vasctk phantom show phantom=fig8
@@ -36,9 +39,7 @@ Examples: vasctk phantom show phantom=fig8
           vasctk train --cfg job algo=dsac_ae reward=dense
 """
 
-NOT_YET = {
-    "robot": "the serial robot driver lands with the real-robot issue",
-}
+NOT_YET: dict[str, str] = {}
 
 
 def _typed(cfg: DictConfig):
@@ -91,6 +92,15 @@ def _exit_2_on(*errors: type[Exception]):
         raise SystemExit(2) from e
 
 
+def _robot_errors() -> tuple[type[Exception], ...]:
+    """What a real robot's link, camera or calibration raises: the user's to fix."""
+    from .robot.calibration import CalibrationError
+    from .robot.camera import CameraError
+    from .robot.driver import RobotFault, RobotLinkError
+
+    return RobotLinkError, RobotFault, CameraError, CalibrationError
+
+
 def _plain_logging(fmt: str = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s") -> None:
     """Logging for the commands that run without Hydra (report, export, record info)."""
     logging.basicConfig(level=logging.INFO, format=fmt)
@@ -114,7 +124,7 @@ def _train(cfg: DictConfig) -> None:
     from .train.trainer import Trainer, TrainingError
 
     resume = bool(cfg.resume)
-    with _exit_2_on(TrainingError, CheckpointError, PhantomError, ValueError):
+    with _exit_2_on(TrainingError, CheckpointError, PhantomError, ValueError, *_robot_errors()):
         if resume:
             run_dir = Path(cfg.resume)
             if not (run_dir / "checkpoints" / "last.pt").is_file():
@@ -136,7 +146,7 @@ def _eval(cfg: DictConfig) -> None:
     from .phantoms import PhantomError
     from .train.checkpoint import CheckpointError
 
-    with _exit_2_on(CheckpointError, PhantomError, ValueError):
+    with _exit_2_on(CheckpointError, PhantomError, ValueError, *_robot_errors()):
         if cfg.run:
             evaluate_run(cfg.run, list(HydraConfig.get().overrides.task), video=cfg.video)
         elif cfg.policy:
@@ -201,7 +211,7 @@ def _record(cfg: DictConfig) -> None:
     from .train.checkpoint import CheckpointError
 
     c = _typed(cfg)
-    with _exit_2_on(RecordingError, CheckpointError, ValueError):
+    with _exit_2_on(RecordingError, CheckpointError, ValueError, *_robot_errors()):
         if not c.out:
             raise ValueError("vasctk record needs out=<recording folder>")
         name = c.policy or "random"
@@ -234,6 +244,122 @@ def _record_inspect(action: str, args: list[str]) -> int:
         log.error("%s", p)
     log.info("%s: %d episodes checked, %d problems", args[0], len(rec), len(problems))
     return 1 if problems else 0
+
+
+def _robot_emulate(cfg: DictConfig) -> None:
+    import signal
+
+    from . import phantoms
+    from .robot.emulator import RobotEmulator
+
+    c = _typed(cfg)
+    wire = c.backend.wire if c.backend.name == "pybullet" else None
+    emulator = RobotEmulator(phantoms.load(c.phantom), c.emulator, wire)
+
+    def stop(signum, frame):  # SIGTERM ends the emulator as Ctrl-C does
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    sys.stdout.write(json.dumps(emulator.endpoint(), indent=2) + "\n")
+    sys.stdout.flush()
+    try:
+        emulator.serve()
+    except KeyboardInterrupt:
+        log.info("emulator stopped")
+
+
+def _robot_calibrate(cfg: DictConfig) -> None:
+    from .phantoms import PhantomError
+    from .robot.calibration import CalibrationError, calibrate
+    from .robot.camera import Camera, CameraError
+
+    c = _typed(cfg)
+    k = c.calibrate
+    source = c.backend.camera if c.backend.name == "serial" else ""
+    roi, outset, targets, width = k.roi, k.outset_px, k.targets_px, k.plate_width_mm
+    with _exit_2_on(CalibrationError, CameraError, PhantomError, ValueError, OSError):
+        if k.endpoint:
+            ep = json.loads(Path(k.endpoint).read_text())
+            source = source or ep["camera"]
+            roi, outset = roi or ep["roi"], outset or ep["outset_px"]
+            targets, width = targets or ep["targets_px"], ep.get("plate_width_mm", width)
+        if not source or not roi or not outset or not targets:
+            raise CalibrationError(
+                "vasctk robot calibrate needs backend=serial backend.camera=<source> "
+                "calibrate.roi=[x,y,w,h] calibrate.outset_px=[c,r] calibrate.targets_px=[[c,r]] "
+                "(or calibrate.endpoint=<emulator endpoint file>)"
+            )
+        out = Path(c.out) if c.out else _run_dir() / "calibration"
+        camera = Camera(source)
+        try:
+            frame = camera.latest()
+        finally:
+            camera.close()
+        cal, overlay = calibrate(frame, roi, outset, targets, width, out)
+        tree = cal.phantom()
+        log.info(
+            "calibration -> %s (correct path %.1f mm, %d targets); check %s",
+            out, tree.correct_path(0).length, len(tree.targets), overlay,
+        )  # fmt: skip
+
+
+def _robot_check(cfg: DictConfig) -> None:
+    import time
+
+    import numpy as np
+
+    from .robot.camera import Camera, CameraError
+    from .robot.driver import Limits, RobotFault, RobotLinkError, SerialRobot
+
+    c = _typed(cfg)
+    b = c.backend
+    with _exit_2_on(RobotLinkError, RobotFault, CameraError, ValueError):
+        if b.name != "serial" or not b.port:
+            raise ValueError("vasctk robot check needs backend=serial backend.port=<port>")
+        robot = SerialRobot(b.port, b.baud, b.timeout_s, b.retries, b.keepalive_s,
+                            Limits(b.max_translation_mm_s, b.max_rotation_deg_s))  # fmt: skip
+        try:
+            info = robot.hello()
+            log.info("robot on %s: firmware %s, %s", b.port, info["firmware"],
+                     ", ".join(f"{k}={v}" for k, v in info.items() if k != "firmware"))  # fmt: skip
+            st = robot.status()
+            log.info("telemetry: %s", st)
+            currents = [st.current_ma]
+            # bounded motion test: 1 mm in and back, 15 degrees and back
+            for v, w, axis, expect in (
+                (2.0, 0.0, "translation", 1.0),
+                (0.0, 30.0, "rotation", 15.0),
+            ):
+                for sign in (1.0, -1.0):
+                    before = robot.status()
+                    robot.move(sign * v, sign * w, 0.5)
+                    t_end = time.monotonic() + 0.6
+                    while time.monotonic() < t_end:
+                        currents.append(robot.status().current_ma)
+                        time.sleep(0.05)
+                    after = robot.status()
+                    moved = (after.position_mm - before.position_mm if axis == "translation"
+                             else after.angle_deg - before.angle_deg)  # fmt: skip
+                    if abs(moved - sign * expect) > 0.5 * expect:
+                        raise RobotFault(
+                            "CHK",
+                            f"{axis} moved {moved:.2f} instead of {sign * expect:.2f}: "
+                            "check the drive, encoder and limits",
+                        )
+                    log.info("%s %+.0f: moved %+.2f (expected %+.2f)", axis, sign, moved,
+                             sign * expect)  # fmt: skip
+            log.info("motor current during the test: min %.0f, median %.0f, max %.0f mA",
+                     min(currents), float(np.median(currents)), max(currents))  # fmt: skip
+            if b.camera:
+                cam = Camera(b.camera)
+                try:
+                    frame = cam.latest()
+                finally:
+                    cam.close()
+                log.info("camera %s: %dx%d frames", b.camera, frame.shape[1], frame.shape[0])
+            log.info("robot check passed")
+        finally:
+            robot.close()
 
 
 def _not_yet(name: str) -> Callable[[DictConfig], None]:
@@ -287,6 +413,12 @@ def main(argv: list[str] | None = None) -> int:
         if rest and rest[0] in ("info", "check"):
             return _record_inspect(rest[0], rest[1:])
         return _hydra(_record, "vasctk-record", rest)
+    if cmd == "robot":
+        tasks = {"emulate": _robot_emulate, "calibrate": _robot_calibrate, "check": _robot_check}
+        if not rest or rest[0] not in tasks:
+            sys.stderr.write("usage: vasctk robot emulate|calibrate|check [key=value ...]\n")
+            return 2
+        return _hydra(tasks[rest[0]], f"vasctk-robot-{rest[0]}", rest[1:])
     if cmd in NOT_YET:
         return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")

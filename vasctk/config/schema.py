@@ -10,6 +10,8 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from ..physics.pybullet_backend import WireParams
+from ..robot.backend import SerialBackendConfig
+from ..robot.emulator import EmulatorConfig
 
 
 @dataclass
@@ -208,6 +210,19 @@ class EvalConfig:
 
 
 @dataclass
+class CalibrateConfig:
+    """``vasctk robot calibrate``: the plate's ROI [x, y, width, height] in the camera frame,
+    outset and targets [column, row] inside the ROI. ``endpoint``: take camera, ROI, outset
+    and targets from a running emulator's endpoint file instead."""
+
+    roi: list[int] = field(default_factory=list)
+    outset_px: list[float] = field(default_factory=list)
+    targets_px: list[list[float]] = field(default_factory=list)
+    plate_width_mm: float = 150.0
+    endpoint: str = ""
+
+
+@dataclass
 class RolloutConfig:
     """``vasctk rollout``: drive the env with a simple policy (the default job for now)."""
 
@@ -226,6 +241,8 @@ class Config:
     eval: EvalConfig = MISSING
     env: EnvConfig = field(default_factory=EnvConfig)
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    emulator: EmulatorConfig = field(default_factory=EmulatorConfig)
+    calibrate: CalibrateConfig = field(default_factory=CalibrateConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     resume: str = ""  # `vasctk train resume=<run dir>` continues that run
     run: str = ""  # `vasctk eval run=<run dir>`: the run to evaluate
@@ -245,6 +262,7 @@ def register_configs() -> None:
     cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
     cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
     cs.store(group="backend", name="replay_schema", node=ReplayBackendConfig)
+    cs.store(group="backend", name="serial_schema", node=SerialBackendConfig)
     cs.store(group="obs", name="obs_schema", node=ObsConfig)
     cs.store(group="action", name="action_schema", node=ActionConfig)
     cs.store(group="reward", name="reward_schema", node=RewardConfig)

@@ -127,7 +127,7 @@ class GuidewireEnv:
         radius_cm = float(self.tracker.radius[cur.path_index]) / 10.0
         total, parts = self.reward(prev, cur, alignment=alignment, radius_cm=radius_cm)
         self.steps += 1
-        unsafe = self.cfg.end_on_unsafe and tel.force > self._force_threshold
+        unsafe = tel.safety_stop or (self.cfg.end_on_unsafe and tel.force > self._force_threshold)
         terminated = cur.reached_target or not cur.in_model or unsafe
         truncated = (not terminated) and (self.steps >= self.cfg.max_steps or tel.end_of_data)
         if tel.extras.get("diverged"):
@@ -161,7 +161,7 @@ class GuidewireEnv:
         self.backend.close()
 
 
-def make_backend(cfg, phantom: VesselTree, action_kind: str | None = None) -> Backend:
+def make_backend(cfg, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
     """The backend named by ``cfg.name`` (config group ``backend``)."""
     if cfg.name == "pybullet":
         from ..physics.pybullet_backend import PyBulletBackend
@@ -171,9 +171,12 @@ def make_backend(cfg, phantom: VesselTree, action_kind: str | None = None) -> Ba
         from ..recordings.replay import ReplayBackend
 
         return ReplayBackend(phantom, cfg.path, cfg.order, cfg.on_mismatch, action_kind)
+    if cfg.name == "serial":
+        from ..robot.backend import SerialBackend
+
+        return SerialBackend(cfg)  # its phantom comes from the setup's calibration
     raise ValueError(
-        f"backend '{cfg.name}' is not available: use backend=pybullet or backend=replay "
-        "(serial comes with the robot feature)"
+        f"backend '{cfg.name}' is not available: use backend=pybullet, replay or serial"
     )
 
 
@@ -187,8 +190,14 @@ def make_env(cfg):
         from .multi import AnatomySetEnv
 
         return AnatomySetEnv.from_config(cfg)
-    tree = phantoms.load(cfg.phantom)
-    backend = make_backend(cfg.backend, tree, cfg.action.kind)
+    if cfg.backend.name == "serial":
+        # the real plate is the calibrated one, whatever `phantom` says
+        backend = make_backend(cfg.backend, None, cfg.action.kind)
+        tree = backend.phantom
+        tree.correct_path(cfg.phantom.target)
+    else:
+        tree = phantoms.load(cfg.phantom)
+        backend = make_backend(cfg.backend, tree, cfg.action.kind)
     return GuidewireEnv(
         tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env, target_index=cfg.phantom.target
     )

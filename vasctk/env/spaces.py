@@ -72,18 +72,20 @@ class ImageObservation:
         self.shape = (2, size, size)
 
     def wire_image(self, tel: Telemetry) -> np.ndarray:
+        """The wire channel: a camera's segmented mask where there is one (the paper's
+        preprocessed frame), else the backend's centerline drawn one pixel wide."""
+        if tel.wire_mask is not None:
+            # area-average, so a wire thinner than one output pixel is not lost
+            img = cv2.resize(
+                tel.wire_mask.astype(np.float32), (self.size, self.size),
+                interpolation=cv2.INTER_AREA,
+            )  # fmt: skip
+            return (img > 0.15).astype(np.uint8)
         img = np.zeros((self.size, self.size), np.uint8)
         if tel.wire_points is not None:
             px = self.tree.to_pixels(tel.wire_points, self.sx, self.sy, self.size)
             pts = np.round(px * 16).astype(np.int32).reshape(-1, 1, 2)
             cv2.polylines(img, [pts], False, 1, 1, cv2.LINE_8, 4)
-        elif tel.wire_mask is not None:
-            img = cv2.resize(
-                tel.wire_mask.astype(np.uint8),
-                (self.size, self.size),
-                interpolation=cv2.INTER_NEAREST,
-            )
-            img = (img > 0).astype(np.uint8)
         return img
 
     def __call__(self, tel: Telemetry, info: StepInfo, prev_action: np.ndarray) -> np.ndarray:

@@ -102,8 +102,10 @@ class EnvFactory:
     collector and saves a checkpoint.
     """
 
-    def __init__(self, cfg, seed: int, main_pid: int | None = None) -> None:
-        self.cfg, self.seed, self.main_pid = cfg, seed, main_pid
+    def __init__(self, cfg, seed: int, main_pid: int | None = None, env=None) -> None:
+        # ``env``: an env already built in this process (sync mode), used instead of a new
+        # one; a real robot can only be driven through one connection
+        self.cfg, self.seed, self.main_pid, self.env = cfg, seed, main_pid, env
 
     def __call__(self) -> EnvBase:
         import os
@@ -116,6 +118,6 @@ class EnvFactory:
         if self.main_pid is not None and os.getpid() != self.main_pid:
             torch.set_num_threads(1)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
-        env = GuidewireTorchEnv(make_env(self.cfg))
+        env = GuidewireTorchEnv(self.env if self.env is not None else make_env(self.cfg))
         env.set_seed(self.seed)
         return TransformedEnv(env, Compose(StepCounter(), RewardSum()))

@@ -39,8 +39,9 @@ class Telemetry:
     (simulation, replay); a camera-only backend can give ``wire_mask`` instead.
     ``force`` is the robot-wire force along the insertion axis (N), the analogue of the paper's
     motor current. ``end_of_data`` says the backend cannot go on (a replayed episode is over);
-    the env then truncates the episode. ``extras`` are backend facts the env passes on in its
-    step info (e.g. whether the agent's action agreed with a recording's).
+    the env then truncates the episode. ``safety_stop`` says the robot was stopped for safety
+    (over-current); the episode ends there (terminated). ``extras`` are backend facts the env
+    passes on in its step info (e.g. whether the agent's action agreed with a recording's).
     """
 
     tip: np.ndarray
@@ -53,6 +54,7 @@ class Telemetry:
     wire_mask: np.ndarray | None = None
     bend_angles: np.ndarray | None = None
     end_of_data: bool = False
+    safety_stop: bool = False
     extras: dict[str, float] = field(default_factory=dict)
 
 

@@ -48,7 +48,7 @@ def recording_meta(cfg) -> dict:
         "action": dataclasses.asdict(cfg.action),
         "reward": cfg.reward.name,
         "action_interval": cfg.env.action_interval,
-        "calibration": None,
+        "calibration": getattr(cfg.backend, "calibration", None) or None,
         "config": OmegaConf.to_yaml(OmegaConf.structured(cfg)),
     }
 

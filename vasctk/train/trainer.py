@@ -80,7 +80,7 @@ def _spaces(env, cfg) -> tuple[tuple[int, ...], int]:
     return env.observation_shape, (env.actions.n if cfg.action.kind == "discrete" else 2)
 
 
-def _make_collector(cfg, policy, frames: int):
+def _make_collector(cfg, policy, frames: int, env=None):
     from torchrl.collectors import Collector
 
     t = cfg.train
@@ -92,7 +92,7 @@ def _make_collector(cfg, policy, frames: int):
         auto_register_policy_transforms=False,
     )
     if t.mode == "sync":
-        return Collector(EnvFactory(cfg, cfg.seed), policy, **kwargs)
+        return Collector(EnvFactory(cfg, cfg.seed, env=env), policy, **kwargs)
     factory = EnvFactory(cfg, cfg.seed, main_pid=os.getpid())
     if t.mode == "async":
         return Collector(
@@ -120,6 +120,21 @@ def _make_collector(cfg, policy, frames: int):
     )
 
 
+def _one_robot(cfg) -> None:
+    """A real robot has one connection and one wire: collect in this process, and leave
+    evaluation to `vasctk eval` (it would move the wire under the collector's episode)."""
+    t = cfg.train
+    if t.mode != "sync" or t.num_collectors != 1:
+        log.info("backend=serial: one robot, so train.mode=sync with one collector")
+        t.mode, t.num_collectors = "sync", 1
+    if t.eval_every:
+        log.info(
+            "backend=serial: periodic evaluation is off (it would interrupt the collector's "
+            "episode on the one robot); evaluate with `vasctk eval run=<run dir> backend=serial`"
+        )
+        t.eval_every = 0
+
+
 class Trainer:
     """One training run in ``run_dir``: new (``resume=False``) or continued."""
 
@@ -127,6 +142,8 @@ class Trainer:
         if cfg.train.mode not in MODES:
             raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+        if cfg.backend.name == "serial":
+            _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
         if not resume and (self.ckpt_dir / "last.pt").exists():
@@ -140,7 +157,8 @@ class Trainer:
         # one env in this process: the spaces are read off it, and it evaluates if asked to
         env = make_env(cfg)
         self.obs_shape, self.action_size = _spaces(env, cfg)
-        if cfg.train.eval_every > 0:
+        self._robot_env = env if cfg.backend.name == "serial" else None
+        if cfg.train.eval_every > 0 or self._robot_env is not None:
             self.eval_env = env
         else:
             self.eval_env = None
@@ -315,7 +333,7 @@ class Trainer:
             math.ceil(random_left / workers),
             getattr(cfg.algo, "forward_bias", 0.0),
         )
-        collector = _make_collector(cfg, policy, frames)
+        collector = _make_collector(cfg, policy, frames, self._robot_env)
         collector.set_seed(cfg.seed + p.env_steps)
         if t.learner_threads > 0:
             torch.set_num_threads(t.learner_threads)

@@ -1,0 +1,260 @@
+"""The real-robot path over a real pseudo-terminal: the emulator runs as its own process
+(`vasctk robot emulate`), the driver, camera pipeline and env run in `vasctk` subprocesses
+or in this process, exactly as with hardware."""
+
+import json
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vasctk.robot import protocol as P
+
+from .conftest import vasctk
+
+SERIAL_ENV = ["env.action_interval=0.2", "obs.image_size=64"]
+
+
+def _start_emulator(folder: Path, *overrides: str) -> tuple[subprocess.Popen, dict]:
+    endpoint = folder / "endpoint.json"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vasctk.cli", "robot", "emulate", "phantom=straight",
+         f"emulator.endpoint={endpoint}", f"hydra.run.dir={folder / 'run'}", *overrides],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not endpoint.exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise RuntimeError(f"emulator did not start: {proc.stderr.read()[-2000:]}")
+        time.sleep(0.1)
+    return proc, json.loads(endpoint.read_text())
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def _events(folder: Path) -> list[dict]:
+    path = folder / "events.jsonl"
+    return [json.loads(x) for x in path.read_text().splitlines()] if path.exists() else []
+
+
+def _serial(ep: dict, calibration: Path) -> list[str]:
+    return [
+        "backend=serial",
+        f"backend.port={ep['port']}",
+        f"backend.camera={ep['camera']}",
+        f"backend.calibration={calibration}",
+        *SERIAL_ENV,
+    ]
+
+
+def _calibrate(ep_folder: Path) -> Path:
+    out = ep_folder / "cal"
+    res = vasctk("robot", "calibrate", f"calibrate.endpoint={ep_folder / 'endpoint.json'}",
+                 f"out={out}")  # fmt: skip
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    assert (out / "calibration.json").is_file() and (out / "calibration_overlay.png").is_file()
+    return out
+
+
+@pytest.fixture(scope="module")
+def robot(tmp_path_factory):
+    """A fault-free emulator and its calibration, shared by the module's plain tests."""
+    folder = tmp_path_factory.mktemp("emulator")
+    proc, ep = _start_emulator(folder)
+    try:
+        yield ep, _calibrate(folder), folder
+    finally:
+        _stop(proc)
+
+
+def test_frames_carry_checksum_and_sequence_and_reject_corruption():
+    line = P.encode(42, P.MOVE, 4.0, -20.0, 500)
+    frame = P.decode(line)
+    assert (frame.seq, frame.verb, frame.float_args(3)) == (42, "MOVE", (4.0, -20.0, 500.0))
+    bad = bytearray(line)
+    bad[4] ^= 0x01  # one flipped bit in the body
+    with pytest.raises(P.ProtocolError, match="checksum mismatch"):
+        P.decode(bytes(bad))
+    st = P.RobotStatus(1000, 12.5, 90.0, 80.0, True, ("OC",))
+    assert P.RobotStatus.from_frame(P.decode(P.encode(1, P.TEL, *st.args()))) == st
+
+
+def test_camera_pipeline_finds_wire_and_tip_of_a_known_pose():
+    from vasctk.config.compose import compose
+    from vasctk.env.core import make_env
+    from vasctk.robot import vision
+    from vasctk.robot.render import WIRE_DIAMETER_MM, CameraModel, FrameRenderer
+
+    env = make_env(compose(["phantom=fig1", "obs=state"]))
+    cam = CameraModel()
+    roi = cam.roi(env.phantom)
+    renderer = FrameRenderer(env.phantom, cam, seed=3)
+    seg = vision.SegmentationConfig()
+    reference = vision.crop(renderer.render(None), roi)
+    lumen = vision.vessel_mask(reference, seg)
+    outset = cam.to_roi_px(env.phantom, env.phantom.nodes[env.phantom.outset])
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for k in range(40):
+        env.step(int(rng.choice([0, 0, 0, 1, 3])))  # mostly forward, some turning
+        if k % 8 != 7:
+            continue
+        wire = env.telemetry.wire_points
+        frame = vision.crop(renderer.render(wire), roi)  # with lighting and sensor noise
+        det = vision.find_tip(vision.wire_mask(frame, reference, seg, lumen), outset)
+        truth = np.zeros(lumen.shape, np.uint8)
+        px = cam.to_roi_px(env.phantom, wire)
+        thick = int(round(WIRE_DIAMETER_MM * cam.px_per_mm))
+        import cv2
+
+        cv2.polylines(truth, [np.round(px).astype(np.int32).reshape(-1, 1, 2)], False, 1, thick)
+        truth = truth.astype(bool)
+        iou = (det.mask & truth).sum() / (det.mask | truth).sum()
+        tip_error = np.linalg.norm(det.tip - cam.to_roi_px(env.phantom, env.telemetry.tip))
+        assert iou > 0.6, (k, iou)
+        assert tip_error < 3.0, (k, tip_error)
+    env.close()
+
+
+def test_an_episode_runs_end_to_end_over_the_serial_link(robot, tmp_path):
+    ep, cal, _ = robot
+    out = tmp_path / "rec"
+    res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=1",
+                 "env.max_steps=10", f"out={out}")  # fmt: skip
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    from vasctk.recordings import Recording
+
+    rec = Recording(out)
+    assert len(rec) == 1 and rec.check() == []
+    episode = rec.episode(0)
+    steps = episode.arrays
+    # commands went out, telemetry came back: the encoder advanced with forward commands
+    assert np.all(steps["command"][:, 0] > 0)
+    assert steps["insertion"][-1] - steps["insertion"][0] > 10 * 0.2 * 4.0 * 0.6
+    # frames were captured and preprocessed: the wire channel shows the wire
+    assert steps["obs"].shape[1:] == (2, 64, 64) and steps["obs"][:, 1].sum() > 0
+    # the dense reward saw the tip advance along the correct path
+    assert steps["reward_dense"].sum() > 0
+
+
+def test_train_and_eval_run_on_the_serial_backend(robot, tmp_path):
+    ep, cal, _ = robot
+    run = tmp_path / "train"
+    res = vasctk(
+        "train", *_serial(ep, cal), "algo=sac_discrete", "train.total_steps=16",
+        "train.sync_every=8", "algo.random_steps=8", "algo.learning_starts=8",
+        "algo.batch_size=8", "algo.hidden_units=32", "env.max_steps=8", "train.progress=false",
+        f"hydra.run.dir={run}",
+    )  # fmt: skip
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    assert (run / "checkpoints" / "last.pt").is_file()
+    res = vasctk("eval", f"run={run}", *_serial(ep, cal), "eval.episodes=1",
+                 f"hydra.run.dir={tmp_path / 'eval'}")  # fmt: skip
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+
+
+def test_garbled_dropped_and_delayed_replies_are_retried(tmp_path):
+    proc, ep = _start_emulator(
+        tmp_path, "emulator.faults.garble=0.15", "emulator.faults.drop=0.1",
+        "emulator.faults.delay_p=0.1", "emulator.faults.delay_s=0.4", "emulator.seed=1",
+    )  # fmt: skip
+    try:
+        cal = _calibrate(tmp_path)
+        res = vasctk("record", *_serial(ep, cal), "backend.retries=6", "policy=forward",
+                     "episodes=1", "env.max_steps=10", f"out={tmp_path / 'rec'}")  # fmt: skip
+    finally:
+        _stop(proc)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    kinds = {e["event"] for e in _events(tmp_path)}
+    assert {"fault_garble", "fault_drop", "fault_delay"} <= kinds
+    logs = res.stdout + res.stderr
+    assert "garbled reply" in logs and "timeout" in logs  # the retries, named
+
+
+def test_a_lost_link_ends_with_a_clear_error_and_keeps_the_recording(tmp_path):
+    proc, ep = _start_emulator(tmp_path, "emulator.faults.disconnect_after=300")
+    try:
+        cal = _calibrate(tmp_path)
+        out = tmp_path / "rec"
+        res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=20",
+                     "env.max_steps=6", f"out={out}")  # fmt: skip
+    finally:
+        _stop(proc)
+    assert res.returncode == 2, (res.stdout + res.stderr)[-3000:]
+    assert "serial link lost" in res.stdout + res.stderr
+    from vasctk.recordings import Recording
+
+    rec = Recording(out)
+    assert len(rec) >= 1
+    for k in range(len(rec)):  # finished episodes intact (each checked against its sha256)
+        assert rec.episode(k).steps > 0
+    # the cut episode's step log is kept, and is the only thing check() reports
+    assert rec.info()["interrupted_episodes"] == 1
+    assert len(rec.check()) == 1 and "interrupted" in rec.check()[0]
+
+
+def test_over_current_stops_within_one_control_step_and_ends_the_episode(tmp_path):
+    proc, ep = _start_emulator(tmp_path, "emulator.faults.overcurrent_after=8")
+    try:
+        cal = _calibrate(tmp_path)
+        out = tmp_path / "rec"
+        res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=1",
+                     "env.max_steps=40", f"out={out}")  # fmt: skip
+    finally:
+        _stop(proc)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    events = _events(tmp_path)
+    injected = next(e["t"] for e in events if e["event"] == "overcurrent_injected")
+    stop = next(e["t"] for e in events if e["event"] == "stop" and e["t"] >= injected)
+    assert stop - injected < 0.2  # within one action interval
+    from vasctk.recordings import Recording
+
+    steps = Recording(out).episode(0).arrays
+    assert bool(steps["terminated"][-1]) and len(steps["reward"]) < 40
+    assert steps["reward_safe"][-1] == -200.0
+
+
+def test_the_watchdog_stops_the_motors_when_the_driver_is_killed(tmp_path):
+    proc, ep = _start_emulator(tmp_path)
+    script = textwrap.dedent(f"""
+        import time
+        from vasctk.robot.driver import SerialRobot
+        robot = SerialRobot({ep["port"]!r})
+        robot.hello()
+        robot.speed(3.0, 0.0)  # open-ended motion: only the watchdog can end it
+        print("moving", flush=True)
+        time.sleep(60)
+    """)
+    driver = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert driver.stdout.readline().strip() == "moving"
+        time.sleep(1.0)  # keep-alives hold the watchdog off while the driver lives
+        assert not any(e["event"] == "watchdog_stop" for e in _events(tmp_path))
+        driver.send_signal(signal.SIGKILL)
+        killed = time.monotonic()
+        driver.wait(timeout=10)
+        time.sleep(1.5)
+        stops = [e for e in _events(tmp_path) if e["event"] == "watchdog_stop"]
+        assert stops and stops[0]["t"] - killed < 0.5 + 0.25  # watchdog 0.5 s, ticks 20 ms
+        from vasctk.robot.driver import SerialRobot
+
+        check = SerialRobot(ep["port"])
+        status = check.status()
+        check.close()
+        assert not status.moving and "WD" in status.flags
+    finally:
+        driver.kill()
+        _stop(proc)

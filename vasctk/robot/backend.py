@@ -1,0 +1,220 @@
+"""``backend=serial``: a real 2-DOF robot over a serial port, seen by a fixed camera.
+
+Each action is one bounded ``MOVE`` (the robot stops by itself at the end of the action
+interval, so a slow host never leaves the wire moving). While it runs, the motor current is
+polled; above ``current_limit_ma`` the backend sends ``STOP`` at once, and the telemetry says
+so (``safety_stop``): the env gives the safe penalty and ends the episode. The observation is
+the camera frame after the move, through the calibrated pipeline.
+
+Any exception in a step stops the motors before it propagates; so do closing the env, Ctrl-C
+and the end of the process (the driver's ``atexit`` hook).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..phantoms.tree import VesselTree
+from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
+from .calibration import Calibration
+from .camera import Camera
+from .driver import Limits, RobotFault, RobotLinkError, SerialRobot
+from .vision import WireDetection, crop, find_tip, wire_mask
+
+log = logging.getLogger(__name__)
+WIRE_POINTS = 32  # the camera centerline, resampled: a fixed shape for recordings
+
+
+def _fixed_count(points: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points evenly spaced along a polyline."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    t = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
+
+
+@dataclass
+class SerialBackendConfig:
+    """``backend=serial``. ``port``: a device (``/dev/ttyUSB0``) or a pyserial URL;
+    ``camera``: a device index, video file or stream URL; ``calibration``: the folder
+    written by ``vasctk robot calibrate``."""
+
+    name: str = "serial"
+    port: str = ""
+    baud: int = 115200
+    timeout_s: float = 0.25  # per reply
+    retries: int = 3
+    keepalive_s: float = 0.2  # PING when idle this long (the robot's watchdog is longer)
+    camera: str = ""
+    calibration: str = ""
+    max_translation_mm_s: float = 10.0  # never sent faster than this
+    max_rotation_deg_s: float = 120.0
+    current_limit_ma: float = 700.0  # above: STOP at once, safe penalty, episode ends
+    newton_per_ma: float = 2.0e-6  # current above idle → force on the wire (per robot)
+    idle_current_ma: float = 60.0  # the motors' current with no load on the wire
+    poll_s: float = 0.04  # current polling period during a move
+    reset_speed_mm_s: float = 6.0
+    reset_tolerance_mm: float = 1.0
+    reset_timeout_s: float = 60.0
+
+
+class SerialBackend(Backend):
+    def __init__(self, cfg: SerialBackendConfig, calibration: Calibration | None = None) -> None:
+        if not cfg.port or not cfg.camera or not cfg.calibration:
+            raise ValueError(
+                "backend=serial needs backend.port=<serial port>, backend.camera=<device, "
+                "file or URL> and backend.calibration=<folder from `vasctk robot calibrate`>"
+            )
+        self.cfg = cfg
+        self.cal = calibration or Calibration.load(cfg.calibration)
+        self.phantom: VesselTree = self.cal.phantom()
+        self._reference, self._lumen = self.cal.reference(), self.cal.lumen()
+        self._path = self.phantom.correct_path(0)
+        self.camera = Camera(cfg.camera)
+        try:
+            self.robot = SerialRobot(
+                cfg.port,
+                cfg.baud,
+                cfg.timeout_s,
+                cfg.retries,
+                cfg.keepalive_s,
+                Limits(cfg.max_translation_mm_s, cfg.max_rotation_deg_s),
+            )
+            self.info = self.robot.hello()
+        except Exception:
+            self.camera.close()
+            raise
+        log.info(
+            "robot %s on %s (protocol %s)", self.info["firmware"], cfg.port, self.info["proto"]
+        )
+        self._last_tip = self.phantom.nodes[self.phantom.outset].copy()
+        self._last_dir = np.asarray(self.phantom.outset_direction, np.float64)
+        self._t0 = time.monotonic()
+
+    # ------------------------------------------------------------------ observation
+    def detect(self, after: float) -> WireDetection:
+        frame = crop(self.camera.frame_after(after), self.cal.roi)
+        mask = wire_mask(frame, self._reference, self.cal.segmentation, self._lumen)
+        return find_tip(mask, np.asarray(self.cal.outset_px), self.cal.segmentation.min_wire_px)
+
+    def _telemetry(self, det: WireDetection, current_ma: float, stopped: bool) -> Telemetry:
+        st = self.robot.status()
+        extras = {"current_ma": float(current_ma), "over_current": float(stopped)}
+        if det.tip is not None:
+            self._last_tip = self.cal.to_mm(det.tip)
+            if det.direction is not None:
+                d = np.array([det.direction[0], -det.direction[1]])  # image rows point down
+                self._last_dir = d / np.linalg.norm(d)
+        else:
+            extras["tip_lost"] = 1.0
+        points = None
+        if len(det.centerline) >= 2:
+            points = _fixed_count(self.cal.to_mm(det.centerline), WIRE_POINTS)
+        return Telemetry(
+            tip=self._last_tip.copy(),
+            tip_direction=self._last_dir.copy(),
+            wire_points=points,
+            force=max(0.0, float(current_ma) - self.cfg.idle_current_ma) * self.cfg.newton_per_ma,
+            insertion=st.position_mm,
+            rotation=float(np.radians(st.angle_deg)),
+            time=time.monotonic() - self._t0,
+            wire_mask=det.mask,
+            safety_stop=stopped,
+            extras=extras,
+        )
+
+    def _tip_s(self, det: WireDetection) -> float | None:
+        """Arclength of the tip's projection on the correct path (mm), None if not seen."""
+        if det.tip is None:
+            return None
+        tip = self.cal.to_mm(det.tip)
+        k = int(np.argmin(np.linalg.norm(self._path.points - tip, axis=1)))
+        return float(self._path.arclength[k])
+
+    # ------------------------------------------------------------------ Backend
+    def reset(self, start: StartState, seed: int | None = None) -> Telemetry:
+        """The paper's reset: retract (or advance) until the tip is ``start.insertion`` mm
+        (10-15 px) along the path from the outset, then turn the wire by a random angle."""
+        cfg = self.cfg
+        with self._stop_on_error():
+            st = self.robot.status()
+            if set(st.flags) & {"OC", "WD", "LIM"}:
+                log.info("clearing latched robot faults %s before the episode", st.flags)
+                self.robot.clear_faults()
+            deadline = time.monotonic() + cfg.reset_timeout_s
+            det = self.detect(time.monotonic())
+            while True:
+                s = self._tip_s(det)
+                error = start.insertion if s is None else s - start.insertion
+                if s is not None and abs(error) <= cfg.reset_tolerance_mm:
+                    break
+                if time.monotonic() > deadline:
+                    seen = "not seen" if s is None else f"at {s:.1f} mm"
+                    raise RobotLinkError(
+                        f"reset: tip not within {cfg.reset_tolerance_mm} mm of "
+                        f"{start.insertion:.1f} mm from the outset after "
+                        f"{cfg.reset_timeout_s:.0f} s (tip {seen}); check the camera and "
+                        "calibration"
+                    )
+                # wire out of view: advance until it shows; else move by the error
+                v = cfg.reset_speed_mm_s * (1.0 if s is None else -np.sign(error))
+                dt = min(abs(error) / cfg.reset_speed_mm_s, 1.0) if s is not None else 0.5
+                self._move_and_wait(v, 0.0, max(dt, 0.05))
+                det = self.detect(time.monotonic())
+            turn = float(np.degrees((start.rotation + np.pi) % (2 * np.pi) - np.pi))
+            if abs(turn) > 1.0:
+                w = np.sign(turn) * cfg.max_rotation_deg_s
+                self._move_and_wait(0.0, w, abs(turn) / cfg.max_rotation_deg_s)
+            det = self.detect(time.monotonic())
+            return self._telemetry(det, self.robot.status().current_ma, False)
+
+    def _move_and_wait(self, v: float, w: float, duration: float) -> tuple[float, bool]:
+        """One bounded move; polls the current and stops at once above the limit.
+        Returns the peak current and whether a safety stop was made."""
+        t_end = time.monotonic() + duration
+        self.robot.move(v, w, duration)
+        peak = 0.0
+        while True:
+            st = self.robot.status()
+            peak = max(peak, st.current_ma)
+            if st.current_ma > self.cfg.current_limit_ma or "OC" in st.flags:
+                self.robot.stop()
+                log.warning(
+                    "motor current %.0f mA above the %.0f mA limit: robot stopped",
+                    st.current_ma, self.cfg.current_limit_ma,
+                )  # fmt: skip
+                return peak, True
+            left = t_end - time.monotonic()
+            if left <= 0:
+                return peak, False
+            time.sleep(min(self.cfg.poll_s, left))
+
+    def step(self, command: RobotCommand, duration: float) -> Telemetry:
+        with self._stop_on_error():
+            peak, stopped = self._move_and_wait(
+                command.translation_speed, float(np.degrees(command.rotation_speed)), duration
+            )
+            det = self.detect(time.monotonic())
+            return self._telemetry(det, peak, stopped)
+
+    @contextmanager
+    def _stop_on_error(self) -> Iterator[None]:
+        try:
+            yield
+        except RobotLinkError:
+            raise  # the link is gone: nothing can be sent (the robot's watchdog stops it)
+        except BaseException as e:  # Ctrl-C included
+            try:
+                self.robot.stop()
+            except (RobotLinkError, RobotFault) as stop_error:
+                log.error("could not stop the robot after %r: %s", e, stop_error)
+            raise
+
+    def close(self) -> None:
+        self.robot.close()
+        self.camera.close()
