@@ -58,9 +58,11 @@ def test_phantom_show_writes_png(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_unbuilt_commands_say_so_and_fail():
+def test_a_command_without_its_action_prints_usage_and_fails():
     res = run_cli("robot")
-    assert res.returncode == 2 and "not available yet" in res.stdout + res.stderr
+    assert res.returncode == 2 and "usage: vasctk robot emulate|calibrate|check" in res.stderr
+    res = run_cli("nonsense")
+    assert res.returncode == 2 and "unknown command 'nonsense'" in res.stderr
 
 
 def test_cfg_job_prints_composed_config():

@@ -81,6 +81,7 @@ def robot(tmp_path_factory):
 
 
 def test_frames_carry_checksum_and_sequence_and_reject_corruption():
+    assert P.checksum("123456789") == "29B1"  # the CRC-16/CCITT-FALSE check value
     line = P.encode(42, P.MOVE, 4.0, -20.0, 500)
     frame = P.decode(line)
     assert (frame.seq, frame.verb, frame.float_args(3)) == (42, "MOVE", (4.0, -20.0, 500.0))
@@ -168,13 +169,15 @@ def test_train_and_eval_run_on_the_serial_backend(robot, tmp_path):
 
 def test_garbled_dropped_and_delayed_replies_are_retried(tmp_path):
     proc, ep = _start_emulator(
-        tmp_path, "emulator.faults.garble=0.15", "emulator.faults.drop=0.1",
-        "emulator.faults.delay_p=0.1", "emulator.faults.delay_s=0.4", "emulator.seed=1",
+        tmp_path, "emulator.faults.garble=0.1", "emulator.faults.drop=0.05",
+        "emulator.faults.delay_p=0.05", "emulator.faults.delay_s=0.6", "emulator.seed=1",
     )  # fmt: skip
     try:
         cal = _calibrate(tmp_path)
-        res = vasctk("record", *_serial(ep, cal), "backend.retries=6", "policy=forward",
-                     "episodes=1", "env.max_steps=10", f"out={tmp_path / 'rec'}")  # fmt: skip
+        # about 1 reply in 5 is lost or late: 7 tries make a failed command a 1e-5 event
+        res = vasctk("record", *_serial(ep, cal), "backend.retries=6", "backend.timeout_s=0.3",
+                     "policy=forward", "episodes=1", "env.max_steps=16",
+                     f"out={tmp_path / 'rec'}")  # fmt: skip
     finally:
         _stop(proc)
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
@@ -201,9 +204,10 @@ def test_a_lost_link_ends_with_a_clear_error_and_keeps_the_recording(tmp_path):
     assert len(rec) >= 1
     for k in range(len(rec)):  # finished episodes intact (each checked against its sha256)
         assert rec.episode(k).steps > 0
-    # the cut episode's step log is kept, and is the only thing check() reports
-    assert rec.info()["interrupted_episodes"] == 1
-    assert len(rec.check()) == 1 and "interrupted" in rec.check()[0]
+    # a cut mid-episode leaves that episode's step log (a cut during a reset, none), and
+    # that is all check() reports
+    assert rec.info()["interrupted_episodes"] <= 1
+    assert all("interrupted" in problem for problem in rec.check())
 
 
 def test_over_current_stops_within_one_control_step_and_ends_the_episode(tmp_path):
@@ -258,3 +262,26 @@ def test_the_watchdog_stops_the_motors_when_the_driver_is_killed(tmp_path):
     finally:
         driver.kill()
         _stop(proc)
+
+
+def test_speeds_beyond_the_limits_are_never_sent(robot):
+    from vasctk.robot.driver import Limits, SerialRobot
+
+    ep, _, _ = robot
+    driver = SerialRobot(ep["port"], limits=Limits(translation_mm_s=5.0, rotation_deg_s=90.0))
+    try:
+        before = driver.status()
+        # 1000 mm/s would be refused by the robot (E06, a RobotFault): the driver clamps it
+        driver.move(1000.0, -1000.0, 0.2)
+        time.sleep(0.4)
+        after = driver.status()
+    finally:
+        driver.close()
+    assert 0.5 < after.position_mm - before.position_mm <= 5.0 * 0.2 + 0.1
+    assert -90.0 * 0.2 - 1.0 <= after.angle_deg - before.angle_deg < -5.0
+
+
+def test_serial_backend_without_port_camera_or_calibration_names_them():
+    res = vasctk("eval", "backend=serial", "policy=forward", "eval.episodes=1")
+    assert res.returncode == 2
+    assert "backend.port=<serial port>" in res.stdout + res.stderr

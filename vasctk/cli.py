@@ -39,8 +39,6 @@ Examples: vasctk phantom show phantom=fig8
           vasctk train --cfg job algo=dsac_ae reward=dense
 """
 
-NOT_YET: dict[str, str] = {}
-
 
 def _typed(cfg: DictConfig):
     return OmegaConf.to_object(cfg)
@@ -362,14 +360,6 @@ def _robot_check(cfg: DictConfig) -> None:
             robot.close()
 
 
-def _not_yet(name: str) -> Callable[[DictConfig], None]:
-    def task(cfg: DictConfig) -> None:
-        log.error("`vasctk %s` is not available yet: %s.", name, NOT_YET[name])
-        raise SystemExit(2)
-
-    return task
-
-
 def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> int:
     register_configs()
     sys.argv = [prog, *args]
@@ -419,8 +409,6 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write("usage: vasctk robot emulate|calibrate|check [key=value ...]\n")
             return 2
         return _hydra(tasks[rest[0]], f"vasctk-robot-{rest[0]}", rest[1:])
-    if cmd in NOT_YET:
-        return _hydra(_not_yet(cmd), f"vasctk-{cmd}", rest)
     sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")
     return 2
 

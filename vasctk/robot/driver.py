@@ -77,8 +77,9 @@ class SerialRobot:
         atexit.register(self.close)
 
     # ------------------------------------------------------------------ transactions
-    def transact(self, verb: str, *args: object) -> P.Frame:
-        """Send one command and return its reply; retry garbled, dropped or late replies."""
+    def transact(self, verb: str, *args: object, expect: tuple[str, int] = (P.OK, 0)) -> P.Frame:
+        """Send one command and return its reply; retry garbled, dropped or late replies.
+        ``expect``: the reply's verb and least number of fields (else it counts as garbled)."""
         with self._lock:
             if self._closed:
                 raise RobotLinkError(f"serial link to {self.port} is closed")
@@ -147,7 +148,7 @@ class SerialRobot:
 
     # ------------------------------------------------------------------ commands
     def hello(self) -> dict[str, str]:
-        reply = self.transact(P.HELLO)
+        reply = self.transact(P.HELLO, expect=(P.OK, 2))
         info = {"firmware": reply.args[0] if reply.args else "?"}
         info.update(a.split("=", 1) for a in reply.args[1:] if "=" in a)
         if info.get("proto") != str(P.PROTOCOL_VERSION):
@@ -178,7 +179,7 @@ class SerialRobot:
         self.transact(P.STOP)
 
     def status(self) -> P.RobotStatus:
-        return P.RobotStatus.from_frame(self.transact(P.STATUS))
+        return P.RobotStatus.from_frame(self.transact(P.STATUS, expect=(P.TEL, 6)))
 
     def clear_faults(self) -> None:
         self.transact(P.RESET)

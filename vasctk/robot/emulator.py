@@ -64,6 +64,7 @@ class EmulatorConfig:
     idle_current_ma: float = 60.0
     ma_per_newton: float = 5.0e5  # motor current per newton on the wire (700 mA at 1.4 mN)
     current_noise_ma: float = 5.0
+    current_filter_s: float = 0.08  # time constant of the current reading
     seed: int = 0
     endpoint: str = ""  # write port, camera URL and calibration hints here (JSON)
     faults: FaultConfig = field(default_factory=FaultConfig)
@@ -73,6 +74,7 @@ class _Motion:
     def __init__(self) -> None:
         self.v = 0.0  # mm/s
         self.w = 0.0  # deg/s
+        self.start = 0.0  # monotonic time the motion was commanded
         self.until = 0.0  # monotonic end of a MOVE; inf for SPEED
 
 
@@ -89,13 +91,15 @@ class RobotEmulator:
         self.camera = CameraModel()
         self.renderer = FrameRenderer(tree, self.camera, seed=cfg.seed)
         self.motion = _Motion()
+        self._simulated_to = time.monotonic()
+        self._pending = 0.0
         self.flags: set[str] = set()
         self.t0 = time.monotonic()
         self.last_rx = time.monotonic()
         self.lock = threading.Lock()
         self.commands = 0
         self.motion_commands = 0
-        self.current_ma = cfg.idle_current_ma
+        self.current_ma = self._filtered_ma = cfg.idle_current_ma
         self.running = True
         self._jpeg: bytes = b""
         self._cache: tuple[int, bytes] | None = None
@@ -129,33 +133,50 @@ class RobotEmulator:
 
     # ------------------------------------------------------------------ threads
     def _physics_loop(self) -> None:
-        tick = self.cfg.tick_s
-        next_t = time.monotonic()
         while self.running:
-            next_t += tick
-            now = time.monotonic()
+            time.sleep(self.cfg.tick_s)
             with self.lock:
+                now = time.monotonic()
                 m = self.motion
-                moving = (m.v or m.w) and now < m.until
-                if moving and now - self.last_rx > self.cfg.watchdog_s:
+                if (m.v or m.w) and now - self.last_rx > self.cfg.watchdog_s:
+                    self._advance(self.last_rx + self.cfg.watchdog_s)
                     self._halt()
                     self.flags.add("WD")
                     self.event("watchdog_stop", silent_s=round(now - self.last_rx, 3))
-                    moving = False
-                if not moving and (m.v or m.w):
-                    m.v = m.w = 0.0
-                if moving:
-                    v = m.v
-                    pos = self.tel.insertion
-                    if (v > 0 and pos >= self.travel) or (v < 0 and pos <= -10.0):
-                        v = 0.0
-                        self.flags.add("LIM")
-                    self.tel = self.sim.step(RobotCommand(v, np.radians(m.w)), tick)
-                    force = self.tel.force
-                else:
-                    force = 0.0
-                self.current_ma = self._current(force, moving)
-            time.sleep(max(0.0, next_t - time.monotonic()))
+                force = self._advance(now)
+                # the current sensor is low-pass filtered (motor inductance, filter), so
+                # the start of a motion does not read as a jam; a sustained load does
+                a = self.cfg.tick_s / (self.cfg.current_filter_s + self.cfg.tick_s)
+                raw = self._current(force, bool(m.v or m.w))
+                self._filtered_ma += a * (raw - self._filtered_ma)
+                injected = "injected_overcurrent" in self.flags and (m.v or m.w)
+                self.current_ma = raw if injected else self._filtered_ma
+
+    def _advance(self, now: float) -> float:
+        """Simulate the running motion up to ``now`` (in ticks; returns the peak force).
+
+        Exactly the wall time the motion was active is simulated, so a loaded machine makes
+        the loop late, not the wire short of its commanded travel."""
+        m, force = self.motion, 0.0
+        active = min(now, m.until) - max(self._simulated_to, m.start)
+        self._simulated_to = now
+        if (m.v or m.w) and active > 0:
+            v = m.v
+            pos = self.tel.insertion
+            if (v > 0 and pos >= self.travel) or (v < 0 and pos <= -10.0):
+                v = 0.0
+                self.flags.add("LIM")
+            # whole ticks only (a sliver of a step reads as a huge force); the remainder
+            # carries over to the next call, at most one tick is lost when a motion ends
+            self._pending = min(self._pending + active, 1.0)
+            tick = self.cfg.tick_s
+            while self._pending >= tick:
+                self.tel = self.sim.step(RobotCommand(v, np.radians(m.w)), tick)
+                force = max(force, self.tel.force)
+                self._pending -= tick
+        if now >= m.until:
+            self._halt()
+        return force
 
     def _current(self, force_n: float, moving: bool) -> float:
         cfg = self.cfg
@@ -171,6 +192,7 @@ class RobotEmulator:
     def _halt(self) -> None:
         self.motion.v = self.motion.w = 0.0
         self.motion.until = 0.0
+        self._pending = 0.0
 
     def _handler(self):
         emu = self
@@ -239,6 +261,7 @@ class RobotEmulator:
             if f.verb == P.PING:
                 return P.encode(f.seq, P.OK)
             if f.verb == P.STOP:
+                self._advance(time.monotonic())
                 self._halt()
                 self.event("stop", by="host")
                 return P.encode(f.seq, P.OK)
@@ -264,8 +287,9 @@ class RobotEmulator:
                 if abs(v) > cfg.max_translation_mm_s or abs(w) > cfg.max_rotation_deg_s:
                     return P.encode(f.seq, P.ERR, "E06", "speed_outside_limits")
                 self.motion_commands += 1
-                self.motion.v, self.motion.w = v, w
                 now = time.monotonic()
+                self._advance(now)  # the running motion up to now, then the new one
+                self.motion.v, self.motion.w, self.motion.start = v, w, now
                 self.motion.until = now + ms / 1000.0 if f.verb == P.MOVE else float("inf")
                 self.flags.discard("WD")
                 return P.encode(f.seq, P.OK)

@@ -5,8 +5,9 @@ One ASCII line per frame, in both directions::
     <seq> <VERB> [arg ...]*<checksum>\\n
 
 ``seq`` is a decimal sequence number (0-9999, wrapping) chosen by the host; a reply carries
-the seq of the command it answers. ``checksum`` is the XOR of every byte before the ``*``,
-as two upper-case hex digits (as in NMEA 0183). Full description: ``docs/robot.md``.
+the seq of the command it answers. ``checksum`` is the CRC-16/CCITT-FALSE of every byte
+before the ``*``, as four upper-case hex digits. (An XOR byte, as in NMEA, let one garbled
+reply in a few hundred through in testing.) Full description: ``docs/robot.md``.
 """
 
 from __future__ import annotations
@@ -48,10 +49,13 @@ class ProtocolError(ValueError):
 
 
 def checksum(body: str) -> str:
-    value = 0
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) as four hex digits."""
+    crc = 0xFFFF
     for byte in body.encode("ascii"):
-        value ^= byte
-    return f"{value:02X}"
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return f"{crc:04X}"
 
 
 def encode(seq: int, verb: str, *args: object) -> bytes:
