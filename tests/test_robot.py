@@ -101,12 +101,9 @@ def test_camera_pipeline_finds_wire_and_tip_of_a_known_pose():
 
     env = make_env(compose(["phantom=fig1", "obs=state"]))
     cam = CameraModel()
-    roi = cam.roi(env.phantom)
     renderer = FrameRenderer(env.phantom, cam, seed=3)
     seg = vision.SegmentationConfig()
-    reference = vision.crop(renderer.render(None), roi)
-    lumen = vision.vessel_mask(reference, seg)
-    outset = cam.to_roi_px(env.phantom, env.phantom.nodes[env.phantom.outset])
+    reference, lumen, outset = renderer.calibration(seg)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     for k in range(40):
@@ -114,7 +111,7 @@ def test_camera_pipeline_finds_wire_and_tip_of_a_known_pose():
         if k % 8 != 7:
             continue
         wire = env.telemetry.wire_points
-        frame = vision.crop(renderer.render(wire), roi)  # with lighting and sensor noise
+        frame = renderer.roi_frame(wire)  # with lighting and sensor noise
         det = vision.find_tip(vision.wire_mask(frame, reference, seg, lumen), outset)
         truth = np.zeros(lumen.shape, np.uint8)
         px = cam.to_roi_px(env.phantom, wire)
@@ -285,3 +282,24 @@ def test_serial_backend_without_port_camera_or_calibration_names_them():
     res = vasctk("eval", "backend=serial", "policy=forward", "eval.episodes=1")
     assert res.returncode == 2
     assert "backend.port=<serial port>" in res.stdout + res.stderr
+
+
+def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
+    ep, cal, folder = robot
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vasctk.cli", "record", *_serial(ep, cal), "policy=forward",
+         "episodes=5", "env.max_steps=40", f"out={tmp_path / 'rec'}",
+         f"hydra.run.dir={tmp_path / 'run'}"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not list((tmp_path / "rec").glob("ep_*.partial")):  # an episode is under way
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read()[-2000:]
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    interrupted = time.monotonic()
+    proc.wait(timeout=30)
+    stops = [e for e in _events(folder) if e["event"] == "stop" and e["t"] >= interrupted]
+    assert proc.returncode != 0
+    assert stops and stops[0]["t"] - interrupted < 1.0

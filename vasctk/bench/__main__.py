@@ -1,4 +1,4 @@
-"""`python -m vasctk.bench [env|learning]`: run the benchmarks, write outputs/bench.json.
+"""`python -m vasctk.bench [env|learning|robot]`: run the benchmarks, write outputs/bench.json.
 
 Medians of repeated measurements in one process; compare ratios from one run, not absolute
 numbers across runs, on a shared machine.
@@ -16,7 +16,7 @@ log = logging.getLogger("vasctk.bench")
 
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    which = (argv if argv is not None else sys.argv[1:]) or ["env", "learning"]
+    which = (argv if argv is not None else sys.argv[1:]) or ["env", "learning", "robot"]
     results: dict = {}
     if "env" in which:
         from .env import run as run_env
@@ -26,6 +26,10 @@ def main(argv: list[str] | None = None) -> int:
         from .learning import run as run_learning
 
         results["learning"] = run_learning()
+    if "robot" in which:
+        from .robot import run as run_robot
+
+        results["robot"] = run_robot()
     out = Path("outputs/bench.json")
     out.parent.mkdir(exist_ok=True)
     old = json.loads(out.read_text()) if out.exists() else {}

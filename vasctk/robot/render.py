@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 
 from ..phantoms.tree import VesselTree
+from .vision import SegmentationConfig, crop, vessel_mask
 
 PLATE_BGR = (196, 200, 204)  # grey resin
 VESSEL_BGR = (60, 55, 185)  # red-dyed fluid in the lumen
@@ -88,3 +89,14 @@ class FrameRenderer:
             img *= 1.0 + self.rng.uniform(-self.cam.flicker, self.cam.flicker)
             img += self.rng.normal(0.0, self.cam.noise_sigma, img.shape).astype(np.float32)
         return np.clip(img, 0, 255).astype(np.uint8)
+
+    def roi_frame(self, wire_xy_mm: np.ndarray | None, noise: bool = True) -> np.ndarray:
+        """A frame cropped to the plate, as the pipeline sees it."""
+        return crop(self.render(wire_xy_mm, noise), self.cam.roi(self.tree))
+
+    def calibration(self, seg: SegmentationConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What calibrating this camera gives: the reference ROI (no wire), the vessel map
+        segmented from it, and the outset in ROI pixels."""
+        reference = self.roi_frame(None)
+        outset = self.cam.to_roi_px(self.tree, self.tree.nodes[self.tree.outset])
+        return reference, vessel_mask(reference, seg), outset
