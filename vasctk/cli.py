@@ -24,7 +24,7 @@ commands:
   phantom show|list   draw a phantom with its correct path (PNG) / list phantoms
   rollout             run the env with a random or forward policy (trajectory PNG + CSV)
   train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
-  eval                evaluate run=<dir> or a scripted policy=forward under eval=paper|split
+  eval                evaluate run=<dir> or a scripted policy=expert|forward|... (eval=paper|split)
   report PATH...      report on run / multirun dirs [out=DIR] (md, html, PNG, CSV)
   export              run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]
   record              record episodes: policy=random|forward|...|checkpoint:<run> episodes=N out=DIR
@@ -34,6 +34,7 @@ commands:
   robot check         connect, report firmware and telemetry, bounded motion test
 
 Config groups: phantom, backend, obs, action, reward, algo, eval, experiment.
+Any command runs on the real robot with backend=serial (docs/robot.md).
 Examples: vasctk phantom show phantom=fig8
           vasctk rollout obs=state action=continuous rollout.episodes=5
           vasctk train --cfg job algo=dsac_ae reward=dense
