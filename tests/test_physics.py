@@ -122,19 +122,13 @@ def test_wire_reaches_every_target_of_the_phantom(name):
 
 
 def _expert_successes(overrides: list[str], seeds: range, max_steps: int = 400) -> int:
+    from vasctk.evaluation.episodes import run_episode
     from vasctk.evaluation.expert import ExpertPolicy
 
-    env = make_env(compose(["obs=state", f"env.max_steps={max_steps}", *overrides]))
-    expert, wins = ExpertPolicy(), 0
-    for seed in seeds:
-        obs, _ = env.reset(seed=seed)
-        expert.bind(env)
-        while True:
-            res = env.step(expert(obs))
-            obs = res.observation
-            if res.terminated or res.truncated:
-                break
-        wins += int(res.info["success"])
+    cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
+    env = make_env(cfg)
+    expert = ExpertPolicy()
+    wins = sum(run_episode(env, expert, s, cfg.reward.force_threshold).success for s in seeds)
     env.close()
     return wins
 

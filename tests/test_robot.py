@@ -14,26 +14,11 @@ import numpy as np
 import pytest
 
 from vasctk.robot import protocol as P
+from vasctk.robot.emulator import spawn
 
 from .conftest import vasctk
 
 SERIAL_ENV = ["env.action_interval=0.2", "obs.image_size=64"]
-
-
-def _start_emulator(folder: Path, *overrides: str) -> tuple[subprocess.Popen, dict]:
-    endpoint = folder / "endpoint.json"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "vasctk.cli", "robot", "emulate", "phantom=straight",
-         f"emulator.endpoint={endpoint}", f"hydra.run.dir={folder / 'run'}", *overrides],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    deadline = time.monotonic() + 60
-    while not endpoint.exists():
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            raise RuntimeError(f"emulator did not start: {proc.stderr.read()[-2000:]}")
-        time.sleep(0.1)
-    return proc, json.loads(endpoint.read_text())
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -73,7 +58,7 @@ def _calibrate(ep_folder: Path) -> Path:
 def robot(tmp_path_factory):
     """A fault-free emulator and its calibration, shared by the module's plain tests."""
     folder = tmp_path_factory.mktemp("emulator")
-    proc, ep = _start_emulator(folder)
+    proc, ep = spawn(folder)
     try:
         yield ep, _calibrate(folder), folder
     finally:
@@ -164,19 +149,29 @@ def test_train_and_eval_run_on_the_serial_backend(robot, tmp_path):
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
 
 
-def test_garbled_dropped_and_delayed_replies_are_retried(tmp_path):
-    proc, ep = _start_emulator(
-        tmp_path, "emulator.faults.garble=0.1", "emulator.faults.drop=0.05",
-        "emulator.faults.delay_p=0.05", "emulator.faults.delay_s=0.6", "emulator.seed=1",
-    )  # fmt: skip
+def _record_under_faults(folder: Path, faults: list[str], *record: str):
+    """A fresh emulator with ``faults``, calibrated; ``vasctk record policy=forward`` on it
+    into ``folder/rec``."""
+    proc, ep = spawn(folder, *faults)
     try:
-        cal = _calibrate(tmp_path)
-        # about 1 reply in 5 is lost or late: 7 tries make a failed command a 1e-5 event
-        res = vasctk("record", *_serial(ep, cal), "backend.retries=6", "backend.timeout_s=0.3",
-                     "policy=forward", "episodes=1", "env.max_steps=16",
-                     f"out={tmp_path / 'rec'}")  # fmt: skip
+        cal = _calibrate(folder)
+        return vasctk("record", *_serial(ep, cal), "policy=forward", *record,
+                      f"out={folder / 'rec'}")  # fmt: skip
     finally:
         _stop(proc)
+
+
+def test_garbled_dropped_and_delayed_replies_are_retried(tmp_path):
+    faults = [
+        "emulator.faults.garble=0.1",
+        "emulator.faults.drop=0.05",
+        "emulator.faults.delay_p=0.05",
+        "emulator.faults.delay_s=0.6",
+        "emulator.seed=1",
+    ]
+    # about 1 reply in 5 is lost or late: 7 tries make a failed command a 1e-5 event
+    res = _record_under_faults(tmp_path, faults, "backend.retries=6", "backend.timeout_s=0.3",
+                               "episodes=1", "env.max_steps=16")  # fmt: skip
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     kinds = {e["event"] for e in _events(tmp_path)}
     assert {"fault_garble", "fault_drop", "fault_delay"} <= kinds
@@ -185,14 +180,9 @@ def test_garbled_dropped_and_delayed_replies_are_retried(tmp_path):
 
 
 def test_a_lost_link_ends_with_a_clear_error_and_keeps_the_recording(tmp_path):
-    proc, ep = _start_emulator(tmp_path, "emulator.faults.disconnect_after=300")
-    try:
-        cal = _calibrate(tmp_path)
-        out = tmp_path / "rec"
-        res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=20",
-                     "env.max_steps=6", f"out={out}")  # fmt: skip
-    finally:
-        _stop(proc)
+    res = _record_under_faults(tmp_path, ["emulator.faults.disconnect_after=300"],
+                               "episodes=20", "env.max_steps=6")  # fmt: skip
+    out = tmp_path / "rec"
     assert res.returncode == 2, (res.stdout + res.stderr)[-3000:]
     assert "serial link lost" in res.stdout + res.stderr
     from vasctk.recordings import Recording
@@ -208,14 +198,9 @@ def test_a_lost_link_ends_with_a_clear_error_and_keeps_the_recording(tmp_path):
 
 
 def test_over_current_stops_within_one_control_step_and_ends_the_episode(tmp_path):
-    proc, ep = _start_emulator(tmp_path, "emulator.faults.overcurrent_after=8")
-    try:
-        cal = _calibrate(tmp_path)
-        out = tmp_path / "rec"
-        res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=1",
-                     "env.max_steps=40", f"out={out}")  # fmt: skip
-    finally:
-        _stop(proc)
+    res = _record_under_faults(tmp_path, ["emulator.faults.overcurrent_after=8"],
+                               "episodes=1", "env.max_steps=40")  # fmt: skip
+    out = tmp_path / "rec"
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     events = _events(tmp_path)
     injected = next(e["t"] for e in events if e["event"] == "overcurrent_injected")
@@ -229,7 +214,7 @@ def test_over_current_stops_within_one_control_step_and_ends_the_episode(tmp_pat
 
 
 def test_the_watchdog_stops_the_motors_when_the_driver_is_killed(tmp_path):
-    proc, ep = _start_emulator(tmp_path)
+    proc, ep = spawn(tmp_path)
     script = textwrap.dedent(f"""
         import time
         from vasctk.robot.driver import SerialRobot

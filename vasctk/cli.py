@@ -142,6 +142,7 @@ def _train(cfg: DictConfig) -> None:
 
 def _eval(cfg: DictConfig) -> None:
     from .evaluation.command import evaluate_run, evaluate_scripted
+    from .evaluation.policies import SCRIPTED
     from .phantoms import PhantomError
     from .train.checkpoint import CheckpointError
 
@@ -153,7 +154,7 @@ def _eval(cfg: DictConfig) -> None:
         else:
             raise ValueError(
                 "vasctk eval needs run=<run dir or checkpoint .pt> or a scripted "
-                "policy=forward|backward|random|forward_turning"
+                f"policy={'|'.join(SCRIPTED)}"
             )
 
 
@@ -225,8 +226,6 @@ def _record(cfg: DictConfig) -> None:
 
 def _record_inspect(action: str, args: list[str]) -> int:
     """`vasctk record info|check <path>`."""
-    import json
-
     from .recordings import Recording, RecordingError
 
     _plain_logging("%(message)s")
@@ -289,12 +288,7 @@ def _robot_calibrate(cfg: DictConfig) -> None:
                 "(or calibrate.endpoint=<emulator endpoint file>)"
             )
         out = Path(c.out) if c.out else _run_dir() / "calibration"
-        camera = Camera(source)
-        try:
-            frame = camera.latest()
-        finally:
-            camera.close()
-        cal, overlay = calibrate(frame, roi, outset, targets, width, out)
+        cal, overlay = calibrate(Camera.snapshot(source), roi, outset, targets, width, out)
         tree = cal.phantom()
         log.info(
             "calibration -> %s (correct path %.1f mm, %d targets); check %s",
@@ -303,62 +297,10 @@ def _robot_calibrate(cfg: DictConfig) -> None:
 
 
 def _robot_check(cfg: DictConfig) -> None:
-    import time
+    from .robot.check import check_robot
 
-    import numpy as np
-
-    from .robot.camera import Camera, CameraError
-    from .robot.driver import Limits, RobotFault, RobotLinkError, SerialRobot
-
-    c = _typed(cfg)
-    b = c.backend
-    with _exit_2_on(RobotLinkError, RobotFault, CameraError, ValueError):
-        if b.name != "serial" or not b.port:
-            raise ValueError("vasctk robot check needs backend=serial backend.port=<port>")
-        robot = SerialRobot(b.port, b.baud, b.timeout_s, b.retries, b.keepalive_s,
-                            Limits(b.max_translation_mm_s, b.max_rotation_deg_s))  # fmt: skip
-        try:
-            info = robot.hello()
-            log.info("robot on %s: firmware %s, %s", b.port, info["firmware"],
-                     ", ".join(f"{k}={v}" for k, v in info.items() if k != "firmware"))  # fmt: skip
-            st = robot.status()
-            log.info("telemetry: %s", st)
-            currents = [st.current_ma]
-            # bounded motion test: 1 mm in and back, 15 degrees and back
-            for v, w, axis, expect in (
-                (2.0, 0.0, "translation", 1.0),
-                (0.0, 30.0, "rotation", 15.0),
-            ):
-                for sign in (1.0, -1.0):
-                    before = robot.status()
-                    robot.move(sign * v, sign * w, 0.5)
-                    t_end = time.monotonic() + 0.6
-                    while time.monotonic() < t_end:
-                        currents.append(robot.status().current_ma)
-                        time.sleep(0.05)
-                    after = robot.status()
-                    moved = (after.position_mm - before.position_mm if axis == "translation"
-                             else after.angle_deg - before.angle_deg)  # fmt: skip
-                    if abs(moved - sign * expect) > 0.5 * expect:
-                        raise RobotFault(
-                            "CHK",
-                            f"{axis} moved {moved:.2f} instead of {sign * expect:.2f}: "
-                            "check the drive, encoder and limits",
-                        )
-                    log.info("%s %+.0f: moved %+.2f (expected %+.2f)", axis, sign, moved,
-                             sign * expect)  # fmt: skip
-            log.info("motor current during the test: min %.0f, median %.0f, max %.0f mA",
-                     min(currents), float(np.median(currents)), max(currents))  # fmt: skip
-            if b.camera:
-                cam = Camera(b.camera)
-                try:
-                    frame = cam.latest()
-                finally:
-                    cam.close()
-                log.info("camera %s: %dx%d frames", b.camera, frame.shape[1], frame.shape[0])
-            log.info("robot check passed")
-        finally:
-            robot.close()
+    with _exit_2_on(ValueError, *_robot_errors()):
+        check_robot(_typed(cfg).backend)
 
 
 def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> int:

@@ -1,4 +1,4 @@
-"""`python -m vasctk.bench [env|learning|robot]`: run the benchmarks, write outputs/bench.json.
+"""`python -m vasctk.bench [env|learning|robot|reach]`: the benchmarks -> outputs/bench.json.
 
 Medians of repeated measurements in one process; compare ratios from one run, not absolute
 numbers across runs, on a shared machine.
@@ -16,7 +16,7 @@ log = logging.getLogger("vasctk.bench")
 
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    which = (argv if argv is not None else sys.argv[1:]) or ["env", "learning", "robot"]
+    which = (argv if argv is not None else sys.argv[1:]) or ["env", "learning", "robot", "reach"]
     results: dict = {}
     if "env" in which:
         from .env import run as run_env
@@ -30,6 +30,10 @@ def main(argv: list[str] | None = None) -> int:
         from .robot import run as run_robot
 
         results["robot"] = run_robot()
+    if "reach" in which:
+        from .reach import run as run_reach
+
+        results["reach"] = run_reach()
     out = Path("outputs/bench.json")
     out.parent.mkdir(exist_ok=True)
     old = json.loads(out.read_text()) if out.exists() else {}

@@ -3,9 +3,6 @@ camera pipeline per frame, and the time from a motion's end to its observation."
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -49,19 +46,11 @@ def link(commands: int = 300) -> dict[str, float]:
     """STATUS round trips and frame latency against `vasctk robot emulate` on a pty."""
     from ..robot.camera import Camera
     from ..robot.driver import SerialRobot
+    from ..robot.emulator import spawn
 
     with tempfile.TemporaryDirectory() as d:
-        endpoint = Path(d) / "endpoint.json"
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "vasctk.cli", "robot", "emulate", "phantom=straight",
-             f"emulator.endpoint={endpoint}", f"hydra.run.dir={d}/run"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
+        proc, ep = spawn(Path(d))
         try:
-            deadline = time.monotonic() + 60
-            while not endpoint.exists() and time.monotonic() < deadline:
-                time.sleep(0.1)
-            ep = json.loads(endpoint.read_text())
             robot = SerialRobot(ep["port"])
             robot.hello()
             rtt = []

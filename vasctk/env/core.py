@@ -130,7 +130,7 @@ class GuidewireEnv:
         unsafe = tel.safety_stop or (self.cfg.end_on_unsafe and tel.force > self._force_threshold)
         terminated = cur.reached_target or not cur.in_model or unsafe
         truncated = (not terminated) and (self.steps >= self.cfg.max_steps or tel.end_of_data)
-        if tel.extras.get("diverged"):
+        if tel.diverged:
             # the simulator blew up: not an outcome of the action, so no reward and no
             # terminal state to learn from, just the end of the episode
             total, parts = 0.0, {k: 0.0 for k in parts}
@@ -140,6 +140,8 @@ class GuidewireEnv:
         self._tel, self._info = tel, cur
         info = self._info_dict(cur, parts)
         info.update(tel.extras)
+        if tel.diverged:
+            info["diverged"] = 1.0
         return StepResult(obs, total, bool(terminated), bool(truncated), info)
 
     def _info_dict(self, info: StepInfo, parts: dict) -> dict:

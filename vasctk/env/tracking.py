@@ -91,10 +91,15 @@ class PathTracker:
         w, h = self.tree.plate_size
         return bool(0.0 <= xy[0] <= w and 0.0 <= xy[1] <= h)
 
+    def project(self, xy: np.ndarray) -> tuple[float, int]:
+        """Distance from ``xy`` to the correct path and the index of its nearest point."""
+        dev, k = self._path_tree.query(np.asarray(xy, dtype=np.float64))
+        return float(dev), int(k)
+
     def query(self, tel: Telemetry, best_s: float) -> StepInfo:
         tip = np.asarray(tel.tip, dtype=np.float64)
         _, node = self.tree.kdtree.query(tip)
-        dev, k = self._path_tree.query(tip)
+        dev, k = self.project(tip)
         on_path = bool(self.on_path_node[node])
         in_model = self.inside_plate(tip) and self.in_lumen(tip)
         path_s = float(self.s[k])

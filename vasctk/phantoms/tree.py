@@ -57,12 +57,15 @@ class CorrectPath:
         return float(self.arclength[-1])
 
 
-def resample_polyline(points: np.ndarray, spacing: float) -> np.ndarray:
-    """Points along the polyline at (nearly) equal arclength ``spacing``, end points kept."""
+def resample_polyline(
+    points: np.ndarray, spacing: float | None = None, count: int | None = None
+) -> np.ndarray:
+    """Points along the polyline at (nearly) equal arclength ``spacing``, or exactly
+    ``count`` evenly spaced points; end points kept."""
     points = np.asarray(points, dtype=np.float64)
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    n = max(2, int(np.ceil(s[-1] / spacing)) + 1)
+    n = count if count is not None else max(2, int(np.ceil(s[-1] / spacing)) + 1)
     t = np.linspace(0.0, s[-1], n)
     return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
 

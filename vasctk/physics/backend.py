@@ -40,7 +40,8 @@ class Telemetry:
     ``force`` is the robot-wire force along the insertion axis (N), the analogue of the paper's
     motor current. ``end_of_data`` says the backend cannot go on (a replayed episode is over);
     the env then truncates the episode. ``safety_stop`` says the robot was stopped for safety
-    (over-current); the episode ends there (terminated). ``extras`` are backend facts the env
+    (over-current); the episode ends there (terminated). ``diverged`` says the simulator blew
+    up this step: the env truncates without reward. ``extras`` are backend facts the env
     passes on in its step info (e.g. whether the agent's action agreed with a recording's).
     """
 
@@ -55,6 +56,7 @@ class Telemetry:
     bend_angles: np.ndarray | None = None
     end_of_data: bool = False
     safety_stop: bool = False
+    diverged: bool = False
     extras: dict[str, float] = field(default_factory=dict)
 
 

@@ -292,8 +292,7 @@ class PyBulletBackend(Backend):
                 self._time,
                 float(np.linalg.norm(tel.tip - self._last_tip)),
             )
-            tel.end_of_data = True
-            tel.extras["diverged"] = 1.0
+            tel.diverged = True
         self._last_tip = tel.tip
         return tel
 

@@ -20,22 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..phantoms.tree import VesselTree
+from ..env.tracking import PathTracker
+from ..phantoms.tree import VesselTree, resample_polyline
 from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
+from . import protocol as P
 from .calibration import Calibration
 from .camera import Camera
-from .driver import Limits, RobotFault, RobotLinkError, SerialRobot
+from .driver import RobotFault, RobotLinkError, SerialRobot
 from .vision import WireDetection, crop, find_tip, wire_mask
 
 log = logging.getLogger(__name__)
 WIRE_POINTS = 32  # the camera centerline, resampled: a fixed shape for recordings
-
-
-def _fixed_count(points: np.ndarray, n: int) -> np.ndarray:
-    """``n`` points evenly spaced along a polyline."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    t = np.linspace(0.0, s[-1], n)
-    return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
 
 
 @dataclass
@@ -74,17 +69,10 @@ class SerialBackend(Backend):
         self.cal = calibration or Calibration.load(cfg.calibration)
         self.phantom: VesselTree = self.cal.phantom()
         self._reference, self._lumen = self.cal.reference(), self.cal.lumen()
-        self._path = self.phantom.correct_path(0)
+        self._tracker = PathTracker(self.phantom)  # the reset measures the tip along the path
         self.camera = Camera(cfg.camera)
         try:
-            self.robot = SerialRobot(
-                cfg.port,
-                cfg.baud,
-                cfg.timeout_s,
-                cfg.retries,
-                cfg.keepalive_s,
-                Limits(cfg.max_translation_mm_s, cfg.max_rotation_deg_s),
-            )
+            self.robot = SerialRobot.from_config(cfg)
             self.info = self.robot.hello()
         except Exception:
             self.camera.close()
@@ -114,7 +102,7 @@ class SerialBackend(Backend):
             extras["tip_lost"] = 1.0
         points = None
         if len(det.centerline) >= 2:
-            points = _fixed_count(self.cal.to_mm(det.centerline), WIRE_POINTS)
+            points = resample_polyline(self.cal.to_mm(det.centerline), count=WIRE_POINTS)
         return Telemetry(
             tip=self._last_tip.copy(),
             tip_direction=self._last_dir.copy(),
@@ -132,9 +120,8 @@ class SerialBackend(Backend):
         """Arclength of the tip's projection on the correct path (mm), None if not seen."""
         if det.tip is None:
             return None
-        tip = self.cal.to_mm(det.tip)
-        k = int(np.argmin(np.linalg.norm(self._path.points - tip, axis=1)))
-        return float(self._path.arclength[k])
+        _, k = self._tracker.project(self.cal.to_mm(det.tip))
+        return float(self._tracker.s[k])
 
     # ------------------------------------------------------------------ Backend
     def reset(self, start: StartState, seed: int | None = None) -> Telemetry:
@@ -143,7 +130,7 @@ class SerialBackend(Backend):
         cfg = self.cfg
         with self._stop_on_error():
             st = self.robot.status()
-            if set(st.flags) & {"OC", "WD", "LIM"}:
+            if set(st.flags) & set(P.FAULT_FLAGS):
                 log.info("clearing latched robot faults %s before the episode", st.flags)
                 self.robot.clear_faults()
             deadline = time.monotonic() + cfg.reset_timeout_s
@@ -155,11 +142,12 @@ class SerialBackend(Backend):
                     break
                 if time.monotonic() > deadline:
                     seen = "not seen" if s is None else f"at {s:.1f} mm"
-                    raise RobotLinkError(
-                        f"reset: tip not within {cfg.reset_tolerance_mm} mm of "
+                    raise RobotFault(  # not a link fault: the robot is stopped on the way out
+                        "RESET",
+                        f"tip not within {cfg.reset_tolerance_mm} mm of "
                         f"{start.insertion:.1f} mm from the outset after "
                         f"{cfg.reset_timeout_s:.0f} s (tip {seen}); check the camera and "
-                        "calibration"
+                        "calibration",
                     )
                 # wire out of view: advance until it shows; else move by the error
                 v = cfg.reset_speed_mm_s * (1.0 if s is None else -np.sign(error))

@@ -47,6 +47,12 @@ class Calibration:
         s = self.mm_per_px
         return np.stack([px[..., 0] * s, (self.roi[3] - px[..., 1]) * s], axis=-1)
 
+    def to_px(self, mm: np.ndarray) -> np.ndarray:
+        """Plate mm → ROI pixel (column, row): the inverse of :meth:`to_mm`."""
+        mm = np.asarray(mm, np.float64)
+        s = self.mm_per_px
+        return np.stack([mm[..., 0] / s, self.roi[3] - mm[..., 1] / s], axis=-1)
+
     def reference(self) -> np.ndarray:
         return _read(self.folder / "reference.png", "reference frame")
 
@@ -133,10 +139,7 @@ def calibrate(
     cal.save()
     overlay = ref.copy()
     overlay[lumen] = (0.5 * overlay[lumen] + (0, 128, 0)).astype(np.uint8)
-    px = np.stack(
-        [tree.correct_path(0).points[:, 0] / cal.mm_per_px,
-         cal.roi[3] - tree.correct_path(0).points[:, 1] / cal.mm_per_px], axis=1,
-    )  # fmt: skip
+    px = cal.to_px(tree.correct_path(0).points)
     cv2.polylines(overlay, [np.round(px).astype(np.int32).reshape(-1, 1, 2)], False, (255, 0, 0), 2)
     cv2.circle(overlay, tuple(int(v) for v in outset_px), 6, (255, 160, 0), 2)
     for t in targets_px:

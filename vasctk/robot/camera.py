@@ -73,6 +73,15 @@ class Camera:
     def latest(self) -> np.ndarray:
         return self.frame_after(0.0)
 
+    @classmethod
+    def snapshot(cls, source: str) -> np.ndarray:
+        """One frame from ``source``, the camera released again."""
+        camera = cls(source)
+        try:
+            return camera.latest()
+        finally:
+            camera.close()
+
     def close(self) -> None:
         self._running = False
         if self.live:

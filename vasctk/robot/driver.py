@@ -15,7 +15,6 @@ import contextlib
 import logging
 import threading
 import time
-from collections import Counter
 from dataclasses import dataclass
 
 from . import protocol as P
@@ -57,7 +56,6 @@ class SerialRobot:
 
         self.port, self.timeout_s, self.retries = port, timeout_s, retries
         self.keepalive_s, self.limits = keepalive_s, limits or Limits()
-        self.faults: Counter[str] = Counter()  # retried faults by kind, for logs and tests
         try:
             self._ser = serial.serial_for_url(port, baudrate=baud, timeout=timeout_s,
                                               write_timeout=timeout_s)  # fmt: skip
@@ -76,6 +74,12 @@ class SerialRobot:
         self._keepalive.start()
         atexit.register(self.close)
 
+    @classmethod
+    def from_config(cls, cfg) -> SerialRobot:
+        """The robot a ``backend=serial`` config names (port, link settings, limits)."""
+        return cls(cfg.port, cfg.baud, cfg.timeout_s, cfg.retries, cfg.keepalive_s,
+                   Limits(cfg.max_translation_mm_s, cfg.max_rotation_deg_s))  # fmt: skip
+
     # ------------------------------------------------------------------ transactions
     def transact(self, verb: str, *args: object, expect: tuple[str, int] = (P.OK, 0)) -> P.Frame:
         """Send one command and return its reply; retry garbled, dropped or late replies.
@@ -90,7 +94,6 @@ class SerialRobot:
             fault = ""
             for attempt in range(self.retries + 1):
                 if attempt:
-                    self.faults[fault.split(":")[0]] += 1
                     log.warning("%s to %s: %s; retry %d of %d", verb, self.port, fault,
                                 attempt, self.retries)  # fmt: skip
                 try:
@@ -112,6 +115,9 @@ class SerialRobot:
                         raise RobotFault(
                             code, " ".join(reply.args[1:]) or P.ERROR_CODES.get(code, "")
                         )
+                    if reply.verb != expect[0] or len(reply.args) < expect[1]:
+                        fault = f"garbled reply: expected {expect[0]} with {expect[1]} fields"
+                        continue
                     return reply
             raise RobotLinkError(
                 f"no valid reply to {verb} from {self.port} after {self.retries + 1} tries; "

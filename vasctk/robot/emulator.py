@@ -16,6 +16,8 @@ import json
 import logging
 import os
 import select
+import subprocess
+import sys
 import threading
 import time
 import tty
@@ -93,7 +95,8 @@ class RobotEmulator:
         self.motion = _Motion()
         self._simulated_to = time.monotonic()
         self._pending = 0.0
-        self.flags: set[str] = set()
+        self.flags: set[str] = set()  # latched protocol flags (P.FAULT_FLAGS)
+        self._overcurrent_injected = False
         self.t0 = time.monotonic()
         self.last_rx = time.monotonic()
         self.lock = threading.Lock()
@@ -144,13 +147,7 @@ class RobotEmulator:
                     self.flags.add("WD")
                     self.event("watchdog_stop", silent_s=round(now - self.last_rx, 3))
                 force = self._advance(now)
-                # the current sensor is low-pass filtered (motor inductance, filter), so
-                # the start of a motion does not read as a jam; a sustained load does
-                a = self.cfg.tick_s / (self.cfg.current_filter_s + self.cfg.tick_s)
-                raw = self._current(force, bool(m.v or m.w))
-                self._filtered_ma += a * (raw - self._filtered_ma)
-                injected = "injected_overcurrent" in self.flags and (m.v or m.w)
-                self.current_ma = raw if injected else self._filtered_ma
+                self.current_ma = self._current_reading(force, bool(m.v or m.w))
 
     def _advance(self, now: float) -> float:
         """Simulate the running motion up to ``now`` (in ticks; returns the peak force).
@@ -178,16 +175,23 @@ class RobotEmulator:
             self._halt()
         return force
 
-    def _current(self, force_n: float, moving: bool) -> float:
+    def _current_reading(self, force_n: float, moving: bool) -> float:
+        """What the current sensor reads this tick (mA). The motor's current follows the
+        force on the wire; the sensor low-pass filters it (motor inductance, filter), so the
+        start of a motion does not read as a jam and a sustained load does. An injected
+        over-current replaces the reading while the motors run."""
         cfg = self.cfg
-        ma = cfg.idle_current_ma + cfg.ma_per_newton * force_n if moving else cfg.idle_current_ma
+        load = cfg.ma_per_newton * force_n if moving else 0.0
+        current = cfg.idle_current_ma + load + self.rng.normal(0.0, cfg.current_noise_ma)
+        a = cfg.tick_s / (cfg.current_filter_s + cfg.tick_s)
+        self._filtered_ma += a * (current - self._filtered_ma)
         inject = cfg.faults.overcurrent_after
         if moving and inject and self.motion_commands >= inject:
-            if "injected_overcurrent" not in self.flags:
-                self.flags.add("injected_overcurrent")
+            if not self._overcurrent_injected:
+                self._overcurrent_injected = True
                 self.event("overcurrent_injected", current_ma=cfg.faults.overcurrent_ma)
-            ma = cfg.faults.overcurrent_ma
-        return float(ma + self.rng.normal(0.0, cfg.current_noise_ma))
+            return float(cfg.faults.overcurrent_ma)
+        return float(self._filtered_ma)
 
     def _halt(self) -> None:
         self.motion.v = self.motion.w = 0.0
@@ -235,8 +239,8 @@ class RobotEmulator:
             time.sleep(period)
 
     # ------------------------------------------------------------------ protocol
-    def handle(self, line: bytes) -> bytes | None:
-        """The reply to one received line (None: nothing to send)."""
+    def handle(self, line: bytes) -> bytes:
+        """The reply to one received line."""
         try:
             frame = P.decode(line)
         except P.ProtocolError as e:
@@ -266,7 +270,7 @@ class RobotEmulator:
                 self.event("stop", by="host")
                 return P.encode(f.seq, P.OK)
             if f.verb == P.RESET:
-                self.flags -= {"OC", "WD", "LIM"}
+                self.flags.clear()
                 return P.encode(f.seq, P.OK)
             if f.verb == P.STATUS:
                 st = P.RobotStatus(
@@ -275,7 +279,7 @@ class RobotEmulator:
                     np.degrees(self.tel.rotation),
                     self.current_ma,
                     bool(self.motion.v or self.motion.w),
-                    tuple(sorted(self.flags & {"OC", "WD", "LIM"})),
+                    tuple(sorted(self.flags)),
                 )
                 return P.encode(f.seq, P.TEL, *st.args())
             if f.verb in (P.MOVE, P.SPEED):
@@ -357,8 +361,7 @@ class RobotEmulator:
                             self._halt()
                         self.close()
                         return
-                    if reply is not None:
-                        self._send(reply)
+                    self._send(reply)
         finally:
             self.close()
 
@@ -370,3 +373,24 @@ class RobotEmulator:
         for fd in (self.master, self.slave):
             with contextlib.suppress(OSError):
                 os.close(fd)
+
+
+def spawn(folder: Path, *overrides: str, timeout_s: float = 60.0) -> tuple[subprocess.Popen, dict]:
+    """``vasctk robot emulate phantom=straight`` as a process of its own, as a real robot is;
+    returns it and its endpoint (port, camera URL, calibration hints) once it serves.
+    Its events go to ``folder/events.jsonl``, its output to ``folder/emulator.log``."""
+    folder = Path(folder)
+    endpoint, log_path = folder / "endpoint.json", folder / "emulator.log"
+    with log_path.open("w") as out:  # a file, not a pipe nobody drains
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "vasctk.cli", "robot", "emulate", "phantom=straight",
+             f"emulator.endpoint={endpoint}", f"hydra.run.dir={folder / 'run'}", *overrides],
+            stdout=out, stderr=subprocess.STDOUT,
+        )  # fmt: skip
+    deadline = time.monotonic() + timeout_s
+    while not endpoint.exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise RuntimeError(f"emulator did not start: {log_path.read_text()[-2000:]}")
+        time.sleep(0.1)
+    return proc, json.loads(endpoint.read_text())

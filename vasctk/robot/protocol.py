@@ -32,6 +32,9 @@ OK = "OK"
 TEL = "TEL"
 ERR = "ERR"  # ERR <code> <text>
 
+# latched fault flags of a TEL reply: over-current, watchdog stop, travel limit
+FAULT_FLAGS = ("OC", "WD", "LIM")
+
 # error codes of ERR replies
 ERROR_CODES = {
     "E01": "bad checksum",

@@ -1,0 +1,105 @@
+"""Which targets the scripted expert reaches (docs/physics.md): fork shapes, the built-in
+phantoms, the anatomy sets, and solver blow-ups under random actions by substep count."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config.compose import compose
+from ..env.core import GuidewireEnv, make_env
+from ..evaluation.episodes import run_episode
+from ..evaluation.expert import ExpertPolicy
+from ..phantoms import ANATOMY_SETS
+from ..phantoms.tree import Branch, VesselTree
+from ..physics.pybullet_backend import PyBulletBackend
+
+
+def _fork(left_deg: float, right_deg: float, side: int, trunk_goes_on: bool) -> VesselTree:
+    """A vessel up to a fork at (75, 60) and daughters at ``-left_deg`` / ``+right_deg``;
+    the target 40 mm into the daughter on ``side`` (+1 right). With ``trunk_goes_on`` the
+    vessel continues straight past the fork: a side branch."""
+    fork = np.array([75.0, 60.0])
+    top = np.array([75.0, 130.0]) if trunk_goes_on else fork
+    branches = [Branch(np.array([[75.0, 0.0], top]), 2.2, None)]
+    angles = [np.radians(right_deg)] if trunk_goes_on else [-np.radians(left_deg),
+                                                            np.radians(right_deg)]  # fmt: skip
+    for a in angles:
+        d = np.array([np.sin(a), np.cos(a)])
+        branches.append(Branch(np.array([fork, fork + 50 * d]), 1.9, 0))
+    a = np.radians(right_deg) if side > 0 else -np.radians(left_deg)
+    target = fork + 40 * np.array([np.sin(a), np.cos(a)])
+    return VesselTree.from_branches("fork", branches, targets_mm=[tuple(target)])
+
+
+def _successes(env, seeds: range) -> int:
+    expert, threshold = ExpertPolicy(), compose([]).reward.force_threshold
+    return sum(run_episode(env, expert, s, threshold).success for s in seeds)
+
+
+def _on(tree: VesselTree, max_steps: int) -> GuidewireEnv:
+    cfg = compose(["obs=state", f"env.max_steps={max_steps}"])
+    backend = PyBulletBackend(tree, cfg.backend.wire)
+    return GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
+
+
+def forks(seeds: int = 4) -> dict[str, str]:
+    out = {}
+    for angle in (30, 45, 60, 90):
+        env = _on(_fork(0, angle, +1, trunk_goes_on=True), 150)
+        out[f"side branch {angle} deg"] = f"{_successes(env, range(seeds))}/{seeds}"
+        env.close()
+    for left, right, sides in ((30, 30, (-1, 1)), (45, 45, (-1, 1)), (20, 50, (-1, 1)),
+                               (10, 60, (1,))):  # fmt: skip
+        for side in sides:
+            env = _on(_fork(left, right, side, trunk_goes_on=False), 150)
+            deg = right if side > 0 else -left
+            out[f"Y -{left}/+{right} deg, into {deg:+d}"] = (
+                f"{_successes(env, range(seeds))}/{seeds}"
+            )
+            env.close()
+    return out
+
+
+def phantoms(seeds: int = 8) -> dict[str, str]:
+    out = {}
+    for name, n in (("fig1", seeds), ("fig8", seeds), ("straight", seeds // 2)):
+        env = make_env(compose([f"phantom={name}", "obs=state", "env.max_steps=400"]))
+        out[name] = f"{_successes(env, range(n))}/{n}"
+        env.close()
+    return out
+
+
+def anatomy_sets(targets: int = 3, seeds: int = 2) -> dict[str, str]:
+    reached = total = 0
+    for split in ("train", "val", "test"):
+        for s in ANATOMY_SETS[split][:3]:
+            for t in range(targets):
+                env = make_env(compose(["phantom=straight", f"phantom.name=proc{s}",
+                                        f"phantom.target={t}", "obs=state",
+                                        "env.max_steps=400"]))  # fmt: skip
+                reached += int(_successes(env, range(seeds)) == seeds)
+                total += 1
+                env.close()
+    return {"anatomy sets: (anatomy, target) pairs reached in every episode": f"{reached}/{total}"}
+
+
+def blow_ups(actions: int = 2000) -> dict[str, int]:
+    out = {}
+    for substeps in (8, 12):
+        env = make_env(compose(["phantom=fig8", "obs=state", "env.max_steps=300",
+                                f"backend.wire.substeps={substeps}"]))  # fmt: skip
+        rng = np.random.default_rng(0)
+        env.reset(seed=3)
+        n = 0
+        for _ in range(actions):
+            res = env.step(int(rng.integers(10)))
+            n += "diverged" in res.info
+            if res.terminated or res.truncated:
+                env.reset(seed=int(rng.integers(1000)))
+        env.close()
+        out[f"fig8 blow-ups per {actions} random actions, {substeps} substeps"] = n
+    return out
+
+
+def run() -> dict:
+    return {**forks(), **phantoms(), **anatomy_sets(), **blow_ups()}
