@@ -16,7 +16,8 @@ class Batch:
     """One sampled minibatch, unpacked from the replay buffer's TensorDict.
 
     ``not_terminal`` is 1 − terminated, not 1 − done: a step-limit truncation still
-    bootstraps from V(o_{t+1}).
+    bootstraps from V(o_{t+1}). ``discount`` is γ^k per transition when the buffer holds
+    k-step returns (``algo.n_step`` > 1), else None (the loss uses γ).
     """
 
     obs: torch.Tensor
@@ -24,6 +25,7 @@ class Batch:
     reward: torch.Tensor
     next_obs: torch.Tensor
     not_terminal: torch.Tensor
+    discount: torch.Tensor | None = None
 
     @classmethod
     def from_tensordict(cls, td: TensorDictBase, device: torch.device) -> Batch:
@@ -34,14 +36,22 @@ class Batch:
             reward=td["next", "reward"].reshape(-1).float(),
             next_obs=td["next", "observation"],
             not_terminal=1.0 - td["next", "terminated"].reshape(-1).float(),
+            discount=td["next", "discount"].reshape(-1).float()
+            if ("next", "discount") in td.keys(include_nested=True)
+            else None,
         )
 
 
 @torch.no_grad()
 def ema_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ)."""
+    """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ).
+
+    Buffers (an observation normaliser's statistics) are copied, not averaged: the target
+    network must read its inputs on the same scale as the online one."""
     for p_target, p in zip(target.parameters(), source.parameters(), strict=True):
         p_target.lerp_(p, tau)
+    for b_target, b in zip(target.buffers(), source.buffers(), strict=True):
+        b_target.copy_(b)
 
 
 def resolve_device(name: str) -> torch.device:
@@ -58,6 +68,7 @@ class Agent:
     """Holds the networks, optimisers and temperature; subclasses define ``update``."""
 
     name: str
+    encoder: nn.Module
     actor: nn.Module
     modules: dict[str, nn.Module]
     optimizers: dict[str, torch.optim.Optimizer]
@@ -72,6 +83,14 @@ class Agent:
         """One learner step. Returns detached scalar tensors: turning them into floats here
         would force a device sync per loss per update; the trainer converts when it logs."""
         raise NotImplementedError
+
+    @torch.no_grad()
+    def observe(self, obs: torch.Tensor) -> None:
+        """Newly collected observations: they update the input normaliser, if there is one."""
+        normalizer = getattr(self.encoder, "normalizer", None)
+        if normalizer is not None:
+            normalizer.update(obs.to(self.device))
+            self.target_encoder.load_state_dict(self.encoder.state_dict())
 
     def _add_targets_and_alpha(self, init_alpha: float, extra: dict[str, nn.Module]) -> None:
         """What every SAC variant shares once its encoder, actor and critic exist: EMA target

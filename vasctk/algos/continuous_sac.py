@@ -9,9 +9,9 @@ DSAC-AE gradient rule: trained by the critic loss, read detached by the actor.
 from __future__ import annotations
 
 import torch
-import torch.nn.functional as F
 
 from .base import Agent, Batch
+from .discrete_sac import td_error_loss
 from .networks import GaussianActor, TwinQ, make_encoder
 
 # ----------------------------------------------------------------------------- the equations
@@ -23,15 +23,19 @@ def td_target(
     q_next_min: torch.Tensor,
     log_pi_next: torch.Tensor,
     alpha: torch.Tensor,
-    gamma: float,
+    gamma: float | torch.Tensor,
 ) -> torch.Tensor:
-    """Eq. 2.10: y = r + γ (1 − d) (min_j Q̄_j(s', ã') − α log π(ã'|s')), ã' ~ π(·|s')."""
+    """Eq. 2.10: y = r + γ (1 − d) (min_j Q̄_j(s', ã') − α log π(ã'|s')), ã' ~ π(·|s').
+
+    ``gamma`` is γ, or γ^k per transition for k-step returns (:mod:`.returns`)."""
     return reward + gamma * not_terminal * (q_next_min - alpha * log_pi_next)
 
 
-def critic_loss(q: tuple[torch.Tensor, torch.Tensor], y: torch.Tensor) -> torch.Tensor:
-    """Eq. 2.9: Σ_i mean_B (Q_θi(s, a) − y)²."""
-    return sum(F.mse_loss(qi, y) for qi in q)
+def critic_loss(
+    q: tuple[torch.Tensor, torch.Tensor], y: torch.Tensor, kind: str = "mse"
+) -> torch.Tensor:
+    """Eq. 2.9: Σ_i mean_B (Q_θi(s, a) − y)²; ``kind="huber"``: the Huber loss instead."""
+    return sum(td_error_loss(qi, y, kind) for qi in q)
 
 
 def actor_loss(log_pi: torch.Tensor, q_min: torch.Tensor, alpha: torch.Tensor) -> torch.Tensor:
@@ -56,7 +60,9 @@ class ContinuousSAC(Agent):
     def __init__(self, cfg, obs_shape: tuple[int, ...], action_dim: int, device: torch.device):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.action_dim = action_dim
-        self.encoder = encoder = make_encoder(obs_shape, cfg.encoder_channels, cfg.feature_dim)
+        self.encoder = encoder = make_encoder(
+            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs
+        )
         self.actor = GaussianActor(encoder, action_dim, cfg.hidden_units, cfg.hidden_layers)
         n_in = encoder.feature_dim + action_dim
         self.critic = TwinQ(n_in, 1, cfg.hidden_units, cfg.hidden_layers)
@@ -82,10 +88,13 @@ class ContinuousSAC(Agent):
             x_next = torch.cat([self.target_encoder(b.next_obs), a_next], -1)
             q1_t, q2_t = self.target_critic(x_next)
             q_next = torch.min(q1_t, q2_t).squeeze(-1)
-            y = td_target(b.reward, b.not_terminal, q_next, log_pi_next, alpha, self.cfg.gamma)
+            gamma = b.discount if b.discount is not None else self.cfg.gamma
+            reward = self.cfg.reward_scale * b.reward
+            y = td_target(reward, b.not_terminal, q_next, log_pi_next, alpha, gamma)
         q1, q2 = self.critic(torch.cat([h, b.action.float()], -1))
         q = (q1.squeeze(-1), q2.squeeze(-1))
-        return {"critic": critic_loss(q, y), "q_mean": q[0].detach().mean()}, h
+        loss = critic_loss(q, y, self.cfg.critic_loss)
+        return {"critic": loss, "q_mean": q[0].detach().mean()}, h
 
     def actor_losses(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
         h = h.detach()  # the actor never trains the encoder

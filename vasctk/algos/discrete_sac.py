@@ -36,11 +36,26 @@ def critic_loss(
     reward: torch.Tensor,
     not_terminal: torch.Tensor,
     v_next: torch.Tensor,
-    gamma: float,
+    gamma: float | torch.Tensor,
+    kind: str = "mse",
 ) -> torch.Tensor:
-    """Eq. 1 for each twin: E[(Q(o_t, a_t) − r_t − γ V(o_{t+1}))²], summed over the twins."""
+    """Eq. 1 for each twin: E[(Q(o_t, a_t) − r_t − γ V(o_{t+1}))²], summed over the twins.
+
+    ``gamma`` is γ, or γ^k per transition for k-step returns (:mod:`.returns`).
+    ``kind="huber"`` replaces the square by the Huber loss (quadratic within 1 of the target,
+    linear beyond), so the rare ±400 rewards do not dominate the critic's gradient.
+    """
     y = reward + gamma * not_terminal * v_next
-    return sum(F.mse_loss(q, y) for q in q_taken)
+    return sum(td_error_loss(q, y, kind) for q in q_taken)
+
+
+def td_error_loss(q: torch.Tensor, y: torch.Tensor, kind: str) -> torch.Tensor:
+    """Mean squared (``mse``, the paper's) or Huber (``huber``) TD error."""
+    if kind == "mse":
+        return F.mse_loss(q, y)
+    if kind == "huber":
+        return F.smooth_l1_loss(q, y, beta=1.0)
+    raise ValueError(f"algo.critic_loss='{kind}' is unknown: use mse or huber")
 
 
 def policy_loss(
@@ -84,14 +99,18 @@ class DiscreteSAC(Agent):
     def __init__(self, cfg, obs_shape: tuple[int, ...], n_actions: int, device: torch.device):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.n_actions = n_actions
-        self.encoder = encoder = make_encoder(obs_shape, cfg.encoder_channels, cfg.feature_dim)
+        self.encoder = encoder = make_encoder(
+            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs
+        )
         self.actor = DiscreteActor(encoder, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.decoder = None
         if cfg.aux_loss != "none":
             if len(obs_shape) != 3:
                 raise ValueError(f"algo={cfg.name} reconstructs images: it needs obs=image")
-            self.decoder = PixelDecoder(encoder, list(cfg.decoder_channels))
+            # it reconstructs every channel the observation has (obs.frames)
+            channels = [*list(cfg.decoder_channels)[:-1], obs_shape[0]]
+            self.decoder = PixelDecoder(encoder, channels)
         decoder = {"decoder": self.decoder} if self.decoder is not None else {}
         self._add_targets_and_alpha(cfg.init_alpha, decoder)
         self.target_entropy = cfg.target_entropy_ratio * math.log(n_actions)
@@ -123,7 +142,13 @@ class DiscreteSAC(Agent):
         a = b.action.argmax(-1, keepdim=True)
         q1, q2 = self.critic(h)
         taken = (q1.gather(-1, a).squeeze(-1), q2.gather(-1, a).squeeze(-1))
-        losses = {"critic": critic_loss(taken, b.reward, b.not_terminal, v_next, self.cfg.gamma)}
+        reward = self.cfg.reward_scale * b.reward
+        gamma = b.discount if b.discount is not None else self.cfg.gamma
+        losses = {
+            "critic": critic_loss(
+                taken, reward, b.not_terminal, v_next, gamma, self.cfg.critic_loss
+            )
+        }
         losses["q_mean"] = taken[0].detach().mean()
         if self.decoder is not None:
             losses["reconstruction"] = self.reconstruction_loss(h, b.obs)

@@ -95,22 +95,67 @@ class PixelDecoder(nn.Module):
         return self.deconvs(x)
 
 
-class FlatEncoder(nn.Module):
-    """The identity for feature-vector observations (``obs=state``): no encoder to learn."""
+class RunningNorm(nn.Module):
+    """z = clip((x − μ) / σ, ±clip) with μ, σ² running over every observation collected.
 
-    def __init__(self, n_features: int) -> None:
+    The path-following features span stds from 0.02 (curvature, 1/mm) to 28 (bend energy);
+    unscaled, the MLP sees mostly the large ones. The statistics are buffers, so they travel
+    with the weights to the actor process and into checkpoints; they change only through
+    :meth:`update` (the learner calls it with each collected batch), never by gradients.
+    """
+
+    def __init__(self, n_features: int, clip: float = 10.0, eps: float = 1e-8) -> None:
+        super().__init__()
+        self.clip, self.eps = clip, eps
+        self.register_buffer("mean", torch.zeros(n_features))
+        self.register_buffer("var", torch.ones(n_features))
+        self.register_buffer("count", torch.zeros(()))
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:
+        """Merge a batch's mean and variance into the running ones (Chan et al.'s rule)."""
+        x = x.reshape(-1, self.mean.shape[0]).double()
+        n = x.shape[0]
+        if n == 0:
+            return
+        b_mean, b_var = x.mean(0), x.var(0, unbiased=False)
+        total = self.count.double() + n
+        delta = b_mean - self.mean.double()
+        mean = self.mean.double() + delta * n / total
+        m2 = self.var.double() * self.count.double() + b_var * n
+        m2 = m2 + delta.pow(2) * self.count.double() * n / total
+        self.mean.copy_(mean.float())
+        self.var.copy_((m2 / total).float())
+        self.count.copy_(total.float())
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        z = (x - self.mean) / torch.sqrt(self.var + self.eps)
+        return z.clamp(-self.clip, self.clip)
+
+
+class FlatEncoder(nn.Module):
+    """Feature-vector observations (``obs=state``): no encoder to learn; with ``normalize``
+    a :class:`RunningNorm` scales each feature."""
+
+    def __init__(self, n_features: int, normalize: bool = False) -> None:
         super().__init__()
         self.feature_dim = n_features
+        self.normalizer = RunningNorm(n_features) if normalize else None
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs.float()
+        x = obs.float()
+        return self.normalizer(x) if self.normalizer is not None else x
 
 
-def make_encoder(obs_shape: tuple[int, ...], channels: list[int], feature_dim: int) -> nn.Module:
-    """A pixel encoder for (C, H, W) images, the identity for feature vectors."""
+def make_encoder(
+    obs_shape: tuple[int, ...], channels: list[int], feature_dim: int, normalize: bool = False
+) -> nn.Module:
+    """A pixel encoder for (C, H, W) images; for feature vectors the identity, or a running
+    normaliser with ``normalize`` (images are binary and need none)."""
     if len(obs_shape) == 3:
-        return PixelEncoder(obs_shape[-1], list(channels), feature_dim)
-    return FlatEncoder(obs_shape[0])
+        # the first layer takes as many channels as the observation has (obs.frames)
+        return PixelEncoder(obs_shape[-1], [obs_shape[0], *list(channels)[1:]], feature_dim)
+    return FlatEncoder(obs_shape[0], normalize)
 
 
 class DiscreteActor(nn.Module):

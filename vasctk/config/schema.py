@@ -59,6 +59,9 @@ class ObsConfig:
 
     kind: str = "image"
     image_size: int = 140
+    # image options that make the fork decision visible (not the paper's, which is 1 and 0):
+    frames: int = 1  # wire channels: this step's and the frames − 1 before it
+    tip_marker_px: int = 0  # a line this long drawn from the tip along its heading
     future_mm: float = 5.0  # 'future' look-ahead of the path-following state
 
 
@@ -86,6 +89,9 @@ class RewardConfig:
     sparse_bonus: float = 400.0
     target_radius_px: float = 5.0
     wrong_branch: float = 20.0
+    # paid back on returning from a wrong branch to the correct path; the paper's 20 makes
+    # going in and out free, so a policy may oscillate at a fork (reward=shaped: 0)
+    wrong_branch_refund: float = 20.0
     out_of_model: float = 50.0
     safe_penalty: float = 200.0
     force_threshold: float = 7e-4  # N; wall contact reads <= 6e-4 N, a jammed tip 7-13e-4 N
@@ -136,6 +142,11 @@ class DiscreteSACConfig:
     learning_starts: int = 512  # updates begin once the buffer holds this many
     updates_per_step: float = 1.0
     pretrain_ae_steps: int = 0  # auto-encoder updates on prefilled frames before training
+    # Stability options (not in the papers; each off at its paper value, see README):
+    n_step: int = 1  # k-step TD targets (1: the paper's Eq. 1)
+    reward_scale: float = 1.0  # the critic learns Q of scale · r
+    critic_loss: str = "mse"  # mse (the paper's) | huber
+    normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
 
 
 @dataclass
@@ -162,6 +173,11 @@ class ContinuousSACConfig:
     learning_starts: int = 5000
     forward_bias: float = 0.5  # random phase: P(translation forced forward) (thesis Sec. 3.7)
     updates_per_step: float = 1.0
+    # Stability options (not in the papers; each off at its paper value, see README):
+    n_step: int = 1  # k-step TD targets (1: the paper's Eq. 1)
+    reward_scale: float = 1.0  # the critic learns Q of scale · r
+    critic_loss: str = "mse"  # mse (the paper's) | huber
+    normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
 
 
 @dataclass

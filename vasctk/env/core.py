@@ -22,7 +22,13 @@ def make_reward(cfg: RewardConfig) -> Reward:
     if cfg.sparse:
         terms.append(SparseReward(bonus=cfg.sparse_bonus))
     if cfg.dense:
-        terms.append(DenseReward(wrong_branch=cfg.wrong_branch, out_of_model=cfg.out_of_model))
+        terms.append(
+            DenseReward(
+                wrong_branch=cfg.wrong_branch,
+                out_of_model=cfg.out_of_model,
+                refund=cfg.wrong_branch_refund,
+            )
+        )
     if cfg.safe:
         terms.append(SafeReward(penalty=cfg.safe_penalty, threshold=cfg.force_threshold))
     if cfg.path_following:
@@ -107,6 +113,8 @@ class GuidewireEnv:
         self._prev_action = np.zeros(2)
         self._info = self.tracker.query(self._tel, 0.0)
         self._best_s = self._info.path_s if self._info.on_path else 0.0
+        if hasattr(self.observe, "reset"):
+            self.observe.reset()
         return self.observe(self._tel, self._info, self._prev_action), self._info_dict(
             self._info, {}
         )

@@ -30,12 +30,14 @@ class DenseReward:
     """Approach along the correct path (paper Sec. 2.1, sub-reward 2).
 
     On the path at both steps: the decrease in Dijkstra distance to the target (px).
-    Entering a wrong branch: −20; coming back from it to the correct path: +20.
+    Entering a wrong branch: −20; coming back from it to the correct path: +``refund``
+    (the paper: +20, so an excursion costs nothing; ``reward=shaped`` refunds 0).
     Leaving the vascular model: −50.
     """
 
     wrong_branch: float = 20.0
     out_of_model: float = 50.0
+    refund: float = 20.0
     name: str = "dense"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
@@ -46,7 +48,7 @@ class DenseReward:
         if prev.on_path and not cur.on_path:
             return -self.wrong_branch
         if not prev.on_path and cur.on_path:
-            return self.wrong_branch
+            return self.refund
         return 0.0
 
 
@@ -55,7 +57,7 @@ class SafeReward:
     """−penalty when the robot-wire force exceeds the safe threshold (paper: −200)."""
 
     penalty: float = 200.0
-    threshold: float = 0.5  # N
+    threshold: float = 7e-4  # N (reward.force_threshold)
     name: str = "safe"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:

@@ -62,14 +62,29 @@ def make_actions(cfg: ActionConfig, interval: float) -> DiscreteActions | Contin
 
 
 class ImageObservation:
-    """2 × S × S binary images (vessel, guidewire) from a fixed overhead view (paper Fig. 2)."""
+    """Binary images from a fixed overhead view (paper Fig. 2): the vessel channel, then the
+    guidewire channel of this step and of the ``frames − 1`` steps before it.
 
-    def __init__(self, tree: VesselTree, size: int) -> None:
+    ``frames=1, tip_marker_px=0`` is the paper's 2 × S × S observation. Two options make the
+    fork decision visible where a one-pixel wire hides it (see :mod:`.visibility`):
+    ``tip_marker_px`` draws a line that long from the tip along its heading, as a camera sees
+    a radiopaque tip that is longer than one pixel is wide; ``frames=2`` shows the last
+    action's effect, which tells a roll that turns the heading one way from its mirror image
+    (the tip tilted up or down out of the plane looks the same from above).
+    """
+
+    def __init__(self, tree: VesselTree, size: int, frames: int = 1, tip_marker_px: int = 0):
+        if frames < 1:
+            raise ValueError(f"obs.frames must be at least 1, got {frames}")
+        if tip_marker_px < 0:
+            raise ValueError(f"obs.tip_marker_px must be >= 0, got {tip_marker_px}")
         self.tree, self.size = tree, size
+        self.frames, self.tip_marker_px = frames, tip_marker_px
         self.vessel = tree.lumen_mask(size, size)
         self.sx = size / tree.plate_size[0]
         self.sy = size / tree.plate_size[1]
-        self.shape = (2, size, size)
+        self.shape = (1 + frames, size, size)
+        self._history: list[np.ndarray] = []
 
     def wire_image(self, tel: Telemetry) -> np.ndarray:
         """The wire channel: a camera's segmented mask where there is one (the paper's
@@ -80,16 +95,41 @@ class ImageObservation:
                 tel.wire_mask.astype(np.float32), (self.size, self.size),
                 interpolation=cv2.INTER_AREA,
             )  # fmt: skip
-            return (img > 0.15).astype(np.uint8)
-        img = np.zeros((self.size, self.size), np.uint8)
-        if tel.wire_points is not None:
-            px = self.tree.to_pixels(tel.wire_points, self.sx, self.sy, self.size)
-            pts = np.round(px * 16).astype(np.int32).reshape(-1, 1, 2)
-            cv2.polylines(img, [pts], False, 1, 1, cv2.LINE_8, 4)
+            img = (img > 0.15).astype(np.uint8)
+        else:
+            img = np.zeros((self.size, self.size), np.uint8)
+            if tel.wire_points is not None:
+                px = self.tree.to_pixels(tel.wire_points, self.sx, self.sy, self.size)
+                pts = np.round(px * 16).astype(np.int32).reshape(-1, 1, 2)
+                cv2.polylines(img, [pts], False, 1, 1, cv2.LINE_8, 4)
+        if self.tip_marker_px:
+            self._draw_tip_marker(img, tel)
         return img
 
+    def _draw_tip_marker(self, img: np.ndarray, tel: Telemetry) -> None:
+        d = np.asarray(tel.tip_direction, dtype=np.float64)[:2]
+        norm = np.linalg.norm(d)
+        if norm < 1e-9:
+            return
+        tip = np.asarray(tel.tip, dtype=np.float64)[:2]
+        a = self.tree.to_pixels(tip[None], self.sx, self.sy, self.size)[0]
+        # plate y is up, image rows down: flip the heading's y to draw it in pixels
+        b = a + self.tip_marker_px * np.array([d[0], -d[1]]) / norm
+        pts = np.round(np.stack([a, b]) * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(img, [pts], False, 1, 1, cv2.LINE_8, 4)
+
+    def reset(self) -> None:
+        """A new episode: the frame history starts again."""
+        self._history = []
+
     def __call__(self, tel: Telemetry, info: StepInfo, prev_action: np.ndarray) -> np.ndarray:
-        return np.stack([self.vessel, self.wire_image(tel)])
+        wire = self.wire_image(tel)
+        if self.frames == 1:
+            return np.stack([self.vessel, wire])
+        # an episode's first frame stands in for the frames before it
+        self._history = ([wire] + self._history)[: self.frames]
+        frames = self._history + [self._history[-1]] * (self.frames - len(self._history))
+        return np.stack([self.vessel, *frames])
 
 
 STATE_FEATURES = [
@@ -155,7 +195,7 @@ def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
     if cfg.kind == "image":
         if cfg.image_size < 16:
             raise ValueError("obs.image_size must be at least 16 px")
-        return ImageObservation(tree, cfg.image_size)
+        return ImageObservation(tree, cfg.image_size, cfg.frames, cfg.tip_marker_px)
     if cfg.kind == "state":
         return StateObservation(tracker, cfg.future_mm)
     raise ValueError(f"obs.kind='{cfg.kind}' is unknown: use image or state")

@@ -72,4 +72,29 @@ def straight() -> VesselTree:
     return VesselTree.from_branches("straight", branches, targets_mm=[(78, 48)])
 
 
-BUILTIN = {"fig1": fig1, "fig8": fig8, "straight": straight}
+def fork() -> VesselTree:
+    """One asymmetric fork on a small 60 × 60 mm plate: the default job's task (`make run`)
+    and the learning test's. The wrong daughter goes nearly straight on (20° off the trunk)
+    and out through the top edge, so always pushing forward mostly leaves the model; the
+    target sits in the other daughter, 35° to the left, which the tip only enters when it is
+    rolled to point there first. The small plate makes one image pixel finer than on the
+    15 cm plates, so a 64 px image shows the tip's heading."""
+    a_wrong, a_route = np.radians(-20.0), np.radians(35.0)
+    fork_xy = np.array([30.0, 22.0])
+
+    def ray(angle: float, lengths: list[float]) -> list[tuple[float, float]]:
+        d = np.array([-np.sin(angle), np.cos(angle)])
+        return [tuple(fork_xy + d * s) for s in lengths]
+
+    branches = [
+        _branch([(30, 0), (30, 8), (30, 15), tuple(fork_xy)], 2.2, 2.1, None),
+        _branch(ray(a_wrong, [0, 12, 24, 40]), 2.0, 1.9, 0),  # wrong: out of the top edge
+        _branch(ray(a_route, [0, 8, 16, 24]), 2.0, 1.8, 0),  # route, closed end
+    ]
+    target = fork_xy + 19.0 * np.array([-np.sin(a_route), np.cos(a_route)])
+    return VesselTree.from_branches(
+        "fork", branches, targets_mm=[tuple(target)], plate_size=(60.0, 60.0)
+    )
+
+
+BUILTIN = {"fig1": fig1, "fig8": fig8, "straight": straight, "fork": fork}

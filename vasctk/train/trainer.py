@@ -29,6 +29,7 @@ from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayB
 from tqdm import tqdm
 
 from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
+from ..algos.returns import n_step_targets
 from ..env.core import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
@@ -48,6 +49,7 @@ BUFFER_KEYS = [
     ("next", "terminated"),
     ("next", "done"),
 ]
+N_STEP_KEYS = [*BUFFER_KEYS, ("next", "discount")]
 
 
 class TrainingError(RuntimeError):
@@ -244,7 +246,7 @@ class Trainer:
                 },
                 batch_size=[steps],
             )
-            self.buffer.extend(td)
+            self._store(td)
             n, episodes = n + steps, episodes + 1
         log.info(
             "prefill: %d transitions from %d episodes of %s (%d damaged episodes skipped)",
@@ -295,6 +297,17 @@ class Trainer:
                 "episode",
                 {"episode_reward": r, "success": float(s), "episode_steps": n},
             )
+
+    def _store(self, transitions: TensorDictBase) -> None:
+        """Time-ordered transitions of one worker into the buffer: as k-step transitions with
+        ``algo.n_step`` > 1; their observations also update the input normaliser."""
+        a = self.cfg.algo
+        self.agent.observe(transitions["observation"])
+        if a.n_step > 1:
+            td = transitions.select(*BUFFER_KEYS).clone()
+            self.buffer.extend(n_step_targets(td, a.n_step, a.gamma).select(*N_STEP_KEYS))
+        else:
+            self.buffer.extend(transitions.select(*BUFFER_KEYS))
 
     def _learn(self, n_new: int) -> None:
         a = self.cfg.algo
@@ -402,7 +415,7 @@ class Trainer:
                     self.first_batch_at = time.perf_counter()
                 n = batch.numel()
                 p.env_steps += n
-                self.buffer.extend(batch.reshape(-1).select(*BUFFER_KEYS))
+                self._store(batch.reshape(-1))
                 self._record_episodes(batch)
                 self._learn(n)
                 # the actor copies the learner's weights every sync_every steps (one batch)

@@ -1,0 +1,6 @@
+defaults:
+  - phantom_schema
+
+# one asymmetric fork on a 60 mm plate; the target is in the daughter that is not straight
+# ahead (the default job and the learning test)
+name: fork

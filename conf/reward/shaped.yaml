@@ -1,0 +1,11 @@
+# sparse + dense + safe, but a wrong-branch excursion costs its −20: returning to the
+# correct path refunds nothing (the paper's +20 makes going in and out free, and a learned
+# policy then oscillates at a fork). Not the paper's reward: reward=full is.
+defaults:
+  - reward_schema
+
+name: shaped
+sparse: true
+dense: true
+safe: true
+wrong_branch_refund: 0.0

@@ -1,0 +1,183 @@
+"""The learning-stability options: n-step targets, Huber critic, reward scale, the running
+normaliser, the no-refund wrong-branch shaping, and what an image shows of the tip's heading."""
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from vasctk.algos import discrete_sac as ds
+from vasctk.algos import make_agent
+from vasctk.algos.networks import RunningNorm
+from vasctk.algos.returns import n_step_targets
+from vasctk.config.compose import compose
+from vasctk.env.core import make_env, make_reward
+from vasctk.env.visibility import heading_visibility
+from vasctk.train import checkpoint as ckpt
+
+from .test_agents import CPU, make_batch
+from .test_rewards import info
+
+
+def transitions(rewards, terminated, truncated=None):
+    n = len(rewards)
+    truncated = truncated or [0] * n
+    done = [a or b for a, b in zip(terminated, truncated, strict=True)]
+    return TensorDict(
+        {
+            "observation": torch.arange(n, dtype=torch.float32)[:, None],
+            ("next", "observation"): torch.arange(1, n + 1, dtype=torch.float32)[:, None],
+            ("next", "reward"): torch.tensor(rewards, dtype=torch.float32)[:, None],
+            ("next", "terminated"): torch.tensor(terminated, dtype=torch.bool)[:, None],
+            ("next", "done"): torch.tensor(done, dtype=torch.bool)[:, None],
+        },
+        batch_size=[n],
+    )
+
+
+def test_n_step_targets_by_hand():
+    # episode ends (terminated) after step 2; steps 3-5 are the next episode, cut by the batch
+    td = n_step_targets(transitions([1, 2, 3, 4, 5, 6], [0, 0, 1, 0, 0, 0]), n=3, gamma=0.5)
+    assert td["next", "reward"].squeeze(-1).tolist() == [
+        1 + 0.5 * 2 + 0.25 * 3,  # three steps, the last one terminal
+        2 + 0.5 * 3,  # stops at the episode's end
+        3,
+        4 + 0.5 * 5 + 0.25 * 6,
+        5 + 0.5 * 6,  # the batch ends: a 2-step target
+        6,
+    ]
+    # bootstrap from the observation k steps on, with γ^k, unless that step was terminal
+    assert td["next", "observation"].squeeze(-1).tolist() == [3, 3, 3, 6, 6, 6]
+    assert td["next", "terminated"].squeeze(-1).tolist() == [True, True, True, False] + [False] * 2
+    assert td["next", "discount"].squeeze(-1).tolist() == [0.125, 0.25, 0.5, 0.125, 0.25, 0.5]
+
+
+def test_n_step_target_bootstraps_through_a_truncation():
+    td = n_step_targets(transitions([1, 1, 1, 1], [0, 0, 0, 0], [0, 1, 0, 0]), n=3, gamma=0.9)
+    # the time limit at step 1 ends the sum there, but it is no terminal: it bootstraps
+    assert td["next", "reward"][0].item() == pytest.approx(1.9)
+    assert td["next", "discount"][0].item() == pytest.approx(0.81)
+    assert not td["next", "terminated"][0].item()
+    assert td["next", "observation"][0].item() == 2
+
+
+def test_n_step_one_is_the_one_step_target():
+    td = n_step_targets(transitions([1, 2, 3], [0, 0, 1]), n=1, gamma=0.99)
+    assert td["next", "reward"].squeeze(-1).tolist() == [1, 2, 3]
+    assert td["next", "discount"].squeeze(-1).tolist() == pytest.approx([0.99] * 3)
+
+
+def test_n_step_discount_enters_the_critic_loss():
+    q = (torch.tensor([0.0]), torch.tensor([0.0]))
+    y_paper = ds.critic_loss(q, torch.tensor([1.0]), torch.tensor([1.0]), torch.tensor([2.0]), 0.5)
+    y_k = ds.critic_loss(
+        q, torch.tensor([1.0]), torch.tensor([1.0]), torch.tensor([2.0]), torch.tensor([0.25])
+    )
+    assert y_paper.item() == pytest.approx(2 * (1 + 0.5 * 2) ** 2)
+    assert y_k.item() == pytest.approx(2 * (1 + 0.25 * 2) ** 2)
+
+
+def test_huber_critic_is_linear_beyond_one():
+    q, y = torch.tensor([0.0, 0.0]), torch.tensor([0.5, 10.0])
+    assert ds.td_error_loss(q, y, "huber").item() == pytest.approx((0.5 * 0.25 + 9.5) / 2)
+    assert ds.td_error_loss(q, y, "mse").item() == pytest.approx((0.25 + 100) / 2)
+    with pytest.raises(ValueError, match="algo.critic_loss"):
+        ds.td_error_loss(q, y, "l3")
+
+
+def test_reward_scale_scales_the_learned_values():
+    cfg = compose(["algo=sac_discrete", "obs=state", "algo.hidden_units=16", "algo.batch_size=8"])
+    b = make_batch((12,), 10)
+    losses = []
+    for scale in (1.0, 0.01):
+        torch.manual_seed(0)
+        cfg.algo.reward_scale = scale
+        agent = make_agent(cfg.algo, (12,), 10, CPU)
+        b.reward = torch.full_like(b.reward, 100.0)
+        losses.append(agent.critic_losses(b)[0]["critic"].item())
+    assert losses[1] < losses[0] / 1000  # (100 - Q)² against (1 - Q)², Q ≈ 0 at the start
+
+
+def test_running_norm_matches_the_data_and_survives_a_checkpoint(tmp_path):
+    norm = RunningNorm(3)
+    data = torch.randn(1000, 3) * torch.tensor([0.02, 1.0, 28.0]) + torch.tensor([1.0, 0, -5])
+    for chunk in data.split(37):
+        norm.update(chunk)
+    assert torch.allclose(norm.mean, data.mean(0), atol=1e-4)
+    assert torch.allclose(norm.var, data.var(0, unbiased=False), rtol=1e-3)
+    z = norm(data)
+    assert torch.allclose(z.std(0), torch.ones(3), atol=0.01)
+
+    cfg = compose(["algo=sac_discrete", "obs=state", "algo.normalize_obs=true"])
+    agent = make_agent(cfg.algo, (12,), 10, CPU)
+    agent.observe(torch.randn(500, 12) * 7 + 3)
+    # the target network reads its inputs on the same scale
+    assert torch.equal(agent.target_encoder.normalizer.mean, agent.encoder.normalizer.mean)
+    meta = {"algo": "sac_discrete", "obs_shape": [12], "action_size": 10}
+    path = ckpt.save(tmp_path / "last.pt", agent, ckpt.Progress(), meta)
+    fresh = make_agent(cfg.algo, (12,), 10, CPU)
+    assert fresh.encoder.normalizer.count.item() == 0
+    ckpt.restore(ckpt.read(path), fresh)
+    assert fresh.encoder.normalizer.count.item() == 500
+    assert torch.equal(fresh.encoder.normalizer.mean, agent.encoder.normalizer.mean)
+    obs = torch.randn(4, 12)
+    assert torch.equal(fresh.act(obs), agent.act(obs))
+
+
+def test_normaliser_statistics_do_not_move_with_gradients():
+    cfg = compose(["algo=sac_discrete", "obs=state", "algo.normalize_obs=true"])
+    cfg.algo.batch_size = 8
+    agent = make_agent(cfg.algo, (12,), 10, CPU)
+    agent.observe(torch.randn(100, 12))
+    before = agent.encoder.normalizer.mean.clone()
+    agent.update(make_batch((12,), 10))
+    assert torch.equal(agent.encoder.normalizer.mean, before)
+
+
+def in_and_out(reward):
+    """A scripted trajectory that enters a wrong branch and comes back, four times, at the
+    same distance to the target: it goes nowhere."""
+    on, off = info(d_px=80, on_path=True), info(d_px=80, on_path=False)
+    steps = [on] + [off, on] * 4
+    return sum(reward(a, b)[0] for a, b in zip(steps[:-1], steps[1:], strict=True))
+
+
+def test_paper_reward_makes_going_in_and_out_free_and_shaped_does_not():
+    assert in_and_out(make_reward(compose(["reward=full"]).reward)) == 0.0
+    assert in_and_out(make_reward(compose(["reward=shaped"]).reward)) == -4 * 20.0
+
+
+@pytest.mark.parametrize("phantom,insertion,size", [("fork", 14.0, 64), ("fig1", 25.0, 140)])
+def test_tip_marker_makes_the_heading_visible(phantom, insertion, size):
+    """Rolling the tip turns its in-plane heading by ±44°. With the paper's one-pixel wire
+    some headings 20° apart differ by at most 2 pixels (at 64 px on the fork, by none); a
+    6 px marker along the tip's heading changes at least 8 between any two such headings."""
+    measured = {}
+    for marker in (0, 6):
+        cfg = compose(
+            [f"phantom={phantom}", f"obs.image_size={size}", f"obs.tip_marker_px={marker}"]
+        )
+        env = make_env(cfg)
+        vis = heading_visibility(env, insertion)
+        env.close()
+        assert vis.heading_span_deg > 80
+        measured[marker] = vis.pixel_change(20.0)
+    assert measured[0].min() <= 2
+    assert measured[6].min() >= 8
+    assert np.median(measured[6]) > np.median(measured[0])
+
+
+def test_frames_stack_the_previous_wire_image():
+    cfg = compose(["phantom=fork", "obs.image_size=48", "obs.frames=2"])
+    env = make_env(cfg)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (3, 48, 48)
+    assert np.array_equal(obs[1], obs[2])  # the first frame stands in for the one before
+    prev = obs[1]
+    obs = env.step(0).observation
+    assert np.array_equal(obs[2], prev) and not np.array_equal(obs[1], prev)
+    obs, _ = env.reset(seed=1)
+    assert np.array_equal(obs[1], obs[2])  # a new episode starts a new history
+    env.close()
+    agent = make_agent(compose(["algo=dsac_ae", "obs.frames=2"]).algo, (3, 48, 48), 10, CPU)
+    assert agent.decoder(agent.encoder(torch.zeros(1, 3, 48, 48))).shape == (1, 3, 48, 48)
