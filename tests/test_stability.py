@@ -1,6 +1,8 @@
 """The learning-stability options: n-step targets, Huber critic, reward scale, the running
 normaliser, the no-refund wrong-branch shaping, and what an image shows of the tip's heading."""
 
+import itertools
+
 import numpy as np
 import pytest
 import torch
@@ -81,7 +83,7 @@ def test_huber_critic_is_linear_beyond_one():
     q, y = torch.tensor([0.0, 0.0]), torch.tensor([0.5, 10.0])
     assert ds.td_error_loss(q, y, "huber").item() == pytest.approx((0.5 * 0.25 + 9.5) / 2)
     assert ds.td_error_loss(q, y, "mse").item() == pytest.approx((0.25 + 100) / 2)
-    with pytest.raises(ValueError, match="algo.critic_loss"):
+    with pytest.raises(ValueError, match=r"algo\.critic_loss"):
         ds.td_error_loss(q, y, "l3")
 
 
@@ -139,7 +141,7 @@ def in_and_out(reward):
     same distance to the target: it goes nowhere."""
     on, off = info(d_px=80, on_path=True), info(d_px=80, on_path=False)
     steps = [on] + [off, on] * 4
-    return sum(reward(a, b)[0] for a, b in zip(steps[:-1], steps[1:], strict=True))
+    return sum(reward(a, b)[0] for a, b in itertools.pairwise(steps))
 
 
 def test_paper_reward_makes_going_in_and_out_free_and_shaped_does_not():

@@ -127,7 +127,7 @@ class ImageObservation:
         if self.frames == 1:
             return np.stack([self.vessel, wire])
         # an episode's first frame stands in for the frames before it
-        self._history = ([wire] + self._history)[: self.frames]
+        self._history = [wire, *self._history][: self.frames]
         frames = self._history + [self._history[-1]] * (self.frames - len(self._history))
         return np.stack([self.vessel, *frames])
 
