@@ -197,3 +197,29 @@ def test_eval_on_replay_reports_agreement_with_the_recorded_actions(recording):
     a = Recording(recording).episode(0).arrays
     expected = np.mean(a["action"][: forward.steps] == 0)
     assert forward.action_agreement == pytest.approx(expected)
+
+
+def test_demonstrations_keep_their_own_buffer_and_share_of_each_batch(recording, tmp_path):
+    from vasctk.algos import discrete_sac as ds
+    from vasctk.train.trainer import Trainer
+
+    rec = Recording(recording)
+    n = sum(rec.episode(k).steps for k in range(len(rec)))
+    overrides = [*BASE, "reward=full", "experiment=smoke_train", "phantom=fig1", "obs.image_size=64",
+                 "train.eval_every=0", "algo.demo_fraction=0.25", "algo.bc_weight=1.0",
+                 "algo.batch_size=16", f"prefill={recording}"]  # fmt: skip
+    trainer = Trainer(compose(overrides), tmp_path / "run")
+    assert len(trainer.demo_buffer) == n and len(trainer.buffer) == 0
+    # new experience goes to the replay buffer only; a batch is 3/4 own, 1/4 demonstrations
+    trainer.buffer.extend(trainer.demo_buffer.storage[:n])
+    batch = trainer._sample()
+    assert batch.obs.shape[0] == 16 and int(batch.demo.sum()) == 4
+    assert bool(batch.demo[-4:].all())
+    # the behaviour-cloning term is −log π(a_demo|o) on the demonstrations alone
+    h = trainer.agent.encoder(batch.obs)
+    losses = trainer.agent.actor_losses(h, batch)
+    log_pi = trainer.agent.actor.policy(h.detach()).log_softmax(-1)
+    hand = ds.behaviour_cloning_loss(log_pi[batch.demo], batch.action[batch.demo].float())
+    assert losses["bc"].item() == pytest.approx(hand.item(), rel=1e-5)
+    assert "bc" not in trainer.agent.actor_losses(h, None)
+    trainer.metrics.close()

@@ -89,12 +89,12 @@ def test_huber_critic_is_linear_beyond_one():
 
 def test_reward_scale_scales_the_learned_values():
     cfg = compose(["algo=sac_discrete", "obs=state", "algo.hidden_units=16", "algo.batch_size=8"])
-    b = make_batch((12,), 10)
+    b = make_batch((15,), 10)
     losses = []
     for scale in (1.0, 0.01):
         torch.manual_seed(0)
         cfg.algo.reward_scale = scale
-        agent = make_agent(cfg.algo, (12,), 10, CPU)
+        agent = make_agent(cfg.algo, (15,), 10, CPU)
         b.reward = torch.full_like(b.reward, 100.0)
         losses.append(agent.critic_losses(b)[0]["critic"].item())
     assert losses[1] < losses[0] / 1000  # (100 - Q)² against (1 - Q)², Q ≈ 0 at the start
@@ -111,28 +111,28 @@ def test_running_norm_matches_the_data_and_survives_a_checkpoint(tmp_path):
     assert torch.allclose(z.std(0), torch.ones(3), atol=0.01)
 
     cfg = compose(["algo=sac_discrete", "obs=state", "algo.normalize_obs=true"])
-    agent = make_agent(cfg.algo, (12,), 10, CPU)
-    agent.observe(torch.randn(500, 12) * 7 + 3)
+    agent = make_agent(cfg.algo, (15,), 10, CPU)
+    agent.observe(torch.randn(500, 15) * 7 + 3)
     # the target network reads its inputs on the same scale
     assert torch.equal(agent.target_encoder.normalizer.mean, agent.encoder.normalizer.mean)
-    meta = {"algo": "sac_discrete", "obs_shape": [12], "action_size": 10}
+    meta = {"algo": "sac_discrete", "obs_shape": [15], "action_size": 10}
     path = ckpt.save(tmp_path / "last.pt", agent, ckpt.Progress(), meta)
-    fresh = make_agent(cfg.algo, (12,), 10, CPU)
+    fresh = make_agent(cfg.algo, (15,), 10, CPU)
     assert fresh.encoder.normalizer.count.item() == 0
     ckpt.restore(ckpt.read(path), fresh)
     assert fresh.encoder.normalizer.count.item() == 500
     assert torch.equal(fresh.encoder.normalizer.mean, agent.encoder.normalizer.mean)
-    obs = torch.randn(4, 12)
+    obs = torch.randn(4, 15)
     assert torch.equal(fresh.act(obs), agent.act(obs))
 
 
 def test_normaliser_statistics_do_not_move_with_gradients():
     cfg = compose(["algo=sac_discrete", "obs=state", "algo.normalize_obs=true"])
     cfg.algo.batch_size = 8
-    agent = make_agent(cfg.algo, (12,), 10, CPU)
-    agent.observe(torch.randn(100, 12))
+    agent = make_agent(cfg.algo, (15,), 10, CPU)
+    agent.observe(torch.randn(100, 15))
     before = agent.encoder.normalizer.mean.clone()
-    agent.update(make_batch((12,), 10))
+    agent.update(make_batch((15,), 10))
     assert torch.equal(agent.encoder.normalizer.mean, before)
 
 

@@ -26,6 +26,7 @@ class Batch:
     next_obs: torch.Tensor
     not_terminal: torch.Tensor
     discount: torch.Tensor | None = None
+    demo: torch.Tensor | None = None  # True where the transition is a demonstration
 
     @classmethod
     def from_tensordict(cls, td: TensorDictBase, device: torch.device) -> Batch:

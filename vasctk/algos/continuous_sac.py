@@ -43,6 +43,12 @@ def actor_loss(log_pi: torch.Tensor, q_min: torch.Tensor, alpha: torch.Tensor) -
     return (alpha * log_pi - q_min).mean()
 
 
+def behaviour_cloning_loss(mean_action: torch.Tensor, demo_action: torch.Tensor) -> torch.Tensor:
+    """J_BC = E_demo ||tanh μ(s) − a_demo||² (as in TD3+BC); added to J(π) with weight
+    ``algo.bc_weight``. Not in the thesis."""
+    return (mean_action - demo_action).pow(2).sum(-1).mean()
+
+
 def temperature_loss(
     log_alpha: torch.Tensor, log_pi: torch.Tensor, target_entropy: float
 ) -> torch.Tensor:
@@ -96,15 +102,20 @@ class ContinuousSAC(Agent):
         loss = critic_loss(q, y, self.cfg.critic_loss)
         return {"critic": loss, "q_mean": q[0].detach().mean()}, h
 
-    def actor_losses(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
+    def actor_losses(self, h: torch.Tensor, b: Batch | None = None) -> dict[str, torch.Tensor]:
         h = h.detach()  # the actor never trains the encoder
-        a, log_pi, _ = self.actor.sample(h)
+        a, log_pi, mean_action = self.actor.sample(h)
         q1, q2 = self.critic(torch.cat([h, a], -1))
-        return {
+        out = {
             "policy": actor_loss(log_pi, torch.min(q1, q2).squeeze(-1), self.alpha.detach()),
             "alpha_loss": temperature_loss(self.log_alpha, log_pi.detach(), self.target_entropy),
             "entropy": -log_pi.detach().mean(),
         }
+        if b is not None and b.demo is not None and self.cfg.bc_weight > 0:
+            bc = behaviour_cloning_loss(mean_action[b.demo], b.action[b.demo].float())
+            out["bc"] = bc
+            out["policy"] = out["policy"] + self.cfg.bc_weight * bc
+        return out
 
     def update(self, b: Batch) -> dict[str, torch.Tensor]:
         losses, h = self.critic_losses(b)
@@ -112,7 +123,7 @@ class ContinuousSAC(Agent):
         out = {k: v.detach() for k, v in losses.items()}
         # delayed actor and temperature updates (thesis Table 3.5: every other step)
         if self.updates % self.cfg.policy_every == 0:
-            a_losses = self.actor_losses(h)
+            a_losses = self.actor_losses(h, b)
             self._descend("actor", a_losses["policy"])
             self._descend("alpha", a_losses["alpha_loss"])
             out.update({k: v.detach() for k, v in a_losses.items()})

@@ -73,6 +73,12 @@ def alpha_loss(
     return (-alpha * (pi * log_pi).sum(-1) - alpha * target_entropy).mean()
 
 
+def behaviour_cloning_loss(log_pi: torch.Tensor, demo_action: torch.Tensor) -> torch.Tensor:
+    """J_BC = −E_demo[log π(a_demo | o)]: the demonstrator's actions made likely (one-hot
+    ``demo_action``). Added to J(π) with weight ``algo.bc_weight``; not in the paper."""
+    return -(demo_action * log_pi).sum(-1).mean()
+
+
 def focal_loss(logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.Tensor:
     """Eq. 8, per pixel: −o (1 − ô)^τ log ô − (1 − o) ô^τ log(1 − ô), with ô = σ(logits).
 
@@ -154,20 +160,26 @@ class DiscreteSAC(Agent):
             losses["reconstruction"] = self.reconstruction_loss(h, b.obs)
         return losses, h
 
-    def actor_losses(self, h: torch.Tensor) -> dict[str, torch.Tensor]:
-        """J(π) on the detached embedding, and J(α)."""
+    def actor_losses(self, h: torch.Tensor, b: Batch | None = None) -> dict[str, torch.Tensor]:
+        """J(π) on the detached embedding, and J(α); with demonstrations in the batch and
+        ``algo.bc_weight`` > 0, J(π) + w·J_BC."""
         h = h.detach()  # policy path: J(π) must not reach the encoder (paper Sec. 2.2)
         logits = self.actor.policy(h)
         pi, log_pi = logits.softmax(-1), logits.log_softmax(-1)
         with torch.no_grad():
             q1, q2 = self.critic(h)
-        return {
+        out = {
             "policy": policy_loss(pi, log_pi, torch.min(q1, q2), self.alpha.detach()),
             "alpha_loss": alpha_loss(
                 self.log_alpha, pi.detach(), log_pi.detach(), self.target_entropy
             ),
             "entropy": -(pi * log_pi).sum(-1).mean().detach(),
         }
+        if b is not None and b.demo is not None and self.cfg.bc_weight > 0:
+            bc = behaviour_cloning_loss(log_pi[b.demo], b.action[b.demo].float())
+            out["bc"] = bc
+            out["policy"] = out["policy"] + self.cfg.bc_weight * bc
+        return out
 
     def reconstruction_loss(self, h: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """Eq. 8 (``aux_loss=focal``) or binary cross-entropy of the decoded embedding."""
@@ -182,7 +194,7 @@ class DiscreteSAC(Agent):
         if "reconstruction" in losses:
             total = total + self.cfg.aux_weight * losses["reconstruction"]
         self._descend("critic", total)
-        a_losses = self.actor_losses(h)
+        a_losses = self.actor_losses(h, b)
         self._descend("actor", a_losses["policy"])
         self._descend("alpha", a_losses["alpha_loss"])
         self._follow_targets(self.cfg.target_ema)

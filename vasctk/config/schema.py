@@ -63,6 +63,9 @@ class ObsConfig:
     frames: int = 1  # wire channels: this step's and the frames − 1 before it
     tip_marker_px: int = 0  # a line this long drawn from the tip along its heading
     future_mm: float = 5.0  # 'future' look-ahead of the path-following state
+    # obs=state: add the signed heading error, path turn ahead and heading change (15
+    # features); false gives the thesis's 12 unsigned ones, which cannot tell left from right
+    signed_features: bool = True
 
 
 @dataclass
@@ -147,6 +150,10 @@ class DiscreteSACConfig:
     reward_scale: float = 1.0  # the critic learns Q of scale · r
     critic_loss: str = "mse"  # mse (the paper's) | huber
     normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
+    # prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
+    # every batch; 0 puts them in the replay buffer, where new experience flushes them
+    demo_fraction: float = 0.0
+    bc_weight: float = 0.0  # behaviour cloning on the demonstrations, added to J(π)
 
 
 @dataclass
@@ -178,6 +185,10 @@ class ContinuousSACConfig:
     reward_scale: float = 1.0  # the critic learns Q of scale · r
     critic_loss: str = "mse"  # mse (the paper's) | huber
     normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
+    # prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
+    # every batch; 0 puts them in the replay buffer, where new experience flushes them
+    demo_fraction: float = 0.0
+    bc_weight: float = 0.0  # behaviour cloning on the demonstrations, added to J(π)
 
 
 @dataclass

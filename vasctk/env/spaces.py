@@ -146,19 +146,40 @@ STATE_FEATURES = [
     "previous_translation",
     "previous_rotation",
 ]
+# not in the thesis's Table 3.4; obs.signed_features=false leaves them out
+SIGNED_FEATURES = ["heading_error", "path_turn_future", "heading_change"]
+
+
+def signed_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle (rad, + counter-clockwise) that turns direction ``a`` onto ``b`` in the plane."""
+    return float(np.arctan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
 
 
 class StateObservation:
-    """Path-following features for one device, after the thesis's Table 3.4 (mm, rad).
+    """Path-following features for one device, after the thesis's Table 3.4 (mm, rad), and
+    three signed ones.
 
-    Raw values: normalise them in the learner (the thesis uses a running normaliser).
+    The thesis's alignment and curvatures are unsigned: a tip 20° left of the path and one
+    20° right of it look the same, and so do a fork's two daughters, so which way to roll is
+    not in them. ``heading_error`` (tip heading relative to the path here) and
+    ``path_turn_future`` (how the path turns between here and the look-ahead point) carry the
+    side. ``heading_change`` (how the tip's heading turned over the last action) tells which
+    way a roll turns it: a tip tilted up or down out of the plane looks the same from above,
+    but turns opposite ways under the same roll. ``signed=False`` gives the thesis's set.
+    Raw values: ``algo.normalize_obs=true`` scales them with a running normaliser (the
+    thesis's choice); without it the learner sees them unscaled.
     """
 
-    shape = (len(STATE_FEATURES),)
-
-    def __init__(self, tracker: PathTracker, future_mm: float) -> None:
-        self.tracker = tracker
+    def __init__(self, tracker: PathTracker, future_mm: float, signed: bool = True) -> None:
+        self.tracker, self.signed = tracker, signed
         self.ahead = max(1, int(round(future_mm / tracker.spacing)))
+        self.names = STATE_FEATURES + (SIGNED_FEATURES if signed else [])
+        self.shape = (len(self.names),)
+        self._last_heading: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """A new episode: no heading change before its first step."""
+        self._last_heading = None
 
     def __call__(self, tel: Telemetry, info: StepInfo, prev_action: np.ndarray) -> np.ndarray:
         tr = self.tracker
@@ -166,29 +187,32 @@ class StateObservation:
         j = min(i + self.ahead, len(tr.points) - 1)
         u = tr.directions[i]
         u_next = tr.directions[min(i + 1, len(tr.points) - 1)]
-        alignment = float(np.dot(tel.tip_direction, u))
+        tip_dir = np.asarray(tel.tip_direction, dtype=np.float64)[:2]
+        alignment = float(np.dot(tip_dir, u))
+        last, self._last_heading = self._last_heading, tip_dir
+        turned = signed_angle(last, tip_dir) if last is not None else 0.0
         d = info.tip - tr.points[i]
         n = u_next - u
         n = n / np.linalg.norm(n) if np.linalg.norm(n) > 1e-9 else np.array([-u[1], u[0]])
         # The thesis's binormal offset is left out: in a planar phantom it is the height in the
         # channel, which no camera from above sees.
-        return np.array(
-            [
-                tr.radius[i],
-                tr.curvature[i],
-                tr.radius[j],
-                tr.curvature[j],
-                alignment,
-                info.deviation,
-                float(np.dot(d, n)),
-                info.tip_movement,
-                info.rotation_change,
-                info.bend_energy,
-                prev_action[0],
-                prev_action[1],
-            ],
-            dtype=np.float32,
-        )
+        features = [
+            tr.radius[i],
+            tr.curvature[i],
+            tr.radius[j],
+            tr.curvature[j],
+            alignment,
+            info.deviation,
+            float(np.dot(d, n)),
+            info.tip_movement,
+            info.rotation_change,
+            info.bend_energy,
+            prev_action[0],
+            prev_action[1],
+        ]
+        if self.signed:
+            features += [signed_angle(u, tip_dir), signed_angle(u, tr.directions[j]), turned]
+        return np.array(features, dtype=np.float32)
 
 
 def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
@@ -197,5 +221,5 @@ def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
             raise ValueError("obs.image_size must be at least 16 px")
         return ImageObservation(tree, cfg.image_size, cfg.frames, cfg.tip_marker_px)
     if cfg.kind == "state":
-        return StateObservation(tracker, cfg.future_mm)
+        return StateObservation(tracker, cfg.future_mm, cfg.signed_features)
     raise ValueError(f"obs.kind='{cfg.kind}' is unknown: use image or state")

@@ -12,16 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..env.spaces import DiscreteActions
+from ..env.spaces import DiscreteActions, signed_angle
 
 FORWARD, BACKWARD = 0, 5
 # offsets within a translation's five rotations (static, CCW slow, CCW fast, CW slow, CW fast)
 ROTATION_OFFSET = {(1, False): 1, (1, True): 2, (-1, False): 3, (-1, True): 4}
-
-
-def _signed_angle(a: np.ndarray, b: np.ndarray) -> float:
-    """Angle (rad, + counter-clockwise) that turns direction ``a`` onto ``b``."""
-    return float(np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b))
 
 
 class ExpertPolicy:
@@ -89,7 +84,7 @@ class ExpertPolicy:
             return self._rotate_in_place(self._turn_dir)
         if self._aim is None:
             self._aim, self._worse, self._searched = self._aim_heading(info, tracker), 0, 0
-        error = _signed_angle(tel.tip_direction, np.array([np.cos(self._aim), np.sin(self._aim)]))
+        error = signed_angle(tel.tip_direction, np.array([np.cos(self._aim), np.sin(self._aim)]))
         if abs(error) < self.align or self._searched > self.search_steps:
             # aligned (or no roll reaches the aim here): push, then aim afresh
             self._aim, self._last_error, self._pushed = None, None, True
@@ -112,7 +107,7 @@ class ExpertPolicy:
         bent tip reaches."""
         here = tracker.directions[info.path_index]
         k = min(len(tracker.points) - 1, info.path_index + int(self.lookahead_mm / tracker.spacing))
-        turn = _signed_angle(here, tracker.directions[k])
+        turn = signed_angle(here, tracker.directions[k])
         aim = np.clip((1.0 + self.overshoot) * turn, -self.max_aim, self.max_aim)
         return float(np.arctan2(here[1], here[0]) + aim)
 

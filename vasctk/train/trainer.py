@@ -75,7 +75,8 @@ def make_buffer(cfg, run_dir: Path) -> TensorDictReplayBuffer:
         raise TrainingError(
             f"train.buffer_storage='{cfg.train.buffer_storage}' is unknown: use memmap or memory"
         )
-    return TensorDictReplayBuffer(storage=storage, batch_size=cfg.algo.batch_size)
+    # no batch size here: each sample names its own (a batch may be split with demonstrations)
+    return TensorDictReplayBuffer(storage=storage)
 
 
 def _spaces(env, cfg) -> tuple[tuple[int, ...], int]:
@@ -179,8 +180,11 @@ class Trainer:
         self.metrics = MetricsWriter(
             self.run_dir / "metrics.parquet", run_tags(cfg), tensorboard=tb
         )
-        if cfg.prefill and not resume:
-            self.prefill(cfg.prefill)
+        # demonstrations in their own buffer (algo.demo_fraction > 0) are never flushed by new
+        # experience; they are not in checkpoints, so a resumed run reads them again
+        self.demo_buffer: TensorDictReplayBuffer | None = None
+        if cfg.prefill and (not resume or cfg.algo.demo_fraction > 0):
+            self.prefill(cfg.prefill, pretrain=not resume)
         self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
         self._successes: deque[float] = deque(maxlen=10)
         self._loss_sums: dict[str, torch.Tensor] = {}  # summed on the learner's device
@@ -222,12 +226,14 @@ class Trainer:
 
     # ------------------------------------------------------------------ offline data
 
-    def prefill(self, path: str) -> int:
-        """Recorded transitions into the buffer (re-rendered under this run's obs and
-        reward), then ``algo.pretrain_ae_steps`` auto-encoder updates on them."""
+    def prefill(self, path: str, pretrain: bool = True) -> int:
+        """Recorded transitions (re-rendered under this run's obs and reward) into the replay
+        buffer, or with ``algo.demo_fraction`` > 0 into a demonstration buffer of their own;
+        then ``algo.pretrain_ae_steps`` auto-encoder updates on them."""
         from ..recordings.replay import RecordedTransitions
 
         transitions = RecordedTransitions(self.cfg, path)
+        demos: list[TensorDictBase] = []
         n = episodes = 0
         discrete = self.cfg.action.kind == "discrete"
         for ep in transitions:
@@ -246,18 +252,26 @@ class Trainer:
                 },
                 batch_size=[steps],
             )
-            self._store(td)
+            if self.cfg.algo.demo_fraction > 0:
+                demos.append(self._transitions(td))
+            else:
+                self._store(td)
             n, episodes = n + steps, episodes + 1
+        if demos:
+            self.demo_buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(n, device="cpu"))
+            self.demo_buffer.extend(torch.cat(demos))
         log.info(
             "prefill: %d transitions from %d episodes of %s (%d damaged episodes skipped)",
             n, episodes, path, transitions.skipped,
         )  # fmt: skip
         self.metrics.log(0, "prefill", {"transitions": n, "episodes": episodes,
                                         "skipped_episodes": transitions.skipped})  # fmt: skip
-        steps = getattr(self.cfg.algo, "pretrain_ae_steps", 0)
+        steps = getattr(self.cfg.algo, "pretrain_ae_steps", 0) if pretrain else 0
+        source = self.demo_buffer if self.demo_buffer is not None else self.buffer
         if steps and n:
             for i in range(steps):
-                obs = self.buffer.sample()["observation"].to(self.device)
+                batch = source.sample(self.cfg.algo.batch_size)
+                obs = batch["observation"].to(self.device)
                 loss = self.agent.pretrain_autoencoder(obs)
                 if i % 50 == 0 or i == steps - 1:
                     self.metrics.log(i, "pretrain", {"reconstruction": loss})
@@ -298,16 +312,32 @@ class Trainer:
                 {"episode_reward": r, "success": float(s), "episode_steps": n},
             )
 
-    def _store(self, transitions: TensorDictBase) -> None:
-        """Time-ordered transitions of one worker into the buffer: as k-step transitions with
-        ``algo.n_step`` > 1; their observations also update the input normaliser."""
+    def _transitions(self, transitions: TensorDictBase) -> TensorDictBase:
+        """Time-ordered transitions of one worker as the buffer keeps them: k-step
+        transitions with ``algo.n_step`` > 1. Their observations update the normaliser."""
         a = self.cfg.algo
         self.agent.observe(transitions["observation"])
         if a.n_step > 1:
             td = transitions.select(*BUFFER_KEYS).clone()
-            self.buffer.extend(n_step_targets(td, a.n_step, a.gamma).select(*N_STEP_KEYS))
-        else:
-            self.buffer.extend(transitions.select(*BUFFER_KEYS))
+            return n_step_targets(td, a.n_step, a.gamma).select(*N_STEP_KEYS)
+        return transitions.select(*BUFFER_KEYS)
+
+    def _store(self, transitions: TensorDictBase) -> None:
+        self.buffer.extend(self._transitions(transitions))
+
+    def _sample(self) -> Batch:
+        """A minibatch; with a demonstration buffer, ``algo.demo_fraction`` of it comes from
+        the demonstrations (marked, for the behaviour-cloning term)."""
+        a = self.cfg.algo
+        if self.demo_buffer is None:
+            return Batch.from_tensordict(self.buffer.sample(a.batch_size), self.device)
+        n_demo = max(1, round(a.batch_size * a.demo_fraction))
+        own = self.buffer.sample(a.batch_size - n_demo) if n_demo < a.batch_size else None
+        demo = self.demo_buffer.sample(n_demo)
+        td = torch.cat([own, demo]) if own is not None else demo
+        batch = Batch.from_tensordict(td, self.device)
+        batch.demo = torch.arange(td.shape[0], device=self.device) >= td.shape[0] - n_demo
+        return batch
 
     def _learn(self, n_new: int) -> None:
         a = self.cfg.algo
@@ -317,7 +347,7 @@ class Trainer:
         n_updates = int(self._update_credit)
         self._update_credit -= n_updates
         for _ in range(n_updates):
-            out = self.agent.update(Batch.from_tensordict(self.buffer.sample(), self.device))
+            out = self.agent.update(self._sample())
             for k, v in out.items():
                 self._loss_sums[k] = self._loss_sums[k] + v if k in self._loss_sums else v
             self._loss_count += 1

@@ -1,0 +1,44 @@
+# @package _global_
+# SAC-Discrete on path-following features (obs=state) on fig1, 3 seeds, then a report:
+# `vasctk train experiment=fig1_state`. The proof that the discrete learner reaches the
+# fig1 target; the recipe of experiment=fork_state (see its header for what differs from
+# Table I), with the paper's 512-unit heads and episodes of 400 steps (the expert needs
+# 153, median).
+defaults:
+  - override /phantom: fig1
+  - override /algo: sac_discrete
+  - override /obs: state
+  - override /action: discrete
+  - override /reward: shaped
+
+env:
+  max_steps: 400
+  end_on_unsafe: true
+algo:
+  batch_size: 64
+  buffer_size: 50000
+  target_ema: 0.005
+  random_steps: 1000
+  learning_starts: 1000
+  n_step: 3
+  reward_scale: 0.01
+  init_alpha: 0.05
+  lr_alpha: 3.0e-4
+  target_entropy_ratio: 0.5
+  normalize_obs: true
+train:
+  total_steps: 20000
+  eval_every: 2500
+  eval_episodes: 20
+  checkpoint_every: 2500
+  log_every: 500
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: outputs/multirun/fig1_state/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      seed: 0,1,2
+  callbacks:
+    report:
+      _target_: vasctk.report.callback.ReportWhenSweepEnds
