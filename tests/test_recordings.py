@@ -205,8 +205,9 @@ def test_demonstrations_keep_their_own_buffer_and_share_of_each_batch(recording,
 
     rec = Recording(recording)
     n = sum(rec.episode(k).steps for k in range(len(rec)))
-    overrides = [*BASE, "reward=full", "experiment=smoke_train", "phantom=fig1", "obs.image_size=64",
-                 "train.eval_every=0", "algo.demo_fraction=0.25", "algo.bc_weight=1.0",
+    overrides = [*BASE, "reward=full", "experiment=smoke_train", "phantom=fig1",
+                 "obs.image_size=64", "train.eval_every=0", "algo.demo_fraction=0.25",
+                 "algo.bc_weight=1.0",
                  "algo.batch_size=16", f"prefill={recording}"]  # fmt: skip
     trainer = Trainer(compose(overrides), tmp_path / "run")
     assert len(trainer.demo_buffer) == n and len(trainer.buffer) == 0
