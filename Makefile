@@ -16,9 +16,13 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# the default job: DSAC-AE learns the one-fork phantom from images, then its best checkpoint
+# is evaluated on 20 episodes it was not selected on (seeds 20000+)
 run: setup
-	$(BIN)/vasctk phantom show phantom=fig1 out=outputs/phantom_fig1.png
-	$(BIN)/vasctk train experiment=quickstart
+	$(BIN)/vasctk phantom show phantom=fork out=outputs/phantom_fork.png
+	run=outputs/quickstart/$$(date +%Y-%m-%d_%H-%M-%S); \
+	$(BIN)/vasctk train experiment=quickstart hydra.run.dir=$$run && \
+	$(BIN)/vasctk eval run=$$run eval.seed=20000 eval.episodes=20
 
 test: setup
 	$(BIN)/python -m pytest -q

@@ -1,35 +1,37 @@
 # @package _global_
-# A CPU budget for the paper presets — NOT the paper's settings. Scales every preset to
-# 6k env steps (paper: 50k) and 2 seeds (paper: 3), 64 px images (paper: 140), batch 64
-# (paper: 512), a quarter update per env step, target EMA 5e-3 (Table I: 3e-5) and 1k random
-# steps (paper: 2k); split evaluations use 2 targets × 2 runs per anatomy and a 300-step
-# limit (thesis: 5 × 5, 1000). Reports made under it say so.
+# A CPU budget for the paper presets — NOT the paper's settings. Each run: 6k env steps
+# (paper: 50k) at one update per env step, 64 px images (paper: 140) with a 6 px marker
+# along the tip's heading and the previous wire frame as a third channel (at 64 px the
+# paper's one-pixel wire does not show the heading; see README "Learning that works"),
+# batch 64 (512), target EMA 5e-3 (3e-5), 1k random steps (2k), 3-step TD targets; 3 seeds
+# as in the paper; evaluations of 20 episodes every 3k steps. Episode limits come from the
+# preset (400 steps on fig1, 600 on fig8: at least twice what the expert needs). Split
+# evaluations use 2 targets x 2 runs per anatomy and a 300-step limit (thesis: 5 x 5, 1000).
+# The rewards stay the preset's: the studies compare the paper's rewards.
 budget_note: >-
-  Budget: CPU (budget=cpu). 6k env steps instead of 50k, 2 seeds instead of 3, 64 px images
-  instead of 140, batch 64 instead of 512, 0.25 updates per env step, target EMA 5e-3
-  instead of 3e-5, 1k random steps instead of 2k; split evaluations with 2 targets x 2 runs
-  per anatomy and a 300-step limit. Not the papers' settings.
+  Budget: CPU (budget=cpu). 6k env steps instead of 50k at one update per step, 64 px
+  images instead of 140 with a 6 px tip-heading marker and the previous wire frame, batch
+  64 instead of 512, target EMA 5e-3 instead of 3e-5, 1k random steps instead of 2k,
+  3-step TD targets; 3 seeds; split evaluations with 2 targets x 2 runs per anatomy and a
+  300-step limit. Not the papers' settings.
 obs:
   image_size: 64
+  tip_marker_px: 6
+  frames: 2
 algo:
   batch_size: 64
-  updates_per_step: 0.25
+  updates_per_step: 1.0
   target_ema: 0.005
   random_steps: 1000
   learning_starts: 1000
-env:
-  max_steps: 150
+  n_step: 3
 eval:  # for eval=split (thesis_split): 2 targets × 2 runs per anatomy, limit 300 steps
   episodes: 2
   targets_per_anatomy: 2
   max_steps: 300
 train:
   total_steps: 6000
-  eval_every: 2000
-  eval_episodes: 5
-  checkpoint_every: 2000
+  eval_every: 3000
+  eval_episodes: 20
+  checkpoint_every: 3000
   log_every: 250
-hydra:
-  sweeper:
-    params:
-      seed: 0,1

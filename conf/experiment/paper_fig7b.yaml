@@ -7,10 +7,12 @@ defaults:
   - override /obs: image
   - override /action: discrete
 
+env:
+  max_steps: 400  # not in the paper; the expert needs 153 steps (median, max 245) on fig1
 train:
   total_steps: 50000
   eval_every: 5000
-  eval_episodes: 10
+  eval_episodes: 20
 hydra:
   mode: MULTIRUN
   sweep:

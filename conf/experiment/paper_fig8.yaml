@@ -8,10 +8,12 @@ defaults:
   - override /obs: image
   - override /action: discrete
 
+env:
+  max_steps: 600  # not in the paper; the expert needs 273 steps (median, max 293) on fig8
 train:
   total_steps: 50000
   eval_every: 5000
-  eval_episodes: 10
+  eval_episodes: 20
 hydra:
   mode: MULTIRUN
   sweep:

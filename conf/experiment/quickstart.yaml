@@ -1,30 +1,50 @@
 # @package _global_
-# CPU quickstart — NOT the paper's settings. DSAC-AE with focal loss on the Fig. 1 phantom,
-# the method unchanged but scaled so it trains and evaluates in a few minutes on a laptop:
-# 64 px images instead of 140, batch 64 instead of 512, a 3k-step budget instead of 50k,
-# half an update per env step, a faster target EMA (5e-3 instead of 3e-5) and 500 random
-# steps instead of 2k.
-# `make run` uses it. Expect learning to have started, not a solved task.
+# CPU quickstart (`make run`): DSAC-AE with focal loss learns the one-fork phantom from
+# images, about 5 minutes on a 2-core laptop CPU, and reaches the target in the side
+# daughter in 95-100 % of its evaluation episodes. NOT the paper's settings (Table I on the
+# 15 cm Fig. 1 plate); what differs, each measured (README "Learning that works"):
+# - phantom=fork: one fork on a 60 mm plate, the target in the daughter that is not
+#   straight ahead (always-forward reaches it in 30 %, random in 5 %);
+# - 48 px images (the small plate makes one pixel 1.25 mm), a 5 px marker along the tip's
+#   heading and the previous wire frame as a third channel: with the paper's 2 channels the
+#   heading, and which way a roll turns it, is not visible at this size;
+# - a 3-layer encoder (16, 32, 32 channels), 256-unit heads, batch 64, one update per env
+#   step, target EMA 5e-3 (Table I: 3e-5), 500 random steps (2k);
+# - reward=shaped (a wrong-branch excursion is not refunded), a jammed tip ends the episode
+#   (env.end_on_unsafe), 3-step TD targets, rewards scaled by 0.01, initial temperature
+#   0.05, its learning rate 3e-4 and a target entropy of 0.5 ln 10.
 defaults:
-  - override /phantom: fig1
+  - override /phantom: fork
   - override /algo: dsac_ae
   - override /obs: image
   - override /action: discrete
+  - override /reward: shaped
 
 obs:
-  image_size: 64
+  image_size: 48
+  tip_marker_px: 5
+  frames: 2
 algo:
   batch_size: 64
-  updates_per_step: 0.5
   buffer_size: 10000
+  hidden_units: 256
+  encoder_channels: [2, 16, 32, 32]
+  decoder_channels: [32, 32, 16, 2]
+  updates_per_step: 1.0
   target_ema: 0.005
   random_steps: 500
   learning_starts: 500
+  n_step: 3
+  reward_scale: 0.01
+  init_alpha: 0.05
+  lr_alpha: 3.0e-4
+  target_entropy_ratio: 0.5
 env:
-  max_steps: 150
+  max_steps: 100  # the expert needs 27 steps (median) on the fork
+  end_on_unsafe: true
 train:
-  total_steps: 3000
+  total_steps: 5000
   eval_every: 1000
-  eval_episodes: 5
-  checkpoint_every: 0
+  eval_episodes: 20
+  checkpoint_every: 1000
   log_every: 250

@@ -34,9 +34,9 @@ log = logging.getLogger(__name__)
 CPU = torch.device("cpu")
 
 
-def _random_transitions(n: int, size: int, seed: int = 0) -> TensorDict:
+def _random_transitions(n: int, size: int, seed: int = 0, channels: int = 2) -> TensorDict:
     g = torch.Generator().manual_seed(seed)
-    obs = (torch.rand(n, 2, size, size, generator=g) > 0.95).to(torch.uint8)
+    obs = (torch.rand(n, channels, size, size, generator=g) > 0.95).to(torch.uint8)
     return TensorDict(
         {
             "observation": obs,
@@ -52,9 +52,9 @@ def _random_transitions(n: int, size: int, seed: int = 0) -> TensorDict:
 
 def learner_updates(overrides: list[str], updates: int, buffer_n: int = 2048) -> dict[str, float]:
     cfg = compose(overrides)
-    size, batch = cfg.obs.image_size, cfg.algo.batch_size
-    agent = make_agent(cfg.algo, (2, size, size), 10, CPU)
-    data = _random_transitions(buffer_n, size)
+    size, batch, channels = cfg.obs.image_size, cfg.algo.batch_size, 1 + cfg.obs.frames
+    agent = make_agent(cfg.algo, (channels, size, size), 10, CPU)
+    data = _random_transitions(buffer_n, size, channels=channels)
     with tempfile.TemporaryDirectory() as scratch:
         rb = TensorDictReplayBuffer(
             storage=LazyMemmapStorage(buffer_n, scratch_dir=scratch), batch_size=batch
@@ -63,7 +63,7 @@ def learner_updates(overrides: list[str], updates: int, buffer_n: int = 2048) ->
         plain = {k: data.get(k).contiguous() for k in data.keys(True, True)}
 
         def framework() -> None:
-            agent.update(Batch.from_tensordict(rb.sample(), CPU))
+            agent.update(Batch.from_tensordict(rb.sample(batch), CPU))
 
         def bare() -> None:
             i = torch.randint(buffer_n, (batch,))
@@ -140,7 +140,8 @@ def run() -> dict[str, float]:
     torch.set_num_threads(2)
     for name, overrides, n in (
         ("table1_140px_b512", [], 3),
-        ("cpu_preset", ["experiment=quickstart"], 15),
+        ("quickstart_48px_b64", ["experiment=quickstart"], 15),
+        ("budget_cpu_64px_b64", ["experiment=paper_fig5", "budget=cpu"], 15),
     ):
         for k, v in learner_updates(overrides, n).items():
             results[f"learner_{name}_{k}"] = v
