@@ -183,3 +183,25 @@ def test_frames_stack_the_previous_wire_image():
     env.close()
     agent = make_agent(compose(["algo=dsac_ae", "obs.frames=2"]).algo, (3, 48, 48), 10, CPU)
     assert agent.decoder(agent.encoder(torch.zeros(1, 3, 48, 48))).shape == (1, 3, 48, 48)
+
+
+def test_signed_state_features_tell_left_from_right():
+    from vasctk.env.spaces import SIGNED_FEATURES, STATE_FEATURES
+    from vasctk.physics.backend import StartState
+
+    thesis = make_env(compose(["phantom=fork", "obs=state"]))
+    assert thesis.observation_shape == (len(STATE_FEATURES),)
+    thesis.close()
+    env = make_env(compose(["phantom=fork", "obs=state", "obs.signed_features=true"]))
+    assert env.observation_shape == (len(STATE_FEATURES) + len(SIGNED_FEATURES),)
+    k = len(STATE_FEATURES)
+    features = {}
+    for roll in (0.0, 180.0):  # the tip's heading turned to one side, then the other
+        tel = env.backend.reset(StartState(insertion=14.0, rotation=np.radians(roll)))
+        env.observe.reset()
+        features[roll] = env.observe(tel, env.tracker.query(tel, 0.0), np.zeros(2))
+    left, right = features[0.0], features[180.0]
+    # the thesis's alignment is the same both ways; the signed heading error is not
+    assert abs(left[4] - right[4]) < 0.05
+    assert left[k] * right[k] < 0 and abs(left[k]) > 0.3
+    env.close()

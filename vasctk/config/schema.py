@@ -63,9 +63,9 @@ class ObsConfig:
     frames: int = 1  # wire channels: this step's and the frames − 1 before it
     tip_marker_px: int = 0  # a line this long drawn from the tip along its heading
     future_mm: float = 5.0  # 'future' look-ahead of the path-following state
-    # obs=state: add the signed heading error, path turn ahead and heading change (15
-    # features); false gives the thesis's 12 unsigned ones, which cannot tell left from right
-    signed_features: bool = True
+    # obs=state: true adds the signed heading error, path turn ahead and heading change (15
+    # features) to the thesis's 12 unsigned ones (false, the default)
+    signed_features: bool = False
 
 
 @dataclass

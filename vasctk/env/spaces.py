@@ -170,7 +170,7 @@ class StateObservation:
     thesis's choice); without it the learner sees them unscaled.
     """
 
-    def __init__(self, tracker: PathTracker, future_mm: float, signed: bool = True) -> None:
+    def __init__(self, tracker: PathTracker, future_mm: float, signed: bool = False) -> None:
         self.tracker, self.signed = tracker, signed
         self.ahead = max(1, int(round(future_mm / tracker.spacing)))
         self.names = STATE_FEATURES + (SIGNED_FEATURES if signed else [])
