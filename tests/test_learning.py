@@ -24,7 +24,8 @@ def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     agent, cfg = load_agent(run_dir, "best")
     env = make_env(cfg)
-    seeds = [cfg.eval.seed + i for i in range(20)]
+    # episodes the checkpoint was not selected on (training evaluates on seeds 10000+)
+    seeds = [20_000 + i for i in range(30)]
     threshold = cfg.reward.force_threshold
 
     def success(policy) -> float:
@@ -34,6 +35,8 @@ def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
     forward = success(scripted("forward", True))
     random = success(scripted("random", True, seed=0))
     env.close()
-    # measured: learned 0.8-1.0 over seeds 0-2 at 3k steps; forward 0.3, random 0.05
-    assert forward <= 0.5 and random <= 0.3, (forward, random)
-    assert learned >= max(forward, random) + 0.3, (learned, forward, random)
+    # Always-forward succeeds when the random start roll happens to point the tip into the
+    # target daughter: 30-55 % depending on the episodes; random 5 %.
+    assert forward <= 0.65 and random <= 0.3, (forward, random)
+    # measured on these episodes: learned 1.0, 0.7, 0.93 (seeds 0-2), forward 0.4, random 0.07
+    assert learned >= 0.65 and learned >= forward + 0.2, (learned, forward, random)

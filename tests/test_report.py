@@ -38,12 +38,16 @@ def test_report_on_a_sweep_writes_md_html_csv_and_plots(sweep, tmp_path):
     assert set(reward.seeds) == {2} and reward.group.nunique() == 2
     # only the auto-encoder has a reconstruction curve
     assert curves[curves.metric == "reconstruction"].group.str.contains("dsac_ae").all()
-    for png in ("reward.png", "success.png", "reconstruction.png", "reconstructions.png"):
+    # evaluation success at the evaluation steps themselves, over both seeds
+    ev = curves[curves.metric == "eval_success_rate"]
+    assert set(ev.step) == {150} and set(ev.seeds) == {2} and ev.group.nunique() == 2
+    pngs = ("reward.png", "eval_success.png", "success.png", "reconstruction.png")
+    for png in (*pngs, "reconstructions.png"):
         assert (out / png).read_bytes()[:4] == b"\x89PNG"
     md = (out / "report.md").read_text()
     assert "tiny CPU budget" in md and "![Learning curves" in md
     page = (out / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 4  # self-contained
+    assert page.count("data:image/png;base64,") == 5  # self-contained
     assert pd.read_csv(out / "missing.csv").empty
 
 

@@ -9,7 +9,10 @@
 #   robot's current limit does, instead of -200 on every step it stays jammed;
 # - 3-step TD targets, rewards scaled by 0.01, initial temperature 0.05 with learning rate
 #   3e-4 and a target entropy of 0.5 ln 10 (Table I gives 1.0 and 0.98 ln 10);
-# - the running observation normaliser; batch 64, target EMA 5e-3, 128-unit heads.
+# - the running observation normaliser; batch 64, target EMA 5e-3, 128-unit heads;
+# - the signed state features (obs.signed_features): with the thesis's 12 unsigned ones one
+#   seed of three never learned the fork (0 %; 100 and 95 % for the others), with them all
+#   three did (100, 80, 95 % at 3k steps).
 defaults:
   - override /phantom: fork
   - override /algo: sac_discrete
@@ -17,6 +20,8 @@ defaults:
   - override /action: discrete
   - override /reward: shaped
 
+obs:
+  signed_features: true
 env:
   max_steps: 100  # the expert needs 27 (median)
   end_on_unsafe: true

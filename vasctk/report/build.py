@@ -43,6 +43,29 @@ def train_curve(run: Run, metric: str) -> pd.Series:
     return tr.set_index("step").value.sort_index()
 
 
+def eval_curve(run: Run, metric: str) -> pd.Series:
+    """An evaluation metric at each periodic evaluation during training, by env step."""
+    ev = run.metrics[(run.metrics.phase == "eval") & (run.metrics.metric == metric)]
+    return ev.set_index("step").value.sort_index()
+
+
+def group_eval_curves(runs: list[Run], metric: str) -> pd.DataFrame:
+    """Mean ± std across seeds at the evaluation steps every seed of a group has (no
+    interpolation: the points are the evaluations)."""
+    by_group: dict[str, list[pd.Series]] = {}
+    for r in runs:
+        if r.metrics is not None and len(s := eval_curve(r, metric)):
+            by_group.setdefault(r.group, []).append(s[~s.index.duplicated(keep="last")])
+    rows = []
+    for group, series in by_group.items():
+        steps = sorted(set.intersection(*(set(s.index) for s in series)))
+        for x in steps:
+            v = np.array([s[x] for s in series], dtype=float)
+            rows.append({"group": group, "metric": f"eval_{metric}", "step": x,
+                         "mean": v.mean(), "std": v.std(), "seeds": len(series)})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
 def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.DataFrame:
     """Mean ± std across the runs (seeds) of each group, on a common step grid."""
     rows = []
@@ -72,13 +95,15 @@ def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.Da
     return pd.DataFrame(rows)
 
 
-def plot_curves(curves: pd.DataFrame, ylabel: str, title: str, out: Path) -> Path | None:
+def plot_curves(
+    curves: pd.DataFrame, ylabel: str, title: str, out: Path, markers: bool = False
+) -> Path | None:
     if curves.empty:
         return None
     fig, ax = plt.subplots(figsize=(7, 4))
     for group, g in curves.groupby("group"):
         n = int(g.seeds.iloc[0])
-        ax.plot(g.step, g["mean"], label=f"{group} (n={n})")
+        ax.plot(g.step, g["mean"], marker="o" if markers else None, label=f"{group} (n={n})")
         ax.fill_between(g.step, g["mean"] - g["std"], g["mean"] + g["std"], alpha=0.2)
     ax.set_xlabel("env steps")
     ax.set_ylabel(ylabel)
@@ -276,6 +301,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
             group_curves(runs, episode_curve, "episode_reward"),
             group_curves(runs, episode_curve, "success"),
             group_curves(runs, train_curve, "reconstruction"),
+            group_eval_curves(runs, "success_rate"),
         ],
         ignore_index=True,
     )
@@ -293,7 +319,18 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
             "Learning curves (paper Fig. 5, 7, 8)",
             "reward.png",
         ),
-        ("success", "success rate, last 10 episodes", "Success rate", "success.png"),
+        (
+            "eval_success_rate",
+            "success rate, deterministic evaluation",
+            "Evaluation success during training (mean ± std over seeds)",
+            "eval_success.png",
+        ),
+        (
+            "success",
+            "success rate, last 10 episodes",
+            "Success rate (training episodes)",
+            "success.png",
+        ),
         (
             "reconstruction",
             "reconstruction loss",
@@ -302,7 +339,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
         ),
     ):
         c = curves[curves.metric == metric] if not curves.empty else curves
-        if plot_curves(c, ylabel, title, out_dir / name):
+        if plot_curves(c, ylabel, title, out_dir / name, markers=metric.startswith("eval_")):
             figures.append((title, name))
     try:
         if reconstruction_pairs(runs, out_dir / "reconstructions.png"):
