@@ -118,7 +118,23 @@ class EnvConfig:
 
 
 @dataclass
-class DiscreteSACConfig:
+class StabilityOptions:
+    """What both SAC variants add to their papers, each off at its paper value (README,
+    "Learning that works")."""
+
+    # Stability options (not in the papers; each off at its paper value, see README):
+    n_step: int = 1  # k-step TD targets (1: the paper's Eq. 1)
+    reward_scale: float = 1.0  # the critic learns Q of scale · r
+    critic_loss: str = "mse"  # mse (the paper's) | huber
+    normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
+    # prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
+    # every batch; 0 puts them in the replay buffer, where new experience flushes them
+    demo_fraction: float = 0.0
+    bc_weight: float = 0.0  # behaviour cloning on the demonstrations, added to J(π)
+
+
+@dataclass
+class DiscreteSACConfig(StabilityOptions):
     """``algo=dsac_ae`` / ``algo=sac_discrete``. Defaults are Table I of the DSAC-AE paper."""
 
     name: str = "dsac_ae"
@@ -145,19 +161,10 @@ class DiscreteSACConfig:
     learning_starts: int = 512  # updates begin once the buffer holds this many
     updates_per_step: float = 1.0
     pretrain_ae_steps: int = 0  # auto-encoder updates on prefilled frames before training
-    # Stability options (not in the papers; each off at its paper value, see README):
-    n_step: int = 1  # k-step TD targets (1: the paper's Eq. 1)
-    reward_scale: float = 1.0  # the critic learns Q of scale · r
-    critic_loss: str = "mse"  # mse (the paper's) | huber
-    normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
-    # prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
-    # every batch; 0 puts them in the replay buffer, where new experience flushes them
-    demo_fraction: float = 0.0
-    bc_weight: float = 0.0  # behaviour cloning on the demonstrations, added to J(π)
 
 
 @dataclass
-class ContinuousSACConfig:
+class ContinuousSACConfig(StabilityOptions):
     """``algo=sac``: the thesis's SAC (Table 3.5), CleanRL defaults elsewhere."""
 
     name: str = "sac"
@@ -180,15 +187,6 @@ class ContinuousSACConfig:
     learning_starts: int = 5000
     forward_bias: float = 0.5  # random phase: P(translation forced forward) (thesis Sec. 3.7)
     updates_per_step: float = 1.0
-    # Stability options (not in the papers; each off at its paper value, see README):
-    n_step: int = 1  # k-step TD targets (1: the paper's Eq. 1)
-    reward_scale: float = 1.0  # the critic learns Q of scale · r
-    critic_loss: str = "mse"  # mse (the paper's) | huber
-    normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
-    # prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
-    # every batch; 0 puts them in the replay buffer, where new experience flushes them
-    demo_fraction: float = 0.0
-    bc_weight: float = 0.0  # behaviour cloning on the demonstrations, added to J(π)
 
 
 @dataclass
