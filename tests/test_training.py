@@ -112,6 +112,8 @@ def test_sac_continuous_learns_on_state_features(tmp_path):
         (["algo=dsac_ae", "obs=state"], "use obs=image"),
         (["resume=/nonexistent/run"], "no checkpoints/last.pt"),
         (["train.mode=warp"], "train.mode='warp'"),
+        (["algo.bc_weight=1"], "prefill=<recording>"),
+        (["algo.demo_fraction=1.0", "prefill=somewhere"], "must be in [0, 1)"),
     ],
 )
 def test_bad_training_input_fails_at_start_with_the_fix(args, message):

@@ -145,6 +145,14 @@ class Trainer:
         if cfg.train.mode not in MODES:
             raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+        a = cfg.algo
+        if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.prefill:
+            raise TrainingError(
+                "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
+                "prefill=<recording> (e.g. from `vasctk record policy=expert`)"
+            )
+        if not 0.0 <= a.demo_fraction < 1.0:
+            raise TrainingError(f"algo.demo_fraction={a.demo_fraction} must be in [0, 1)")
         if cfg.backend.name == "serial":
             _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)
