@@ -1,10 +1,12 @@
 # @package _global_
 # CPU quickstart (`make run`): DSAC-AE with focal loss learns the one-fork phantom from
-# images, about 5 minutes on a 2-core laptop CPU, and reaches the target in the side
-# daughter in 95-100 % of its evaluation episodes. NOT the paper's settings (Table I on the
-# 15 cm Fig. 1 plate); what differs, each measured (README "Learning that works"):
+# images in about 5 minutes on a 2-core CPU; its best checkpoint reaches the target in the
+# side daughter in 100, 100 and 80 % of 20 held-out episodes (seeds 0, 1, 2; make run uses
+# seed 0), against 40 % for always-forward and 7 % for random.
+# NOT the paper's settings (Table I on the 15 cm Fig. 1 plate); what differs (README
+# "Learning that works", docs/results/learning.md):
 # - phantom=fork: one fork on a 60 mm plate, the target in the daughter that is not
-#   straight ahead (always-forward reaches it in 30 %, random in 5 %);
+#   straight ahead (always-forward reaches it in 30-55 % of episodes, random in 5-7 %);
 # - 48 px images (the small plate makes one pixel 1.25 mm), a 5 px marker along the tip's
 #   heading and the previous wire frame as a third channel: with the paper's 2 channels the
 #   heading, and which way a roll turns it, is not visible at this size;
