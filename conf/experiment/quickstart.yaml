@@ -1,8 +1,9 @@
 # @package _global_
 # CPU quickstart (`make run`): DSAC-AE with focal loss learns the one-fork phantom from
-# images in about 5 minutes on a 2-core CPU; its best checkpoint reaches the target in the
-# side daughter in 100, 100 and 80 % of 20 held-out episodes (seeds 0, 1, 2; make run uses
-# seed 0), against 40 % for always-forward and 7 % for random.
+# images in 6-8 minutes on a 2-core CPU (shared with other runs when measured); its best
+# checkpoint reaches the target in the side daughter in 100, 100 and 80 % of 20 held-out
+# episodes (seeds 0, 1, 2; make run uses seed 0), against 40 % for always-forward and 7 %
+# for random.
 # NOT the paper's settings (Table I on the 15 cm Fig. 1 plate); what differs (README
 # "Learning that works", docs/results/learning.md):
 # - phantom=fork: one fork on a 60 mm plate, the target in the daughter that is not
