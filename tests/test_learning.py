@@ -2,6 +2,8 @@
 whose target daughter is not the one straight ahead, scored against always-forward and
 random on the same evaluation episodes."""
 
+import pytest
+
 from vasctk.env.core import make_env
 from vasctk.evaluation import run_episodes
 from vasctk.evaluation.policies import agent_policy, scripted
@@ -10,6 +12,7 @@ from vasctk.train.artifacts import load_agent
 from .conftest import vasctk
 
 
+@pytest.mark.timeout(1200)  # ~100 s on an idle 2-core machine, 190 s on a loaded one
 def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
     run_dir = tmp_path / "run"
     # sync mode: one process, so a loaded CI machine slows it down but cannot reorder it
