@@ -2,9 +2,9 @@
 # SAC-Discrete on path-following features (obs=state) on fig1, 3 seeds, then a report:
 # `vasctk train experiment=fig1_state`. Measured: seed 0 reaches the fig1 target in 95-100 %
 # of its last three evaluations, seeds 1 and 2 never pass the first forks (0 %); see
-# docs/results/learning.md. The recipe of experiment=fork_state (see its header for what differs from
-# Table I) with: the paper's 512-unit heads, episodes of 400 steps (the expert needs 153,
-# median), rewards scaled by 0.1 and an initial temperature of 0.1 (at 0.01 and 0.05 the
+# docs/results/learning.md. The recipe of experiment=fork_state (see its header for what
+# differs from Table I) with: the paper's 512-unit heads, episodes of 400 steps (the expert
+# needs 153, median), rewards scaled by 0.1 and an initial temperature of 0.1 (at 0.01 and 0.05 the
 # entropy bonus outweighed the dense reward over fig1's 150-step route: 0-5 % at 7.5k
 # steps, against 50 % at 0.1), and the signed state features (obs.signed_features).
 defaults:
