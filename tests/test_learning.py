@@ -12,7 +12,7 @@ from vasctk.train.artifacts import load_agent
 from .conftest import vasctk
 
 
-@pytest.mark.timeout(1200)  # ~100 s on an idle 2-core machine, 190 s on a loaded one
+@pytest.mark.timeout(1200)  # 28 s on an idle 2-core machine, 190 s on a loaded one
 def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
     run_dir = tmp_path / "run"
     # sync mode: one process, so a loaded CI machine slows it down but cannot reorder it
