@@ -1,6 +1,6 @@
 # @package _global_
 # CPU quickstart (`make run`): DSAC-AE with focal loss learns the one-fork phantom from
-# images in 6-8 minutes on a 2-core CPU (shared with other runs when measured); its best
+# images in 4.7 minutes on an idle 2-core CPU (6-8 with other runs beside it); its best
 # checkpoint reaches the target in the side daughter in 100, 100 and 80 % of 20 held-out
 # episodes (seeds 0, 1, 2; make run uses seed 0), against 40 % for always-forward and 7 %
 # for random.
