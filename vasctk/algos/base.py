@@ -45,14 +45,9 @@ class Batch:
 
 @torch.no_grad()
 def ema_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ).
-
-    Buffers (an observation normaliser's statistics) are copied, not averaged: the target
-    network must read its inputs on the same scale as the online one."""
+    """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ)."""
     for p_target, p in zip(target.parameters(), source.parameters(), strict=True):
         p_target.lerp_(p, tau)
-    for b_target, b in zip(target.buffers(), source.buffers(), strict=True):
-        b_target.copy_(b)
 
 
 def resolve_device(name: str) -> torch.device:
@@ -69,6 +64,7 @@ class Agent:
     """Holds the networks, optimisers and temperature; subclasses define ``update``."""
 
     name: str
+    cfg: object
     encoder: nn.Module
     actor: nn.Module
     modules: dict[str, nn.Module]
@@ -87,11 +83,24 @@ class Agent:
 
     @torch.no_grad()
     def observe(self, obs: torch.Tensor) -> None:
-        """Newly collected observations: they update the input normaliser, if there is one."""
+        """Newly collected observations: they update the input normaliser, if there is one.
+        The target network's copy takes the same statistics (it must read its inputs on the
+        same scale); they change nowhere else, so EMA updates leave them alone."""
         normalizer = getattr(self.encoder, "normalizer", None)
         if normalizer is not None:
             normalizer.update(obs.to(self.device))
-            self.target_encoder.load_state_dict(self.encoder.state_dict())
+            self.target_encoder.normalizer.load_state_dict(normalizer.state_dict())
+
+    def _with_behaviour_cloning(
+        self, losses: dict[str, torch.Tensor], b: Batch | None, bc_loss
+    ) -> dict[str, torch.Tensor]:
+        """J(π) + w·J_BC when the batch holds demonstrations and ``algo.bc_weight`` > 0;
+        ``bc_loss(mask)`` computes J_BC on the demonstration rows."""
+        if b is None or b.demo is None or self.cfg.bc_weight <= 0:
+            return losses
+        losses["bc"] = bc_loss(b.demo)
+        losses["policy"] = losses["policy"] + self.cfg.bc_weight * losses["bc"]
+        return losses
 
     def _add_targets_and_alpha(self, init_alpha: float, extra: dict[str, nn.Module]) -> None:
         """What every SAC variant shares once its encoder, actor and critic exist: EMA target

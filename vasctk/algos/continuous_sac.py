@@ -111,11 +111,9 @@ class ContinuousSAC(Agent):
             "alpha_loss": temperature_loss(self.log_alpha, log_pi.detach(), self.target_entropy),
             "entropy": -log_pi.detach().mean(),
         }
-        if b is not None and b.demo is not None and self.cfg.bc_weight > 0:
-            bc = behaviour_cloning_loss(mean_action[b.demo], b.action[b.demo].float())
-            out["bc"] = bc
-            out["policy"] = out["policy"] + self.cfg.bc_weight * bc
-        return out
+        return self._with_behaviour_cloning(
+            out, b, lambda demo: behaviour_cloning_loss(mean_action[demo], b.action[demo].float())
+        )
 
     def update(self, b: Batch) -> dict[str, torch.Tensor]:
         losses, h = self.critic_losses(b)

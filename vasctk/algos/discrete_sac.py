@@ -175,11 +175,9 @@ class DiscreteSAC(Agent):
             ),
             "entropy": -(pi * log_pi).sum(-1).mean().detach(),
         }
-        if b is not None and b.demo is not None and self.cfg.bc_weight > 0:
-            bc = behaviour_cloning_loss(log_pi[b.demo], b.action[b.demo].float())
-            out["bc"] = bc
-            out["policy"] = out["policy"] + self.cfg.bc_weight * bc
-        return out
+        return self._with_behaviour_cloning(
+            out, b, lambda demo: behaviour_cloning_loss(log_pi[demo], b.action[demo].float())
+        )
 
     def reconstruction_loss(self, h: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """Eq. 8 (``aux_loss=focal``) or binary cross-entropy of the decoded embedding."""

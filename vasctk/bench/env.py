@@ -1,4 +1,5 @@
-"""Simulator benchmarks: env steps/s (obs=image, obs=state), cost of one observation."""
+"""Simulator benchmarks: env steps/s (obs=image, obs=state), cost of one observation, and
+how much of the tip's heading an image shows."""
 
 from __future__ import annotations
 
@@ -25,6 +26,29 @@ def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 
         rates.append(steps / (time.perf_counter() - t0))
     env.close()
     return float(np.median(rates))
+
+
+def heading_visibility_px() -> dict[str, float]:
+    """Wire pixels that change between tip headings ≥ 20° apart (min and median over pairs),
+    with the paper's one-pixel wire and with a tip marker: the table of
+    docs/results/learning.md."""
+    from ..env.visibility import heading_visibility
+
+    out = {}
+    for phantom, insertion, size, marker in (
+        ("fork", 14.0, 64, 0), ("fork", 14.0, 64, 6), ("fig1", 25.0, 64, 0),
+        ("fig1", 25.0, 96, 0), ("fig1", 25.0, 96, 8), ("fig1", 25.0, 140, 0),
+        ("fig1", 25.0, 140, 8),
+    ):  # fmt: skip
+        cfg = compose([f"phantom={phantom}", f"obs.image_size={size}",
+                       f"obs.tip_marker_px={marker}"])  # fmt: skip
+        env = make_env(cfg)
+        change = heading_visibility(env, insertion).pixel_change(20.0)
+        env.close()
+        key = f"heading_visibility_{phantom}_{size}px_marker{marker}"
+        out[f"{key}_min_px"] = float(change.min())
+        out[f"{key}_median_px"] = float(np.median(change))
+    return out
 
 
 def render_ms(n: int = 2000) -> float:
@@ -82,5 +106,6 @@ def run() -> dict[str, float]:
             ["obs=image", "backend.wire.substeps=8", "backend.wire.walls=mesh"]
         ),
         "render_observation_ms": render_ms(),
+        **heading_visibility_px(),
         **recording_overhead(),
     }

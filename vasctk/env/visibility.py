@@ -16,6 +16,7 @@ import numpy as np
 
 from ..physics.backend import StartState
 from .core import GuidewireEnv
+from .spaces import signed_angle
 
 
 @dataclass
@@ -59,7 +60,7 @@ def heading_visibility(
         info = env.tracker.query(tel, 0.0)
         u = env.tracker.directions[info.path_index]
         d = np.asarray(tel.tip_direction, dtype=np.float64)[:2]
-        headings.append(np.degrees(np.arctan2(u[0] * d[1] - u[1] * d[0], float(u @ d))))
+        headings.append(np.degrees(signed_angle(u, d)))
         images.append(observe.wire_image(tel).copy())
     return HeadingVisibility(
         rolls_deg=rolls,

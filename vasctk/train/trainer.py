@@ -192,7 +192,7 @@ class Trainer:
         # experience; they are not in checkpoints, so a resumed run reads them again
         self.demo_buffer: TensorDictReplayBuffer | None = None
         if cfg.prefill and (not resume or cfg.algo.demo_fraction > 0):
-            self.prefill(cfg.prefill, pretrain=not resume)
+            self.prefill(cfg.prefill, fresh=not resume)
         self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
         self._successes: deque[float] = deque(maxlen=10)
         self._loss_sums: dict[str, torch.Tensor] = {}  # summed on the learner's device
@@ -234,10 +234,13 @@ class Trainer:
 
     # ------------------------------------------------------------------ offline data
 
-    def prefill(self, path: str, pretrain: bool = True) -> int:
+    def prefill(self, path: str, fresh: bool = True) -> int:
         """Recorded transitions (re-rendered under this run's obs and reward) into the replay
         buffer, or with ``algo.demo_fraction`` > 0 into a demonstration buffer of their own;
-        then ``algo.pretrain_ae_steps`` auto-encoder updates on them."""
+        then ``algo.pretrain_ae_steps`` auto-encoder updates on them. A resumed run
+        (``fresh=False``) reads them again only into the demonstration buffer: the
+        normaliser and the pre-trained auto-encoder, restored from the checkpoint, have
+        seen them already."""
         from ..recordings.replay import RecordedTransitions
 
         transitions = RecordedTransitions(self.cfg, path)
@@ -261,7 +264,7 @@ class Trainer:
                 batch_size=[steps],
             )
             if self.cfg.algo.demo_fraction > 0:
-                demos.append(self._transitions(td))
+                demos.append(self._transitions(td, observe=fresh))
             else:
                 self._store(td)
             n, episodes = n + steps, episodes + 1
@@ -274,7 +277,7 @@ class Trainer:
         )  # fmt: skip
         self.metrics.log(0, "prefill", {"transitions": n, "episodes": episodes,
                                         "skipped_episodes": transitions.skipped})  # fmt: skip
-        steps = getattr(self.cfg.algo, "pretrain_ae_steps", 0) if pretrain else 0
+        steps = getattr(self.cfg.algo, "pretrain_ae_steps", 0) if fresh else 0
         source = self.demo_buffer if self.demo_buffer is not None else self.buffer
         if steps and n:
             for i in range(steps):
@@ -320,11 +323,12 @@ class Trainer:
                 {"episode_reward": r, "success": float(s), "episode_steps": n},
             )
 
-    def _transitions(self, transitions: TensorDictBase) -> TensorDictBase:
+    def _transitions(self, transitions: TensorDictBase, observe: bool = True) -> TensorDictBase:
         """Time-ordered transitions of one worker as the buffer keeps them: k-step
         transitions with ``algo.n_step`` > 1. Their observations update the normaliser."""
         a = self.cfg.algo
-        self.agent.observe(transitions["observation"])
+        if observe:
+            self.agent.observe(transitions["observation"])
         if a.n_step > 1:
             td = transitions.select(*BUFFER_KEYS).clone()
             return n_step_targets(td, a.n_step, a.gamma).select(*N_STEP_KEYS)
