@@ -5,7 +5,7 @@ from vasctk import phantoms
 from vasctk.config.schema import PhantomConfig
 from vasctk.env.tracking import PathTracker
 from vasctk.phantoms.builtin import fig1, fig8
-from vasctk.phantoms.mask import from_mask, write_mask
+from vasctk.phantoms.mask import from_mask, sharp_corner_mask, write_mask
 from vasctk.phantoms.procedural import ANATOMY_SETS, generate
 from vasctk.phantoms.tree import Branch, PhantomError, VesselTree
 
@@ -62,6 +62,24 @@ def test_mask_round_trip_keeps_path_length(tmp_path):
         loaded = from_mask(png, tuple(px[0]), [tuple(p) for p in px[1:]])
         ratio = loaded.correct_path().length / tree.correct_path().length
         assert abs(ratio - 1.0) < 0.05, (tree.name, ratio)
+        # staircase steps and corner twigs of the pixel skeleton are not bifurcations
+        assert len(loaded.branch_points()) == len(tree.branch_points()), tree.name
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sharp_corners_of_a_mask_grow_no_spurs(seed):
+    img, outset, target = sharp_corner_mask(seed)
+    tree = from_mask(img, outset, [target])
+    degree = np.bincount(tree.edges.ravel(), minlength=len(tree.nodes))
+    # one vessel: two ends (the outset and the closed end), no junction, although thinning
+    # grows a twig into every convex corner (3-6 of them per mask before they were pruned)
+    assert (degree == 1).sum() == 2
+    assert len(tree.branch_points()) == 0
+    # away from the rounded closed end, every centerline point lies mid-vessel (2.25 mm
+    # from the walls), none on a twig running towards a corner
+    ends = tree.nodes[degree == 1]
+    away = np.min(np.linalg.norm(tree.nodes[:, None] - ends[None], axis=2), axis=1) > 3.0
+    assert tree.radius[away].min() > 1.5
 
 
 def test_procedural_is_seeded_and_sets_are_disjoint():

@@ -181,13 +181,58 @@ def test_a_simulator_blow_up_truncates_the_episode_without_reward():
     assert res.truncated and not res.terminated and res.reward == 0.0
 
 
-def test_wall_slabs_lie_outside_the_lumen():
+def _distance_to_outline(outline: list[np.ndarray], xy: np.ndarray) -> float:
+    best = np.inf
+    for poly in outline:
+        a, b = poly, np.roll(poly, -1, axis=0)
+        ab = b - a
+        t = np.clip(np.sum((xy - a) * ab, axis=1) / (np.sum(ab**2, axis=1) + 1e-12), 0.0, 1.0)
+        best = min(best, float(np.min(np.linalg.norm(a + t[:, None] * ab - xy, axis=1))))
+    return best
+
+
+def _in_convex(piece: np.ndarray, xy: np.ndarray) -> bool:
+    from scipy.spatial import Delaunay
+
+    return bool(Delaunay(piece).find_simplex(xy) >= 0)
+
+
+@pytest.mark.parametrize("source", ["fig1", "fig8", "sharp0", "sharp2"])
+def test_thick_wall_slabs_stay_out_of_every_lumen_and_close_every_corner(source):
     from vasctk.phantoms import load
+    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
     from vasctk.physics.walls import wall_outline, wall_slabs
 
-    tree = load(compose(["phantom=fig8"]).phantom)
+    if source.startswith("sharp"):
+        img, outset, target = sharp_corner_mask(int(source[-1]))
+        tree = from_mask(img, outset, [target])
+    else:
+        tree = load(compose([f"phantom={source}"]).phantom)
     outline, inside = wall_outline(tree, 50.0, 0.75)
-    slabs = wall_slabs(outline, inside, 1.0)
-    assert len(slabs) == sum(len(p) for p in outline)
-    for quad in slabs:
-        assert not inside(quad.mean(axis=0))  # the slab's body is wall, not lumen
+    pieces = wall_slabs(outline, inside, 2.5)
+    assert len(pieces) >= sum(len(p) for p in outline)
+    rng = np.random.default_rng(0)
+    for piece in pieces:
+        # points well inside each convex piece: wall, never the lumen of this vessel or of
+        # one close behind it (between a fork's daughters the wall is thinner than 2.5 mm)
+        for w in rng.dirichlet(np.ones(len(piece)), size=8):
+            xy = w @ piece
+            if _distance_to_outline(outline, xy) > 0.4:
+                assert not inside(xy), (piece, xy)
+    # behind every outline vertex on the plate, including the sharp convex corners, there is
+    # solid wall (off the plate, the introducer and open-end extensions meet at odd angles)
+    w, h = tree.plate_size
+    for poly in outline:
+        for k in range(len(poly)):
+            if not (1.0 < poly[k][0] < w - 1.0 and 1.0 < poly[k][1] < h - 1.0):
+                continue
+            outward = []
+            for u in (poly[k] - poly[k - 1], poly[(k + 1) % len(poly)] - poly[k]):
+                n = np.array([-u[1], u[0]]) / (np.linalg.norm(u) + 1e-12)
+                outward.append(n if not inside(poly[k] + 0.3 * n) else -n)
+            m = outward[0] + outward[1]
+            if np.linalg.norm(m) < 1e-6:
+                continue
+            probe = poly[k] + 0.25 * m / np.linalg.norm(m)  # within the thinnest slab
+            if not inside(probe):
+                assert any(_in_convex(pc, probe) for pc in pieces), (poly[k], probe)

@@ -101,5 +101,50 @@ def blow_ups(actions: int = 2000) -> dict[str, int]:
     return out
 
 
+def wall_crossing(masks: int = 3, random_actions: int = 1000, expert_steps: int = 1600) -> dict:
+    """On hand-traced masks with sharp corners: how far (mm) any wire point got beyond the
+    lumen (the model's radius), and the blow-ups, under random actions and the expert."""
+    from scipy.spatial import cKDTree
+
+    from ..phantoms.mask import from_mask, sharp_corner_mask
+
+    worst, diverged, steps = {"random": 0.0, "expert": 0.0}, 0, 0
+    for m in range(masks):
+        img, outset, target = sharp_corner_mask(m)
+        tree = from_mask(img, outset, [target])
+        kd, (w, h) = cKDTree(tree.nodes), tree.plate_size
+        # wire points on the plate: the shaft behind the outset lies in the introducer
+        env = _on(tree, 400)
+        for kind, budget in (("random", random_actions), ("expert", expert_steps)):
+            rng, n, ep = np.random.default_rng(m), 0, 0
+            while n < budget:
+                obs, _ = env.reset(seed=ep)
+                expert = ExpertPolicy()
+                expert.bind(env)
+                ep += 1
+                while n < budget:
+                    action = expert(obs) if kind == "expert" else int(rng.integers(10))
+                    res = env.step(action)
+                    obs, n = res.observation, n + 1
+                    pts = env.telemetry.wire_points
+                    on_plate = (pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1)
+                    on_plate &= pts[:, 1] < h - 1
+                    if "diverged" in res.info:
+                        diverged += 1
+                    elif on_plate.any():
+                        d, i = kd.query(pts[on_plate], k=8)
+                        beyond = float(np.max(np.min(d - tree.radius[i], axis=1)))
+                        worst[kind] = max(worst[kind], beyond)
+                    if res.terminated or res.truncated:
+                        break
+            steps += n
+        env.close()
+    return {
+        "sharp-corner masks: mm beyond the lumen, random actions": round(worst["random"], 2),
+        "sharp-corner masks: mm beyond the lumen, expert": round(worst["expert"], 2),
+        f"sharp-corner masks: blow-ups in {steps} actions": diverged,
+    }
+
+
 def run() -> dict:
-    return {**forks(), **phantoms(), **anatomy_sets(), **blow_ups()}
+    return {**forks(), **phantoms(), **anatomy_sets(), **blow_ups(), **wall_crossing()}

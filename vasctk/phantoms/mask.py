@@ -15,6 +15,8 @@ from skimage.morphology import skeletonize
 
 from .tree import PhantomError, VesselTree
 
+# A terminal skeleton branch shorter than this many radii of the vessel it leaves is a spur.
+SPUR_FACTOR = 2.5
 _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 
 
@@ -63,18 +65,7 @@ def from_mask(
     rows, cols = np.nonzero(skel)
     if len(rows) < 2:
         raise PhantomError(f"phantom mask '{label}': vessels too thin to find a centerline")
-    index = -np.ones(mask.shape, np.int64)
-    index[rows, cols] = np.arange(len(rows))
-    a_list, b_list = [], []
-    for dr, dc in _NEIGHBOURS:
-        rr, cc = rows + dr, cols + dc
-        ok = (rr >= 0) & (rr < h_px) & (cc >= 0) & (cc < w_px)
-        nb = np.full(len(rows), -1)
-        nb[ok] = index[rr[ok], cc[ok]]
-        keep = nb > np.arange(len(rows))
-        a_list.append(np.flatnonzero(keep))
-        b_list.append(nb[keep])
-    edges = np.stack([np.concatenate(a_list), np.concatenate(b_list)], axis=1)
+    rows, cols, edges = skeleton_graph(skel, dist)
     # Skeleton pixels form a staircase; Laplacian smoothing of the chain points (ends and
     # junctions fixed) removes most of the ~8 % length excess a pixel chain has on diagonals.
     xy = np.stack([cols + 0.5, rows + 0.5], axis=1).astype(np.float64)
@@ -130,9 +121,95 @@ def from_mask(
     return tree
 
 
+def sharp_corner_mask(seed: int, size: int = 600) -> tuple[np.ndarray, tuple, tuple]:
+    """A vessel traced as a zigzag polyline with sharp 60-100 degree corners (4.5 mm wide on a
+    15 cm plate), as a hand-drawn mask would be: (mask, outset, target), in pixels. Tests and
+    ``make bench`` (section ``reach``) use it for skeleton spurs and wall crossing."""
+    rng = np.random.default_rng(seed)
+    img = np.zeros((size, size), np.uint8)
+    ys = np.linspace(size - 1, 60, 7)
+    xs = [300] + [300 + (60 if i % 2 else -60) + int(rng.integers(-20, 20)) for i in range(1, 7)]
+    cv2.polylines(img, [np.array(list(zip(xs, ys, strict=True)), np.int32)], False, 255, 18)
+    return img, (300, size - 1), (xs[-1], int(ys[-1]) + 10)
+
+
 def write_mask(tree: VesselTree, path: str | Path, width_px: int = 600) -> Path:
     """Render a phantom's lumen to a PNG (white vessels), e.g. to edit it and load it back."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(path), tree.lumen_mask(width_px) * 255)
     return path
+
+
+def skeleton_graph(
+    skel: np.ndarray, radius_px: np.ndarray, spur_factor: float = SPUR_FACTOR
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centerline graph of a one-pixel skeleton: (rows, cols, edges) of the kept pixels.
+
+    Two artefacts of a pixel skeleton are removed, because a wire and the path tracker would
+    read them as vessels: a diagonal link that shortcuts an L of two 4-neighbour links (it
+    turns every staircase step into a three-way junction), and spurs, the short twigs that
+    thinning grows into every convex corner of the outline (a terminal branch shorter than
+    ``spur_factor`` times the radius where it joins). A real side branch is longer than
+    that; one that short is a dimple in the wall, not a vessel a wire can enter.
+    """
+    keep = skel.astype(bool).copy()
+    h_px, w_px = keep.shape
+    for _ in range(4):  # pruning a spur can leave a shorter one behind it
+        rows, cols = np.nonzero(keep)
+        index = -np.ones(keep.shape, np.int64)
+        index[rows, cols] = np.arange(len(rows))
+        edges = _pixel_edges(rows, cols, index, h_px, w_px)
+        spurs = _spur_pixels(edges, len(rows), radius_px[rows, cols], spur_factor)
+        if not len(spurs):
+            return rows, cols, edges
+        keep[rows[spurs], cols[spurs]] = False
+    rows, cols = np.nonzero(keep)
+    index = -np.ones(keep.shape, np.int64)
+    index[rows, cols] = np.arange(len(rows))
+    return rows, cols, _pixel_edges(rows, cols, index, h_px, w_px)
+
+
+def _pixel_edges(
+    rows: np.ndarray, cols: np.ndarray, index: np.ndarray, h_px: int, w_px: int
+) -> np.ndarray:
+    def at(rr: np.ndarray, cc: np.ndarray) -> np.ndarray:
+        ok = (rr >= 0) & (rr < h_px) & (cc >= 0) & (cc < w_px)
+        out = np.full(len(rr), -1)
+        out[ok] = index[rr[ok], cc[ok]]
+        return out
+
+    a_list, b_list = [], []
+    for dr, dc in _NEIGHBOURS:
+        nb = at(rows + dr, cols + dc)
+        keep = nb > np.arange(len(rows))
+        if dr and dc:  # a diagonal: drop it where an L through a 4-neighbour joins the pair
+            keep &= (at(rows + dr, cols) < 0) & (at(rows, cols + dc) < 0)
+        a_list.append(np.flatnonzero(keep))
+        b_list.append(nb[keep])
+    return np.stack([np.concatenate(a_list), np.concatenate(b_list)], axis=1)
+
+
+def _spur_pixels(edges: np.ndarray, n: int, radius_px: np.ndarray, factor: float) -> np.ndarray:
+    """Pixels of terminal branches shorter than ``factor`` × the radius at their junction."""
+    neighbours: list[list[int]] = [[] for _ in range(n)]
+    for a, b in edges:
+        neighbours[a].append(int(b))
+        neighbours[b].append(int(a))
+    degree = np.array([len(x) for x in neighbours])
+    spurs: list[int] = []
+    for end in np.flatnonzero(degree == 1):
+        chain, prev, cur = [int(end)], -1, int(end)
+        while degree[cur] <= 2:
+            nxt = [x for x in neighbours[cur] if x != prev]
+            if not nxt:  # an isolated chain (a vessel without junctions): not a spur
+                chain = []
+                break
+            prev, cur = cur, nxt[0]
+            if degree[cur] <= 2:
+                chain.append(cur)
+        if not chain or degree[cur] < 3:
+            continue
+        if len(chain) < factor * radius_px[cur]:  # ~1 px of length per twig pixel
+            spurs.extend(chain)
+    return np.asarray(spurs, np.int64)

@@ -63,7 +63,7 @@ class WireParams:
     channel_clearance: float = 0.3  # introducer: half-width = wire radius + clearance
     divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
     walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
-    wall_thickness: float = 1.0  # mm, of each slab
+    wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
 
 
 class PyBulletBackend(Backend):

@@ -137,13 +137,17 @@ def wall_mesh(polylines: list[np.ndarray], height: float) -> tuple[np.ndarray, n
 def wall_slabs(
     polylines: list[np.ndarray], inside: Callable[[np.ndarray], bool], thickness: float
 ) -> list[np.ndarray]:
-    """A solid slab behind every outline segment, as the 4 corners (xy) of its footprint.
+    """Solid convex pieces behind the outline, as the corners (xy) of their footprints.
 
-    Zero-thickness triangles let a pushed wire slip through between two contact points; a
-    slab ``thickness`` deep behind the wall surface does not. Neighbouring slabs meet on the
-    bisector of their corner (mitred), so the wall has no seam to slip into at a corner.
+    Zero-thickness triangles let a pushed wire slip through between two contact points, and
+    a thin slab lets a wire pressed into the outside of a sharp bend through (measured on
+    polyline masks: 1.5-5 mm beyond the lumen at 1 mm). So each outline segment gets a slab
+    ``thickness`` deep, but never deeper than the solid wall behind it (where another lumen
+    lies close behind, as at a carina, it stops short of it); neighbouring slabs meet on the
+    bisector of their corner (mitred), and where a convex corner of the lumen is too sharp
+    for a mitre, a wedge fills the gap between the two slabs.
     """
-    slabs = []
+    pieces = []
     for poly in polylines:
         d = np.roll(poly, -1, axis=0) - poly  # segment i runs from poly[i] to poly[i + 1]
         length = np.linalg.norm(d, axis=1)
@@ -155,13 +159,51 @@ def wall_slabs(
         for k in range(len(poly)):
             if inside(poly[k] + 0.5 * d[k] + 0.3 * n[k]):
                 n[k] = -n[k]
-        # mitre at vertex k, between segment k - 1 and segment k
-        m = n + np.roll(n, 1, axis=0)
+        depth = np.array(
+            [_solid_depth(poly[k], d[k], n[k], inside, thickness) for k in range(len(poly))]
+        )
+        # mitre at vertex k, between segment k - 1 and segment k, as deep as the thinner one
+        n_prev = np.roll(n, 1, axis=0)
+        m = n + n_prev
         m /= np.linalg.norm(m, axis=1, keepdims=True) + 1e-12
         cos_half = np.clip(np.sum(m * n, axis=1), 1.0 / 3.0, 1.0)
-        m *= (thickness / cos_half)[:, None]
+        at_vertex = np.minimum(depth, np.roll(depth, 1))
+        m *= (at_vertex / cos_half)[:, None]
         m_next = np.roll(m, -1, axis=0)
         q = np.roll(poly, -1, axis=0)
         for k in range(len(poly)):
-            slabs.append(np.array([poly[k], q[k], q[k] + m_next[k], poly[k] + m[k]]))
-    return slabs
+            pieces.append(np.array([poly[k], q[k], q[k] + m_next[k], poly[k] + m[k]]))
+            # a convex lumen corner turns the normals apart; past ~110 degrees between them
+            # the clipped mitre no longer closes the gap behind the vertex
+            if np.dot(n[k], n_prev[k]) < -0.35 and _turns_outward(u[k - 1], u[k], n[k]):
+                t = at_vertex[k]
+                pieces.append(
+                    np.array([poly[k], poly[k] + t * n_prev[k], poly[k] + m[k], poly[k] + t * n[k]])
+                )
+    return pieces
+
+
+def _solid_depth(
+    p: np.ndarray, d: np.ndarray, n: np.ndarray, inside: Callable[[np.ndarray], bool], cap: float
+) -> float:
+    """How deep solid material lies behind segment p → p + d along its outward normal n
+    (at most ``cap``), sampled along it: a slab must not reach another lumen."""
+    # The outline lies within OUTLINE_TOLERANCE_PX of the raster's edge: start beyond that,
+    # or the lumen this segment bounds reads as the next one.
+    step, start, margin = 0.1, 0.5, 0.15
+    depth = cap
+    for f in (0.0, 0.25, 0.5, 0.75, 1.0):
+        x = p + f * d
+        t = start
+        while t < depth + margin:
+            if inside(x + t * n):
+                depth = min(depth, t - margin)
+                break
+            t += step
+    return max(depth, start - margin)
+
+
+def _turns_outward(u_prev: np.ndarray, u: np.ndarray, n: np.ndarray) -> bool:
+    """True if the outline turns away from the outward normal at this vertex (a convex
+    corner of the lumen: the slabs behind the two segments fan apart)."""
+    return float(np.dot(u - u_prev, n)) < 0.0
