@@ -224,3 +224,23 @@ def test_demonstrations_keep_their_own_buffer_and_share_of_each_batch(recording,
     assert losses["bc"].item() == pytest.approx(hand.item(), rel=1e-5)
     assert "bc" not in trainer.agent.actor_losses(h, None)
     trainer.metrics.close()
+
+
+def test_prefill_expert_records_demonstrations_once_and_refuses_a_bad_count(tmp_path):
+    from vasctk.train.trainer import Trainer, TrainingError
+
+    overrides = [*BASE, "experiment=smoke_train", "phantom=fork", "obs=state", "algo=sac_discrete",
+                 "env.max_steps=60", "train.eval_every=0", "algo.demo_fraction=0.25",
+                 "prefill=expert:2"]  # fmt: skip
+    trainer = Trainer(compose(overrides), tmp_path / "run")
+    demos = Recording(tmp_path / "run" / "demonstrations")
+    assert len(demos) == 2 and demos.meta["phantom"]["name"] == "fork"
+    assert len(trainer.demo_buffer) == sum(demos.episode(k).steps for k in range(2))
+    trainer.metrics.close()
+    # the same run directory, resumed: the demonstrations are read again, not re-recorded
+    mtime = (tmp_path / "run" / "demonstrations" / "index.jsonl").stat().st_mtime_ns
+    again = Trainer(compose(overrides), tmp_path / "run")
+    assert (tmp_path / "run" / "demonstrations" / "index.jsonl").stat().st_mtime_ns == mtime
+    again.metrics.close()
+    with pytest.raises(TrainingError, match="prefill=expert:20"):
+        Trainer(compose([*overrides[:-1], "prefill=expert:many"]), tmp_path / "run3")

@@ -205,3 +205,22 @@ def test_signed_state_features_tell_left_from_right():
     assert abs(left[4] - right[4]) < 0.05
     assert left[k] * right[k] < 0 and abs(left[k]) > 0.3
     env.close()
+
+
+def test_state_frames_stack_the_previous_feature_vectors():
+    env = make_env(compose(["phantom=fork", "obs=state", "obs.signed_features=true",
+                            "obs.frames=3"]))  # fmt: skip
+    one = len(env.observe.names) // 3
+    assert env.observation_shape == (3 * one,)
+    first, _ = env.reset(seed=0)
+    # at the start the earlier slots repeat the first vector
+    np.testing.assert_array_equal(first[one : 2 * one], first[:one])
+    np.testing.assert_array_equal(first[2 * one :], first[:one])
+    second = env.step(0).observation
+    third = env.step(1).observation
+    np.testing.assert_array_equal(second[one : 2 * one], first[:one])
+    np.testing.assert_array_equal(third[one : 2 * one], second[:one])
+    np.testing.assert_array_equal(third[2 * one :], first[:one])
+    again, _ = env.reset(seed=0)  # a new episode forgets the last one's features
+    np.testing.assert_array_equal(again, first)
+    env.close()

@@ -60,7 +60,9 @@ class ObsConfig:
     kind: str = "image"
     image_size: int = 140
     # image options that make the fork decision visible (not the paper's, which is 1 and 0):
-    frames: int = 1  # wire channels: this step's and the frames − 1 before it
+    # image: wire channels of this step and the frames − 1 before it; state: this step's
+    # feature vector and the frames − 1 before it, concatenated
+    frames: int = 1
     tip_marker_px: int = 0  # a line this long drawn from the tip along its heading
     future_mm: float = 5.0  # 'future' look-ahead of the path-following state
     # obs=state: true adds the signed heading error, path turn ahead and heading change (15

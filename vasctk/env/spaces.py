@@ -170,16 +170,23 @@ class StateObservation:
     thesis's choice); without it the learner sees them unscaled.
     """
 
-    def __init__(self, tracker: PathTracker, future_mm: float, signed: bool = False) -> None:
-        self.tracker, self.signed = tracker, signed
+    def __init__(
+        self, tracker: PathTracker, future_mm: float, signed: bool = False, frames: int = 1
+    ) -> None:
+        if frames < 1:
+            raise ValueError(f"obs.frames must be at least 1, got {frames}")
+        self.tracker, self.signed, self.frames = tracker, signed, frames
         self.ahead = max(1, int(round(future_mm / tracker.spacing)))
-        self.names = STATE_FEATURES + (SIGNED_FEATURES if signed else [])
+        one = STATE_FEATURES + (SIGNED_FEATURES if signed else [])
+        self.names = one + [f"{n}@t-{k}" for k in range(1, frames) for n in one]
         self.shape = (len(self.names),)
         self._last_heading: np.ndarray | None = None
+        self._history: list[np.ndarray] = []
 
     def reset(self) -> None:
-        """A new episode: no heading change before its first step."""
+        """A new episode: no heading change before its first step, no earlier features."""
         self._last_heading = None
+        self._history = []
 
     def __call__(self, tel: Telemetry, info: StepInfo, prev_action: np.ndarray) -> np.ndarray:
         tr = self.tracker
@@ -212,7 +219,13 @@ class StateObservation:
         ]
         if self.signed:
             features += [signed_angle(u, tip_dir), signed_angle(u, tr.directions[j]), turned]
-        return np.array(features, dtype=np.float32)
+        now = np.array(features, dtype=np.float32)
+        if self.frames == 1:
+            return now
+        # an episode's first vector stands in for the steps before it
+        self._history = [now, *self._history][: self.frames]
+        stack = self._history + [self._history[-1]] * (self.frames - len(self._history))
+        return np.concatenate(stack)
 
 
 def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
@@ -221,5 +234,5 @@ def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
             raise ValueError("obs.image_size must be at least 16 px")
         return ImageObservation(tree, cfg.image_size, cfg.frames, cfg.tip_marker_px)
     if cfg.kind == "state":
-        return StateObservation(tracker, cfg.future_mm, cfg.signed_features)
+        return StateObservation(tracker, cfg.future_mm, cfg.signed_features, cfg.frames)
     raise ValueError(f"obs.kind='{cfg.kind}' is unknown: use image or state")

@@ -192,7 +192,7 @@ class Trainer:
         # experience; they are not in checkpoints, so a resumed run reads them again
         self.demo_buffer: TensorDictReplayBuffer | None = None
         if cfg.prefill and (not resume or cfg.algo.demo_fraction > 0):
-            self.prefill(cfg.prefill, fresh=not resume)
+            self.prefill(self._demonstrations(cfg.prefill), fresh=not resume)
         self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
         self._successes: deque[float] = deque(maxlen=10)
         self._loss_sums: dict[str, torch.Tensor] = {}  # summed on the learner's device
@@ -233,6 +233,37 @@ class Trainer:
         return last
 
     # ------------------------------------------------------------------ offline data
+
+    def _demonstrations(self, spec: str) -> str:
+        """``prefill=expert:N``: N episodes of the scripted expert, recorded once into the
+        run's ``demonstrations/`` (a resumed run reads the same ones), on seeds 500 000 +
+        ``seed`` · 1 000 onwards, apart from the evaluation seeds; any other value is the
+        path of a recording."""
+        if not spec.startswith("expert:"):
+            return spec
+        try:
+            episodes = int(spec.split(":", 1)[1])
+        except ValueError:
+            episodes = 0
+        if episodes < 1:
+            raise TrainingError(
+                f"prefill='{spec}': give the number of expert episodes, e.g. prefill=expert:20"
+            )
+        from dataclasses import replace
+
+        from ..recordings.format import read_index
+
+        out = self.run_dir / "demonstrations"
+        have = len(read_index(out)) if (out / "index.jsonl").exists() else 0
+        if have < episodes:  # a run stopped while recording goes on where it stopped
+            from ..evaluation.policies import scripted
+            from ..recordings.recorder import record
+
+            cfg = replace(self.cfg, seed=500_000 + 1_000 * self.cfg.seed + have)
+            log.info("prefill: recording %d expert episodes into %s", episodes - have, out)
+            expert = scripted("expert", self.cfg.action.kind == "discrete")
+            record(cfg, out, expert, episodes - have)
+        return str(out)
 
     def prefill(self, path: str, fresh: bool = True) -> int:
         """Recorded transitions (re-rendered under this run's obs and reward) into the replay
