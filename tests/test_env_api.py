@@ -85,3 +85,51 @@ def test_anatomy_set_env_visits_every_anatomy_and_target():
     assert {a for a, _ in seen} == {"proc100", "proc101"}
     check_env_specs(GuidewireTorchEnv(env))
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("algo.batch_size=0", "algo.batch_size=0 is out of range: it must be >= 1"),
+        ("algo.gamma=2", "algo.gamma=2.0 is out of range: it must be >= 0 and < 1"),
+        ("reward.force_threshold=-1", "reward.force_threshold=-1.0 is out of range"),
+        ("train.total_steps=-5", "train.total_steps=-5 is out of range"),
+        ("eval.episodes=0", "eval.episodes=0 is out of range"),
+    ],
+)
+def test_a_value_out_of_range_fails_at_start_naming_key_and_range(override, message):
+    from vasctk.config.validate import ConfigError
+
+    with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
+        compose([override])
+
+
+def test_the_cli_refuses_a_value_out_of_range_with_status_2(tmp_path):
+    res = run_cli("train", "algo.batch_size=0", f"hydra.run.dir={tmp_path / 'run'}")
+    assert res.returncode == 2, res.stderr
+    out = res.stdout + res.stderr
+    assert "algo.batch_size=0 is out of range: it must be >= 1" in out
+    assert "Traceback" not in out
+    assert not (tmp_path / "run" / "metrics.parquet").exists()
+
+
+def test_a_run_reloads_the_values_it_saved_not_todays_conf(tmp_path):
+    # a run's config.yaml is what it ran with; a preset edited later must not change it
+    import yaml
+    from omegaconf import OmegaConf
+
+    from vasctk.config.compose import compose_node
+    from vasctk.train.artifacts import load_run_config
+
+    (tmp_path / ".hydra").mkdir()
+    (tmp_path / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(["phantom=fork"]))
+    saved = OmegaConf.create(OmegaConf.to_container(compose_node(["phantom=fork"])))
+    saved.env.max_steps = 77  # "the preset at the time"
+    saved.backend.wire.pop("distal_length")  # a key added to vasctk after the run
+    (tmp_path / "config.yaml").write_text(OmegaConf.to_yaml(saved))
+    cfg = load_run_config(tmp_path)
+    assert cfg.env.max_steps == 77 and cfg.phantom.name == "fork"
+    assert cfg.backend.wire.distal_length == compose([]).backend.wire.distal_length
+    # what the command overrides wins, group switches included
+    cfg = load_run_config(tmp_path, ["env.max_steps=90", "eval=split", "eval.episodes=2"])
+    assert cfg.env.max_steps == 90 and cfg.eval.name == "split" and cfg.eval.episodes == 2

@@ -42,7 +42,9 @@ Examples: vasctk phantom show phantom=fig8
 
 
 def _typed(cfg: DictConfig):
-    return OmegaConf.to_object(cfg)
+    from .config.validate import validate
+
+    return validate(OmegaConf.to_object(cfg))
 
 
 def _run_dir() -> Path:
@@ -304,10 +306,16 @@ def _robot_check(cfg: DictConfig) -> None:
 
 
 def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> int:
+    from .config.validate import ConfigError
+
+    def guarded(cfg: DictConfig) -> None:  # a value out of range ends every command the same way
+        with _exit_2_on(ConfigError):
+            task(cfg)
+
     register_configs()
     sys.argv = [prog, *args]
     try:
-        hydra.main(version_base=None, config_path=str(CONF_DIR), config_name="config")(task)()
+        hydra.main(version_base=None, config_path=str(CONF_DIR), config_name="config")(guarded)()
     except SystemExit as e:
         return int(e.code or 0)
     return 0

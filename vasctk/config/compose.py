@@ -7,19 +7,23 @@ from pathlib import Path
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 
 from .schema import Config, register_configs
+from .validate import validate
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
-def compose(overrides: list[str] | None = None) -> Config:
-    """The typed config `vasctk` would build from these overrides."""
+def compose_node(overrides: list[str] | None = None) -> DictConfig:
+    """The config tree `vasctk` would build from these overrides, before typing."""
     register_configs()
     if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
-        cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
-    else:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-            cfg = hydra_compose(config_name="config", overrides=list(overrides or []))
-    return OmegaConf.to_object(cfg)
+        return hydra_compose(config_name="config", overrides=list(overrides or []))
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return hydra_compose(config_name="config", overrides=list(overrides or []))
+
+
+def compose(overrides: list[str] | None = None) -> Config:
+    """The typed config `vasctk` would build from these overrides."""
+    return validate(OmegaConf.to_object(compose_node(overrides)))

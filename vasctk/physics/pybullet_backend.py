@@ -49,6 +49,11 @@ class WireParams:
     bend_position_gain: float = 0.5
     bend_velocity_gain: float = 1.0
     tip_max_torque: float = 1.0e4
+    # Real wires are graded: a floppy distal segment (a few cm) ahead of the stiff body. The
+    # shaft joints within this many mm of the tip straighten with distal_position_gain; with
+    # a uniformly stiff shaft the tip steered but the shaft went straight on (docs/physics.md).
+    distal_length: float = 30.0
+    distal_position_gain: float = 0.015
     friction: float = 0.1
     robot_max_force: float = (
         5.0e5  # 0.5 N: the robot stalls rather than push the tip through a wall
@@ -216,6 +221,12 @@ class PyBulletBackend(Backend):
         tip_rest = np.radians(prm.tip_angle_deg) / k
         self._bend_joints = self.shaft_joints + self.tip_joints
         self._bend_rest = [0.0] * len(self.shaft_joints) + [tip_rest] * k
+        # shaft joint i sits (n_shaft - i) links behind the roll segment
+        behind = (n_shaft - 1 - np.arange(len(self.shaft_joints))) * L
+        distal = behind < prm.distal_length
+        self._bend_gains = [
+            prm.distal_position_gain if d else prm.bend_position_gain for d in distal
+        ] + [prm.bend_position_gain] * k
         self._bend_forces = [prm.bend_max_torque] * len(self.shaft_joints) + [
             prm.tip_max_torque
         ] * k
@@ -236,7 +247,7 @@ class PyBulletBackend(Backend):
             self._bend_joints,
             p.POSITION_CONTROL,
             targetPositions=self._bend_rest,
-            positionGains=[prm.bend_position_gain] * n,
+            positionGains=self._bend_gains,
             velocityGains=[prm.bend_velocity_gain] * n,
             forces=self._bend_forces,
         )

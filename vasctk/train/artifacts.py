@@ -6,9 +6,12 @@ import logging
 from pathlib import Path
 
 import yaml
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from ..algos import Agent, make_agent, resolve_device
-from ..config.compose import compose
+from ..config.compose import compose_node
+from ..config.validate import validate
 from . import checkpoint as ckpt
 
 log = logging.getLogger(__name__)
@@ -25,8 +28,49 @@ def run_overrides(run_dir: Path) -> list[str]:
 
 
 def load_run_config(run_dir: Path, extra: list[str] | None = None):
-    """The run's own typed config, recomposed from its overrides (plus ``extra``)."""
-    return compose(run_overrides(run_dir) + list(extra or []))
+    """The run's own typed config: the values it saved in ``config.yaml`` when it started,
+    with ``extra`` overrides (``eval=split``, ``train.total_steps=...``) applied on top.
+
+    Values come from the saved file, not from today's ``conf/``, so editing a preset or a
+    default later does not change what an old run reloads. The run's group choices and
+    ``extra`` are composed first to get the schema (and the groups ``extra`` switches);
+    keys the saved file lacks (added to vasctk after the run) take today's defaults and are
+    logged."""
+    run_dir, extra = Path(run_dir), list(extra or [])
+    node = compose_node(run_overrides(run_dir) + extra)
+    saved_path = run_dir / "config.yaml"
+    if not saved_path.is_file():
+        log.warning(
+            "%s has no config.yaml: recomposed from its overrides and today's conf/", run_dir
+        )
+        return validate(OmegaConf.to_object(node))
+    saved = OmegaConf.load(saved_path)
+    missing = sorted(set(_leaves(node)) - set(_leaves(saved)))
+    if missing:
+        log.info("%s/config.yaml predates %s: today's defaults used", run_dir, ", ".join(missing))
+    for override in extra:  # what this command changes wins over the saved value
+        key = override.split("=", 1)[0].lstrip("+~")
+        parent, _, leaf = key.rpartition(".")
+        holder = OmegaConf.select(saved, parent) if parent else saved
+        if isinstance(holder, DictConfig) and leaf in holder:
+            holder.pop(leaf)
+    try:
+        merged = OmegaConf.merge(node, saved)
+    except OmegaConfBaseException as e:
+        raise ckpt.CheckpointError(
+            f"{saved_path} does not fit this vasctk's config schema ({e}); evaluate it with "
+            "the vasctk version that made it"
+        ) from e
+    return validate(OmegaConf.to_object(merged))
+
+
+def _leaves(node, prefix: str = "") -> list[str]:
+    out = []
+    for key in node:
+        value = node[key] if not OmegaConf.is_missing(node, key) else None
+        path = f"{prefix}{key}"
+        out += _leaves(value, path + ".") if isinstance(value, DictConfig) else [path]
+    return out
 
 
 def resolve_checkpoint(run_dir: Path, name: str) -> str:

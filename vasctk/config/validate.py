@@ -1,0 +1,148 @@
+"""Ranges of the numeric settings, checked once when a config is built (CLI and ``compose``).
+
+The schemas fix each key's name and type; this table fixes what values make sense, so that
+``algo.batch_size=0`` or ``algo.gamma=2`` stops at start with the key and its range, rather
+than training on NaN losses and exiting 0. A key missing from a config group (e.g.
+``algo.focal_tau`` under ``algo=sac``) is skipped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+class ConfigError(ValueError):
+    """A value outside its allowed range; the message names the key and the range."""
+
+
+@dataclass(frozen=True)
+class Range:
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False  # True: low itself is not allowed
+    high_open: bool = False
+
+    def allows(self, v: float) -> bool:
+        if not math.isfinite(v):
+            return False
+        above = v > self.low if self.low_open else v >= self.low
+        below = v < self.high if self.high_open else v <= self.high
+        return above and below
+
+    def __str__(self) -> str:
+        lo = "" if self.low == -math.inf else f"{'>' if self.low_open else '>='} {self.low:g}"
+        hi = "" if self.high == math.inf else f"{'<' if self.high_open else '<='} {self.high:g}"
+        return " and ".join(s for s in (lo, hi) if s)
+
+
+POSITIVE = Range(0.0, low_open=True)
+AT_LEAST_1 = Range(1.0)
+NON_NEGATIVE = Range(0.0)
+FRACTION = Range(0.0, 1.0)
+
+RULES: dict[str, Range] = {
+    # training
+    "train.total_steps": AT_LEAST_1,
+    "train.num_collectors": AT_LEAST_1,
+    "train.sync_every": AT_LEAST_1,
+    "train.learner_threads": NON_NEGATIVE,
+    "train.eval_every": NON_NEGATIVE,
+    "train.eval_episodes": AT_LEAST_1,
+    "train.checkpoint_every": NON_NEGATIVE,
+    "train.log_every": AT_LEAST_1,
+    "episodes": AT_LEAST_1,
+    # the learners (both SAC variants)
+    "algo.batch_size": AT_LEAST_1,
+    "algo.buffer_size": AT_LEAST_1,
+    "algo.gamma": Range(0.0, 1.0, high_open=True),
+    "algo.target_ema": Range(0.0, 1.0, low_open=True),
+    "algo.lr_actor": POSITIVE,
+    "algo.lr_critic": POSITIVE,
+    "algo.lr_encoder": POSITIVE,
+    "algo.lr_decoder": POSITIVE,
+    "algo.lr_alpha": NON_NEGATIVE,
+    "algo.init_alpha": POSITIVE,
+    "algo.target_entropy_ratio": Range(0.0, 1.0, low_open=True),
+    "algo.hidden_units": AT_LEAST_1,
+    "algo.hidden_layers": AT_LEAST_1,
+    "algo.feature_dim": AT_LEAST_1,
+    "algo.random_steps": NON_NEGATIVE,
+    "algo.learning_starts": AT_LEAST_1,
+    "algo.updates_per_step": POSITIVE,
+    "algo.n_step": AT_LEAST_1,
+    "algo.reward_scale": POSITIVE,
+    "algo.demo_fraction": Range(0.0, 1.0, high_open=True),
+    "algo.bc_weight": NON_NEGATIVE,
+    "algo.aux_weight": NON_NEGATIVE,
+    "algo.focal_tau": NON_NEGATIVE,
+    "algo.pretrain_ae_steps": NON_NEGATIVE,
+    "algo.policy_every": AT_LEAST_1,
+    "algo.forward_bias": FRACTION,
+    # the env and its parts
+    "env.action_interval": POSITIVE,
+    "env.max_steps": AT_LEAST_1,
+    "env.start_min_px": NON_NEGATIVE,
+    "env.start_max_px": NON_NEGATIVE,
+    "obs.image_size": Range(16.0),
+    "obs.frames": AT_LEAST_1,
+    "obs.tip_marker_px": NON_NEGATIVE,
+    "obs.future_mm": POSITIVE,
+    "action.translation_speed": POSITIVE,
+    "action.rotation_slow": POSITIVE,
+    "action.rotation_fast": POSITIVE,
+    "action.max_translation": POSITIVE,
+    "action.max_rotation": POSITIVE,
+    "reward.force_threshold": POSITIVE,
+    "reward.target_radius_px": POSITIVE,
+    "reward.sparse_bonus": NON_NEGATIVE,
+    "reward.wrong_branch": NON_NEGATIVE,
+    "reward.wrong_branch_refund": NON_NEGATIVE,
+    "reward.out_of_model": NON_NEGATIVE,
+    "reward.safe_penalty": NON_NEGATIVE,
+    # the simulated wire
+    "backend.wire.link_length": POSITIVE,
+    "backend.wire.tip_link_length": POSITIVE,
+    "backend.wire.wire_radius": POSITIVE,
+    "backend.wire.tip_links": AT_LEAST_1,
+    "backend.wire.substeps": AT_LEAST_1,
+    "backend.wire.solver_iterations": AT_LEAST_1,
+    "backend.wire.friction": NON_NEGATIVE,
+    "backend.wire.link_mass": POSITIVE,
+    "backend.wire.distal_length": NON_NEGATIVE,
+    "backend.wire.distal_position_gain": Range(0.0, 1.0, low_open=True),
+    "backend.wire.bend_position_gain": Range(0.0, 1.0, low_open=True),
+    "backend.wire.wall_thickness": POSITIVE,
+    # evaluation
+    "eval.episodes": AT_LEAST_1,
+    "eval.max_steps": NON_NEGATIVE,
+    "eval.targets_per_anatomy": AT_LEAST_1,
+}
+
+
+def _lookup(cfg: object, dotted: str) -> object:
+    node = cfg
+    for part in dotted.split("."):
+        if not hasattr(node, part):
+            return None
+        node = getattr(node, part)
+    return node
+
+
+def validate(cfg: object) -> object:
+    """Raise :class:`ConfigError` naming every key outside its range; return ``cfg``."""
+    bad = []
+    for key, rule in RULES.items():
+        value = _lookup(cfg, key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        if not rule.allows(float(value)):
+            bad.append(f"{key}={value} is out of range: it must be {rule}")
+    env = getattr(cfg, "env", None)
+    if env is not None and getattr(env, "start_min_px", 0) > getattr(env, "start_max_px", 0):
+        bad.append(
+            f"env.start_min_px={env.start_min_px} is above env.start_max_px={env.start_max_px}"
+        )
+    if bad:
+        raise ConfigError("invalid config: " + "; ".join(bad))
+    return cfg
