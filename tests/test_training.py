@@ -113,7 +113,7 @@ def test_sac_continuous_learns_on_state_features(tmp_path):
         (["resume=/nonexistent/run"], "no checkpoints/last.pt"),
         (["train.mode=warp"], "train.mode='warp'"),
         (["algo.bc_weight=1"], "prefill=<recording>"),
-        (["algo.demo_fraction=1.0", "prefill=somewhere"], "must be in [0, 1)"),
+        (["algo.demo_fraction=1.0", "prefill=somewhere"], "algo.demo_fraction=1.0 is out of range"),
     ],
 )
 def test_bad_training_input_fails_at_start_with_the_fix(args, message):
@@ -127,6 +127,26 @@ def test_existing_run_directory_is_refused(dsac_run):
     assert res.returncode == 2
     assert "already holds a run" in res.stderr + res.stdout
     assert "resume=" in res.stderr + res.stdout
+
+
+def test_two_runs_started_in_one_directory_do_not_mix(tmp_path):
+    # what two `vasctk train` started in the same second (one timestamped directory) did:
+    # one crashed on the other's buffer and the folder mixed their configs and metrics
+    run_dir = tmp_path / "same"
+    cmd = [sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=sync",
+           "train.total_steps=200", "train.eval_every=0", f"hydra.run.dir={run_dir}"]  # fmt: skip
+    procs = [subprocess.Popen([*cmd, f"seed={seed}"], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for seed in (0, 1)]  # fmt: skip
+    outs = [p.communicate(timeout=600)[0] for p in procs]
+    codes = sorted(p.returncode for p in procs)
+    assert codes == [0, 2], outs
+    refused = outs[[p.returncode for p in procs].index(2)]
+    assert "already holds a run" in refused and "resume=" in refused
+    assert (run_dir / "checkpoints" / "last.pt").is_file()
+    winner = [p.returncode for p in procs].index(0)  # its seed is its index
+    metrics = pd.read_parquet(run_dir / "metrics.parquet")
+    assert set(metrics.seed) == {winner}
+    assert f"seed: {winner}" in (run_dir / "config.yaml").read_text()
 
 
 def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):

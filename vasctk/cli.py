@@ -137,8 +137,10 @@ def _train(cfg: DictConfig) -> None:
         else:
             run_dir, c = _run_dir(), _typed(cfg)
         trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
-        if not resume:
+        if not resume:  # after the trainer claimed the directory: .hydra/ may be another's
             (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+            overrides = list(HydraConfig.get().overrides.task)
+            (run_dir / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
         trainer.run()
 
 

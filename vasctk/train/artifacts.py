@@ -18,8 +18,12 @@ log = logging.getLogger(__name__)
 
 
 def run_overrides(run_dir: Path) -> list[str]:
-    """The command-line overrides the run was started with (Hydra's .hydra/overrides.yaml)."""
-    saved = Path(run_dir) / ".hydra" / "overrides.yaml"
+    """The command-line overrides the run was started with: ``overrides.yaml``, which the
+    trainer writes once it owns the directory, or Hydra's ``.hydra/overrides.yaml`` for runs
+    made before it existed."""
+    saved = Path(run_dir) / "overrides.yaml"
+    if not saved.is_file():
+        saved = Path(run_dir) / ".hydra" / "overrides.yaml"
     if not saved.is_file():
         raise ckpt.CheckpointError(
             f"{run_dir} has no .hydra/overrides.yaml: give the directory of a `vasctk train` run"

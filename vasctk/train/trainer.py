@@ -17,6 +17,7 @@ import math
 import os
 import random
 import shutil
+import socket
 import time
 from collections import deque
 from pathlib import Path
@@ -138,6 +139,45 @@ def _one_robot(cfg) -> None:
         t.eval_every = 0
 
 
+OWNER = ".owner"  # pid and host of the process that trains in a run directory
+
+
+def _claim(run_dir: Path, resume: bool) -> None:
+    """Make this process the run directory's only trainer. Creating the owner file is
+    atomic (O_EXCL), so of two runs started in the same directory (the same second of a
+    timestamped default) one gets it and the other is refused before it writes anything.
+    A resume takes over the file of a trainer that is no longer alive."""
+    path = run_dir / OWNER
+    me = f"{os.getpid()} {socket.gethostname()}\n"
+    try:
+        fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        pid, _, host = path.read_text().strip().partition(" ")
+        mine = pid == str(os.getpid()) and host == socket.gethostname()
+        alive = not mine and host == socket.gethostname() and pid.isdigit() and _alive(int(pid))
+        if not resume or alive:
+            raise TrainingError(
+                f"run directory {run_dir} already holds a run "
+                f"({'being trained by' if alive else 'started by'} pid {pid} on {host}): "
+                f"continue it with `vasctk train resume={run_dir}` or pick another "
+                "hydra.run.dir"
+            ) from None
+        path.write_text(me)
+        return
+    with os.fdopen(fd, "w") as f:
+        f.write(me)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 class Trainer:
     """One training run in ``run_dir``: new (``resume=False``) or continued."""
 
@@ -163,6 +203,7 @@ class Trainer:
                 f"`vasctk train resume={self.run_dir}` or pick another hydra.run.dir"
             )
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        _claim(self.run_dir, resume)
         seed_everything(cfg.seed)
         self.device = resolve_device(cfg.device)
         # one env in this process: the spaces are read off it, and it evaluates if asked to
