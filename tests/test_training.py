@@ -149,7 +149,11 @@ def test_two_runs_started_in_one_directory_do_not_mix(tmp_path):
     assert f"seed: {winner}" in (run_dir / "config.yaml").read_text()
 
 
-def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
+@pytest.mark.parametrize(
+    ("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl_c", "sigterm"]
+)
+def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
+    # SIGTERM is what SLURM sends on pre-emption or at the time limit
     run_dir = tmp_path / "interrupted"
     proc = subprocess.Popen(
         [
@@ -165,9 +169,9 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     # metrics are flushed at every train log: once the file exists, training is underway
     while not (run_dir / "metrics.parquet").exists() and time.time() < deadline:
         time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err[-3000:]
+    assert proc.returncode == status, err[-3000:]
     assert "resume=" in out + err
     blob = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=False)
     assert 0 < blob["progress"]["env_steps"] < 100000

@@ -17,7 +17,9 @@ import math
 import os
 import random
 import shutil
+import signal
 import socket
+import threading
 import time
 from collections import deque
 from pathlib import Path
@@ -137,6 +139,15 @@ def _one_robot(cfg) -> None:
             "episode on the one robot); evaluate with `vasctk eval run=<run dir> backend=serial`"
         )
         t.eval_every = 0
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, what SLURM sends on pre-emption or at the time limit: handled as Ctrl-C is
+    (last.pt saved, a clean exit), with status 143 (128 + 15)."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated
 
 
 OWNER = ".owner"  # pid and host of the process that trains in a run directory
@@ -510,6 +521,16 @@ class Trainer:
                 "run already has %d of %d env steps; nothing to do", p.env_steps, t.total_steps
             )
             return p
+        in_main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
+        try:
+            return self._run()
+        finally:
+            if in_main:
+                signal.signal(signal.SIGTERM, previous)
+
+    def _run(self) -> ckpt.Progress:
+        t, p = self.cfg.train, self.progress
         collector, policy = self._start_actor()
         every = {"log": t.log_every, "eval": t.eval_every, "checkpoint": t.checkpoint_every}
         self._next = {k: p.env_steps + v if v > 0 else math.inf for k, v in every.items()}
@@ -522,7 +543,7 @@ class Trainer:
             disable=not t.progress,
             dynamic_ncols=True,
         )
-        interrupted = False
+        interrupted = 0  # the exit status after a signal
         try:
             for batch in collector:
                 if self.first_batch_at is None:
@@ -539,15 +560,18 @@ class Trainer:
                 self._periodic(bar)
                 if p.env_steps >= t.total_steps:
                     break
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as e:
+            interrupted = 143 if isinstance(e, Terminated) else 130
         finally:
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the save
             bar.close()
             collector.shutdown()
         return self._finish(interrupted)
 
-    def _finish(self, interrupted: bool) -> ckpt.Progress:
-        """Last metrics, a final evaluation, ``last.pt``; exit 130 after Ctrl-C."""
+    def _finish(self, interrupted: int) -> ckpt.Progress:
+        """Last metrics, a final evaluation, ``last.pt``; after Ctrl-C (SIGTERM) exit with
+        ``interrupted``, 130 (143)."""
         t, p = self.cfg.train, self.progress
         if p.env_steps > self._last["steps"]:
             self._log_rates()
@@ -565,7 +589,7 @@ class Trainer:
                 "`vasctk train resume=%s`",
                 p.env_steps, saved, self.run_dir,
             )  # fmt: skip
-            raise SystemExit(130)
+            raise SystemExit(interrupted)
         log.info(
             "trained %d env steps, %d updates, %d episodes in %.0f s -> %s",
             p.env_steps, p.updates, p.episodes, self.metrics.wall_time(), self.run_dir,
