@@ -1,7 +1,8 @@
 # @package _global_
 # DSAC-AE (focal) from images on fig1, with the scripted expert's demonstrations:
-# `vasctk train experiment=fig1_image` (3 seeds, then a report). Session 6: one exploratory
-# run only; see docs/results/learning.md for what it reached.
+# `vasctk train experiment=fig1_image` (3 seeds, then a report). NOT YET MEASURED: session 6
+# ran out of CPU time before a run of it (docs/results/learning.md): neither its success nor
+# its wall time is known.
 # NOT the paper's settings (Table I, 140 px, 50k steps); what differs:
 # - 96 px images (1.6 mm a pixel on the 15 cm plate), an 8 px marker along the tip's heading
 #   and the previous wire frame as a third channel: with the paper's 2 channels the heading

@@ -164,8 +164,9 @@ def _claim(run_dir: Path, resume: bool) -> None:
         fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
     except FileExistsError:
         pid, _, host = path.read_text().strip().partition(" ")
-        mine = pid == str(os.getpid()) and host == socket.gethostname()
-        alive = not mine and host == socket.gethostname() and pid.isdigit() and _alive(int(pid))
+        if pid == str(os.getpid()) and host == socket.gethostname():
+            return  # this process claimed it already (a notebook building a second Trainer)
+        alive = host == socket.gethostname() and pid.isdigit() and _alive(int(pid))
         if not resume or alive:
             raise TrainingError(
                 f"run directory {run_dir} already holds a run "
