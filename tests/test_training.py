@@ -18,6 +18,12 @@ from .conftest import vasctk
 SMOKE = ["experiment=smoke_train"]
 
 
+def _ctrl_c_delivered() -> None:
+    """A child of a shell's background job inherits SIGINT ignored; a user's terminal
+    delivers it, so the child gets the default disposition (Python maps it to Ctrl-C)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def last_eval(run_dir) -> pd.Series:
     df = pd.read_parquet(run_dir / "metrics.parquet")
     ev = df[df.phase == "eval"]
@@ -167,6 +173,7 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_ctrl_c_delivered,
     )  # fmt: skip
     deadline = time.time() + 120
     # metrics are flushed at every train log: once the file exists, training is underway
