@@ -1,3 +1,4 @@
+import signal
 import subprocess
 import sys
 
@@ -25,6 +26,12 @@ def telemetry_at(xy, force: float = 0.0) -> Telemetry:
         rotation=0.0,
         time=0.0,
     )
+
+
+def ctrl_c_delivered() -> None:
+    """A child of a shell's background job inherits SIGINT ignored; a user's terminal
+    delivers it, so the child gets the default disposition (Python maps it to Ctrl-C)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def vasctk(*args, timeout=300):

@@ -16,15 +16,9 @@ import pytest
 from vasctk.robot import protocol as P
 from vasctk.robot.emulator import spawn
 
-from .conftest import vasctk
+from .conftest import ctrl_c_delivered, vasctk
 
 SERIAL_ENV = ["env.action_interval=0.2", "obs.image_size=64"]
-
-
-def _ctrl_c_delivered() -> None:
-    """A child of a shell's background job inherits SIGINT ignored; a user's terminal
-    delivers it, so the child gets the default disposition (Python maps it to Ctrl-C)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -282,7 +276,7 @@ def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
          "episodes=5", "env.max_steps=40", f"out={tmp_path / 'rec'}",
          f"hydra.run.dir={tmp_path / 'run'}"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        preexec_fn=_ctrl_c_delivered,
+        preexec_fn=ctrl_c_delivered,
     )  # fmt: skip
     deadline = time.monotonic() + 60
     while not list((tmp_path / "rec").glob("ep_*.partial")):  # an episode is under way

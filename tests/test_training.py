@@ -13,15 +13,9 @@ import torch
 from vasctk.env.core import make_env
 from vasctk.train.artifacts import load_agent
 
-from .conftest import vasctk
+from .conftest import ctrl_c_delivered, vasctk
 
 SMOKE = ["experiment=smoke_train"]
-
-
-def _ctrl_c_delivered() -> None:
-    """A child of a shell's background job inherits SIGINT ignored; a user's terminal
-    delivers it, so the child gets the default disposition (Python maps it to Ctrl-C)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def last_eval(run_dir) -> pd.Series:
@@ -173,7 +167,7 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        preexec_fn=_ctrl_c_delivered,
+        preexec_fn=ctrl_c_delivered,
     )  # fmt: skip
     deadline = time.time() + 120
     # metrics are flushed at every train log: once the file exists, training is underway

@@ -33,6 +33,7 @@ from tqdm import tqdm
 
 from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
 from ..algos.returns import n_step_targets
+from ..config.validate import validate
 from ..env.core import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
@@ -196,6 +197,7 @@ class Trainer:
     def __init__(self, cfg, run_dir: Path, resume: bool = False) -> None:
         if cfg.train.mode not in MODES:
             raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
+        validate(cfg)  # ranges (a config built by hand has not been through compose)
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
         a = cfg.algo
         if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.prefill:
@@ -203,8 +205,6 @@ class Trainer:
                 "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
                 "prefill=<recording> (e.g. from `vasctk record policy=expert`)"
             )
-        if not 0.0 <= a.demo_fraction < 1.0:
-            raise TrainingError(f"algo.demo_fraction={a.demo_fraction} must be in [0, 1)")
         if cfg.backend.name == "serial":
             _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)
@@ -525,12 +525,12 @@ class Trainer:
         in_main = threading.current_thread() is threading.main_thread()
         previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
         try:
-            return self._run()
+            return self._run(in_main)
         finally:
             if in_main:
                 signal.signal(signal.SIGTERM, previous)
 
-    def _run(self) -> ckpt.Progress:
+    def _run(self, handles_sigterm: bool) -> ckpt.Progress:
         t, p = self.cfg.train, self.progress
         collector, policy = self._start_actor()
         every = {"log": t.log_every, "eval": t.eval_every, "checkpoint": t.checkpoint_every}
@@ -564,7 +564,7 @@ class Trainer:
         except KeyboardInterrupt as e:
             interrupted = 143 if isinstance(e, Terminated) else 130
         finally:
-            if threading.current_thread() is threading.main_thread():
+            if handles_sigterm:
                 signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the save
             bar.close()
             collector.shutdown()
