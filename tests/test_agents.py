@@ -183,3 +183,51 @@ def test_actor_samples_actions_with_the_policys_probabilities():
     counts = torch.bincount(policy(obs).argmax(-1), minlength=10).float() / 4000
     expected = torch.linspace(0.0, 2.0, 10).softmax(-1)
     assert torch.allclose(counts, expected, atol=0.03)
+
+
+def _same_start(extra):
+    torch.manual_seed(0)
+    cfg = compose(["algo=dsac_ae", *SMALL, "algo.batch_size=32", *extra])
+    return make_agent(cfg.algo, (2, 64, 64), 10, CPU)
+
+
+def test_bf16_losses_and_gradients_agree_with_fp32_on_a_fixed_batch():
+    """algo.precision=bf16 runs the pixel networks in bfloat16 (8 mantissa bits): on the same
+    weights and batch the losses agree with fp32 within 2 % and the encoder's gradients
+    point the same way (cosine > 0.98 per tensor); a full update runs and stays finite."""
+    fp32, bf16 = _same_start(["algo.precision=fp32"]), _same_start(["algo.precision=bf16"])
+    assert torch.equal(fp32.encoder.head[0].weight, bf16.encoder.head[0].weight)
+    b = make_batch((2, 64, 64), 10, size=32)
+    grads = []
+    for agent in (fp32, bf16):
+        losses, _ = agent.critic_losses(b)
+        (losses["critic"] + losses["reconstruction"]).backward()
+        grads.append({k: p.grad.flatten() for k, p in agent.encoder.named_parameters()})
+        losses = {k: v.item() for k, v in losses.items()}
+        grads[-1]["losses"] = losses
+    for k in ("critic", "reconstruction"):
+        assert grads[1]["losses"][k] == pytest.approx(grads[0]["losses"][k], rel=0.02), k
+    for k, g32 in grads[0].items():
+        if k != "losses":
+            assert F.cosine_similarity(g32, grads[1][k], dim=0) > 0.98, k
+    out = bf16.update(b)
+    assert all(torch.isfinite(v).all() for v in out.values())
+
+
+def test_bf16_keeps_the_gradient_routing():
+    agent, _ = dsac(["algo.precision=bf16"])
+    b = make_batch((2, 48, 48), 10)
+    losses, h = agent.critic_losses(b)
+    assert h.dtype == torch.float32  # the losses read fp32 outputs
+    agent.actor_losses(h)["policy"].backward()
+    assert is_zero(grads_of(agent.encoder))
+    agent.optimizers["actor"].zero_grad()
+    losses, _ = agent.critic_losses(b)
+    losses["reconstruction"].backward()
+    assert not is_zero(grads_of(agent.encoder))
+    assert all(p.dtype == torch.float32 for p in agent.encoder.parameters())  # fp32 masters
+
+
+def test_unknown_precision_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match=r"algo.precision=.fp8.*fp32 or bf16"):
+        dsac(["algo.precision=fp8"])

@@ -46,8 +46,18 @@ class Batch:
 @torch.no_grad()
 def ema_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ)."""
-    for p_target, p in zip(target.parameters(), source.parameters(), strict=True):
-        p_target.lerp_(p, tau)
+    targets, sources = list(target.parameters()), list(source.parameters())
+    if len(targets) != len(sources):
+        raise ValueError("EMA target and source networks differ in their parameters")
+    if targets:  # obs=state without a normaliser: the encoder has no parameters
+        # one multi-tensor kernel rather than a small one per parameter
+        torch._foreach_lerp_(targets, sources, tau)
+
+
+def adam(params, **kwargs) -> torch.optim.Adam:
+    """Adam with the fused kernel (one pass over all of a group's tensors; the same update
+    as the per-tensor loop, which on CPU cost as much as a small network's backward)."""
+    return torch.optim.Adam(params, fused=True, **kwargs)
 
 
 def resolve_device(name: str) -> torch.device:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-from .base import Agent, Batch
+from .base import Agent, Batch, adam
 from .discrete_sac import td_error_loss
 from .networks import GaussianActor, TwinQ, make_encoder
 
@@ -67,7 +67,7 @@ class ContinuousSAC(Agent):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.action_dim = action_dim
         self.encoder = encoder = make_encoder(
-            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs
+            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs, cfg.precision
         )
         self.actor = GaussianActor(encoder, action_dim, cfg.hidden_units, cfg.hidden_layers)
         n_in = encoder.feature_dim + action_dim
@@ -81,9 +81,9 @@ class ContinuousSAC(Agent):
         if enc_params:
             groups.append({"params": enc_params, "lr": cfg.lr_encoder})
         self.optimizers = {
-            "critic": torch.optim.Adam(groups),
-            "actor": torch.optim.Adam(self.actor.trunk.parameters(), lr=cfg.lr_actor),
-            "alpha": torch.optim.Adam([self.log_alpha], lr=cfg.lr_alpha),
+            "critic": adam(groups),
+            "actor": adam(self.actor.trunk.parameters(), lr=cfg.lr_actor),
+            "alpha": adam([self.log_alpha], lr=cfg.lr_alpha),
         }
 
     def critic_losses(self, b: Batch) -> tuple[dict[str, torch.Tensor], torch.Tensor]:

@@ -18,7 +18,7 @@ import math
 import torch
 import torch.nn.functional as F
 
-from .base import Agent, Batch
+from .base import Agent, Batch, adam
 from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder
 
 # ----------------------------------------------------------------------------- the equations
@@ -82,13 +82,18 @@ def behaviour_cloning_loss(log_pi: torch.Tensor, demo_action: torch.Tensor) -> t
 def focal_loss(logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.Tensor:
     """Eq. 8, per pixel: −o (1 − ô)^τ log ô − (1 − o) ô^τ log(1 − ô), with ô = σ(logits).
 
-    Averaged over pixels (the paper writes a sum), so its scale matches the paper's Fig. 6a
-    and does not change with the image size. τ = 0 gives binary cross-entropy.
+    The images are binary, so one of the two terms is zero at every pixel: with
+    z = ±logits (+ where o = 1), p_t = σ(z) is the probability given to the observed value
+    and the loss is −(1 − p_t)^τ log p_t. Written so it takes 5 passes over the pixels
+    instead of 12 (a third of an update's time went to element-wise work). Averaged over
+    pixels (the paper writes a sum), so its scale matches the paper's Fig. 6a and does not
+    change with the image size. τ = 0 gives binary cross-entropy.
     """
-    p = torch.sigmoid(logits)
-    log_p, log_not_p = F.logsigmoid(logits), F.logsigmoid(-logits)
-    loss = -target * (1 - p).pow(tau) * log_p - (1 - target) * p.pow(tau) * log_not_p
-    return loss.mean()
+    z = torch.where(target > 0.5, logits, -logits)
+    log_pt = F.logsigmoid(z)
+    if tau == 0:
+        return -log_pt.mean()
+    return -((-torch.expm1(log_pt)).pow(tau) * log_pt).mean()
 
 
 def cross_entropy_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -106,7 +111,7 @@ class DiscreteSAC(Agent):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.n_actions = n_actions
         self.encoder = encoder = make_encoder(
-            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs
+            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs, cfg.precision
         )
         self.actor = DiscreteActor(encoder, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)
@@ -128,10 +133,10 @@ class DiscreteSAC(Agent):
         if self.decoder is not None:
             groups.append({"params": self.decoder.parameters(), "lr": cfg.lr_decoder})
         self.optimizers = {
-            "critic": torch.optim.Adam(groups),
+            "critic": adam(groups),
             # only the policy head: J(π) never moves the encoder
-            "actor": torch.optim.Adam(self.actor.policy.parameters(), lr=cfg.lr_actor),
-            "alpha": torch.optim.Adam([self.log_alpha], lr=cfg.lr_alpha),
+            "actor": adam(self.actor.policy.parameters(), lr=cfg.lr_actor),
+            "alpha": adam([self.log_alpha], lr=cfg.lr_alpha),
         }
 
     # the two halves of one update, apart so tests can follow each gradient

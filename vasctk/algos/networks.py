@@ -6,11 +6,26 @@ Shapes follow the DSAC-AE paper (Table I, Fig. 3): encoder channels 2→16→32�
 
 from __future__ import annotations
 
+import contextlib
 import math
 from itertools import pairwise
 
 import torch
 from torch import nn
+
+PRECISIONS = ("fp32", "bf16")
+
+
+def mixed_precision(
+    device: torch.device | str, precision: str
+) -> contextlib.AbstractContextManager:
+    """``bf16``: autocast convolutions and linear layers to bfloat16 (weights stay fp32, and so
+    do the losses, which read the ``.float()`` outputs). On CPUs with AMX or AVX-512 BF16 the
+    matrix units run bf16 several times faster than fp32 (issue "learner speed on CPU")."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"algo.precision='{precision}' is unknown: use fp32 or bf16")
+    device_type = torch.device(device).type
+    return torch.autocast(device_type, dtype=torch.bfloat16, enabled=precision == "bf16")
 
 
 def mlp(n_in: int, n_out: int, hidden: int, layers: int) -> nn.Sequential:
@@ -31,11 +46,17 @@ class PixelEncoder(nn.Module):
 
     3 × 3 convolutions with stride 2 (so a 140 px image is 7 × 7 after four layers), then a
     linear layer, LayerNorm and tanh: the bounded embedding SAC-AE found stable to share
-    between critic and decoder.
+    between critic and decoder. Convolutions run channels-last (oneDNN's fast layout on
+    CPU); with ``precision="bf16"`` they and the linear layer run in bfloat16, LayerNorm and
+    tanh in fp32.
     """
 
-    def __init__(self, image_size: int, channels: list[int], feature_dim: int) -> None:
+    def __init__(
+        self, image_size: int, channels: list[int], feature_dim: int, precision: str = "fp32"
+    ) -> None:
         super().__init__()
+        mixed_precision("cpu", precision)  # an unknown name fails here, at construction
+        self.precision = precision
         if len(channels) < 2:
             raise ValueError("algo.encoder_channels needs at least [in, out]")
         convs: list[nn.Module] = []
@@ -55,11 +76,15 @@ class PixelEncoder(nn.Module):
             nn.Linear(n_flat, feature_dim), nn.LayerNorm(feature_dim), nn.Tanh()
         )
         self.feature_dim = feature_dim
+        self.to(memory_format=torch.channels_last)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         # observations are {0, 1} uint8 images; the float cast happens here, on the device
-        h = self.convs(obs.float())
-        return self.head(h.flatten(1))
+        x = obs.float().contiguous(memory_format=torch.channels_last)
+        linear, norm, squash = self.head
+        with mixed_precision(x.device, self.precision):
+            h = linear(self.convs(x).flatten(1))
+        return squash(norm(h.float()))
 
 
 class PixelDecoder(nn.Module):
@@ -89,10 +114,14 @@ class PixelDecoder(nn.Module):
             if i < n - 1:
                 layers.append(nn.ReLU())
         self.deconvs = nn.Sequential(*layers)
+        self.precision = encoder.precision
+        self.to(memory_format=torch.channels_last)
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
-        x = torch.relu(self.fc(h)).view(-1, *self.start)
-        return self.deconvs(x)
+        with mixed_precision(h.device, self.precision):
+            x = torch.relu(self.fc(h)).view(-1, *self.start)
+            logits = self.deconvs(x.contiguous(memory_format=torch.channels_last))
+        return logits.float()
 
 
 class RunningNorm(nn.Module):
@@ -148,13 +177,20 @@ class FlatEncoder(nn.Module):
 
 
 def make_encoder(
-    obs_shape: tuple[int, ...], channels: list[int], feature_dim: int, normalize: bool = False
+    obs_shape: tuple[int, ...],
+    channels: list[int],
+    feature_dim: int,
+    normalize: bool = False,
+    precision: str = "fp32",
 ) -> nn.Module:
     """A pixel encoder for (C, H, W) images; for feature vectors the identity, or a running
-    normaliser with ``normalize`` (images are binary and need none)."""
+    normaliser with ``normalize`` (images are binary and need none). ``precision`` applies to
+    the pixel encoder only: the MLP heads are small and stay fp32."""
     if len(obs_shape) == 3:
         # the first layer takes as many channels as the observation has (obs.frames)
-        return PixelEncoder(obs_shape[-1], [obs_shape[0], *list(channels)[1:]], feature_dim)
+        return PixelEncoder(
+            obs_shape[-1], [obs_shape[0], *list(channels)[1:]], feature_dim, precision
+        )
     return FlatEncoder(obs_shape[0], normalize)
 
 

@@ -4,6 +4,10 @@
   through the TorchRL replay buffer (memory-mapped storage) vs a bare loop that indexes plain
   tensors and runs the same ``update`` (the same network math). Their ratio is the cost of the
   framework's data path.
+- The same updates in fp32 and bf16 (``algo.precision``) against the FLOP floor: the FLOPs of
+  one update (counted by ``torch.utils.flop_counter``) divided by the rate of a 2048² matrix
+  product of the same dtype and thread count, measured in the same run. ``floor_ratio`` =
+  floor time ÷ update time: 1.0 would be an update as fast as the matrix units allow.
 - Actor action selection on the CPU with one thread, as in the paper's actor process: the
   collector's TensorDict policy (sampling π), p50 and p99.
 - Async vs sync: the same env steps and updates through ``Trainer`` in both modes. The update
@@ -88,6 +92,48 @@ def learner_updates(overrides: list[str], updates: int, buffer_n: int = 2048) ->
     return {"updates_per_s": 1 / fw, "bare_updates_per_s": 1 / br, "overhead_ratio": fw / br}
 
 
+def matmul_gflops(dtype: torch.dtype, n: int = 2048, reps: int = 10) -> float:
+    """The machine's matrix-product rate at this dtype and thread count (median of reps)."""
+    a, b = torch.randn(n, n, dtype=dtype), torch.randn(n, n, dtype=dtype)
+    a @ b
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        a @ b
+        times.append(time.perf_counter() - t0)
+    return 2 * n**3 / float(np.median(times)) / 1e9
+
+
+def update_flops(overrides: list[str]) -> float:
+    """FLOPs of one ``agent.update`` at these settings (forward, backward, all networks)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    cfg = compose([*overrides, "algo.precision=fp32"])
+    size, batch, channels = cfg.obs.image_size, cfg.algo.batch_size, 1 + cfg.obs.frames
+    agent = make_agent(cfg.algo, (channels, size, size), 10, CPU)
+    td = _random_transitions(batch, size, channels=channels)
+    counter = FlopCounterMode(display=False)
+    with counter:
+        agent.update(Batch.from_tensordict(td, CPU))
+    return float(counter.get_total_flops())
+
+
+def precision_floor(overrides: list[str], updates: int) -> dict[str, float]:
+    """Updates/s in fp32 and bf16, each against the matrix-product floor of its dtype."""
+    flops = update_flops(overrides)
+    out = {"gflop_per_update": flops / 1e9}
+    for precision, dtype in (("fp32", torch.float32), ("bf16", torch.bfloat16)):
+        rate = learner_updates([*overrides, f"algo.precision={precision}"], updates)
+        out[f"{precision}_updates_per_s"] = rate["bare_updates_per_s"]
+        out[f"{precision}_matmul_gflops"] = gflops = matmul_gflops(dtype)
+        floor_s = flops / (gflops * 1e9)
+        out[f"{precision}_floor_ratio"] = floor_s * rate["bare_updates_per_s"]
+    fp32_floor_s = flops / (out["fp32_matmul_gflops"] * 1e9)
+    out["bf16_vs_fp32_floor_ratio"] = fp32_floor_s * out["bf16_updates_per_s"]
+    out["bf16_speedup"] = out["bf16_updates_per_s"] / out["fp32_updates_per_s"]
+    return out
+
+
 def actor_latency(calls: int = 2000) -> dict[str, float]:
     torch.set_num_threads(1)
     cfg = compose([])
@@ -145,6 +191,12 @@ def run() -> dict[str, float]:
     ):
         for k, v in learner_updates(overrides, n).items():
             results[f"learner_{name}_{k}"] = v
+    for name, overrides, n in (
+        ("table1_140px_b512", [], 3),
+        ("fig1_image_96px_b64", ["experiment=fig1_image"], 15),
+    ):
+        for k, v in precision_floor(overrides, n).items():
+            results[f"precision_{name}_{k}"] = v
     for k, v in actor_latency().items():
         results[f"actor_latency_{k}"] = v
     for k, v in async_vs_sync().items():

@@ -136,7 +136,16 @@ class StabilityOptions:
 
 
 @dataclass
-class DiscreteSACConfig(StabilityOptions):
+class LearnerOptions(StabilityOptions):
+    """How the learner computes, not what: results agree with fp32 within bf16 rounding."""
+
+    # bf16: the pixel encoder and decoder run in bfloat16 under autocast (fp32 weights and
+    # losses); several times faster on CPUs with AMX / AVX-512 BF16 and on GPUs
+    precision: str = "fp32"
+
+
+@dataclass
+class DiscreteSACConfig(LearnerOptions):
     """``algo=dsac_ae`` / ``algo=sac_discrete``. Defaults are Table I of the DSAC-AE paper."""
 
     name: str = "dsac_ae"
@@ -166,7 +175,7 @@ class DiscreteSACConfig(StabilityOptions):
 
 
 @dataclass
-class ContinuousSACConfig(StabilityOptions):
+class ContinuousSACConfig(LearnerOptions):
     """``algo=sac``: the thesis's SAC (Table 3.5), CleanRL defaults elsewhere."""
 
     name: str = "sac"

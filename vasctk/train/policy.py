@@ -74,6 +74,7 @@ def make_collector_policy(
     # weights stay in the standard layout: weight sync (Ray's among them) needs contiguous
     # tensors, and a channels-last input already takes oneDNN's faster path
     actor = copy.deepcopy(agent.actor).to("cpu").eval().requires_grad_(False)
+    actor.to(memory_format=torch.contiguous_format)  # the learner's copy is channels-last
     if isinstance(agent, DiscreteSAC):
         module = ExplorationPolicy(actor, obs_ndim, agent.n_actions, 1, random_steps)
     else:
