@@ -231,3 +231,20 @@ def test_bf16_keeps_the_gradient_routing():
 def test_unknown_precision_is_refused_with_the_choices():
     with pytest.raises(ValueError, match=r"algo.precision=.fp8.*fp32 or bf16"):
         dsac(["algo.precision=fp8"])
+
+
+def test_behaviour_cloning_reaches_the_encoder_only_when_asked():
+    # two agents from the same weights, one update on the same batch with demonstrations:
+    # their encoders end apart only by J_BC's gradient, and only when it is asked for
+    b = make_batch((2, 48, 48), 10)
+    b.demo = torch.arange(8) < 4
+    encoders, outs = {}, {}
+    for trains in (False, True):
+        torch.manual_seed(0)
+        agent, _ = dsac([f"algo.bc_trains_encoder={str(trains).lower()}", "algo.bc_weight=1"])
+        outs[trains] = agent.update(b)
+        encoders[trains] = agent.encoder.state_dict()
+    assert "bc_encoder" in outs[True] and "bc_encoder" not in outs[False]
+    assert any(not torch.equal(encoders[True][k], v) for k, v in encoders[False].items())
+    # the policy head's own step is J(π) + J_BC on the detached embedding in both
+    assert outs[True]["bc"].item() == pytest.approx(outs[False]["bc"].item(), rel=1e-5)

@@ -246,3 +246,21 @@ def test_thick_wall_slabs_stay_out_of_every_lumen_and_close_every_corner(source)
             probe = poly[k] + 0.25 * m / np.linalg.norm(m)  # within the thinnest slab
             if not inside(probe):
                 assert any(_in_convex(pc, probe) for pc in pieces), (poly[k], probe)
+
+
+def test_the_expert_makes_the_same_moves_through_continuous_actions():
+    # with a rotation bound that holds the discrete robot's fastest turn (30° an action),
+    # the continuous expert replays the discrete one's moves exactly: the same episode
+    from vasctk.evaluation.episodes import run_episode
+    from vasctk.evaluation.expert import ExpertPolicy
+
+    records = []
+    for action in (["action=discrete"], ["action=continuous", "action.max_rotation=0.53"]):
+        cfg = compose(["phantom=fork", "obs=state", "env.max_steps=200", *action])
+        env = make_env(cfg)
+        records.append(run_episode(env, ExpertPolicy(), 3, cfg.reward.force_threshold))
+        env.close()
+    discrete, continuous = records
+    assert discrete.success and continuous.success
+    assert continuous.steps == discrete.steps
+    assert continuous.tip_path_length == pytest.approx(discrete.tip_path_length, abs=1e-6)

@@ -62,3 +62,16 @@ def test_submitit_local_sweep_runs_every_job(tmp_path):
         assert df[df.phase == "train"].step.max() == 250
         seeds.add(int(df.seed.iloc[0]))
     assert seeds == {0, 1}
+
+
+def test_joblib_sweep_runs_jobs_side_by_side_each_on_its_share_of_the_cores(tmp_path):
+    sweep = tmp_path / "sweep"
+    res = vasctk(
+        "train", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", *SMOKE, "seed=0,1",
+        "train.mode=sync", "train.total_steps=250", f"hydra.sweep.dir={sweep}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    for job in ("0", "1"):
+        df = pd.read_parquet(sweep / job / "metrics.parquet")
+        assert df[df.phase == "train"].step.max() == 250
+        assert "2 parallel jobs on" in (sweep / job / "cli.log").read_text()

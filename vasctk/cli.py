@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 import sys
+import os
 from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
@@ -136,12 +137,36 @@ def _train(cfg: DictConfig) -> None:
             c = _resume_config(run_dir)
         else:
             run_dir, c = _run_dir(), _typed(cfg)
+        _share_cores_among_parallel_jobs(c)
         trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
         if not resume:  # after the trainer claimed the directory: .hydra/ may be another's
             (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
             overrides = list(HydraConfig.get().overrides.task)
             (run_dir / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
         trainer.run()
+
+
+def _share_cores_among_parallel_jobs(c) -> None:
+    """In a local parallel sweep (hydra/launcher=joblib) give each job its share of the
+    cores, unless train.learner_threads is set: with every job's torch taking all of them,
+    three jobs on 2 cores ran 4x slower each than with one thread each (README)."""
+    if c.train.learner_threads > 0 or c.device not in ("cpu", "auto"):
+        return
+    launcher = HydraConfig.get().launcher
+    n_jobs = launcher.get("n_jobs") if "joblib" in str(launcher.get("_target_", "")) else None
+    if n_jobs is None:
+        return
+    cores = os.cpu_count() or 1
+    jobs = cores if n_jobs < 0 else max(1, int(n_jobs))
+    if jobs > 1:
+        actors = 0 if c.train.mode == "sync" else c.train.num_collectors
+        c.train.learner_threads = max(1, cores // jobs - actors)
+        log.info(
+            "%d parallel jobs on %d cores: %d learner thread(s) each",
+            jobs,
+            cores,
+            c.train.learner_threads,
+        )
 
 
 def _eval(cfg: DictConfig) -> None:

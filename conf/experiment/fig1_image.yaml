@@ -23,7 +23,7 @@ defaults:
 
 prefill: expert:20
 obs:
-  image_size: 96
+  image_size: 64
   tip_marker_px: 8
   frames: 2
 env:
@@ -46,6 +46,7 @@ algo:
   target_entropy_ratio: 0.5
   demo_fraction: 0.25
   bc_weight: 1.0
+  bc_trains_encoder: true
 train:
   mode: sync
   total_steps: 30000

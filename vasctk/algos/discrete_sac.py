@@ -196,6 +196,13 @@ class DiscreteSAC(Agent):
         total = losses["critic"]
         if "reconstruction" in losses:
             total = total + self.cfg.aux_weight * losses["reconstruction"]
+        if self.cfg.bc_trains_encoder and b.demo is not None and bool(b.demo.any()):
+            # J_BC through the encoder: the demonstrator's choices shape the embedding, as the
+            # images do through Eq. 8. The policy head's gradients from this pass are cleared
+            # before its own step, which reads the detached embedding as always.
+            log_pi_demo = self.actor.policy(h[b.demo]).log_softmax(-1)
+            losses["bc_encoder"] = behaviour_cloning_loss(log_pi_demo, b.action[b.demo].float())
+            total = total + self.cfg.bc_weight * losses["bc_encoder"]
         self._descend("critic", total)
         a_losses = self.actor_losses(h, b)
         self._descend("actor", a_losses["policy"])

@@ -172,6 +172,9 @@ class DiscreteSACConfig(LearnerOptions):
     learning_starts: int = 512  # updates begin once the buffer holds this many
     updates_per_step: float = 1.0
     pretrain_ae_steps: int = 0  # auto-encoder updates on prefilled frames before training
+    # behaviour cloning also trains the encoder (with the critic's optimiser), as the
+    # reconstruction loss does; false keeps SAC-AE's rule that only J(Q) and Eq. 8 reach it
+    bc_trains_encoder: bool = False
 
 
 @dataclass

@@ -44,10 +44,22 @@ class ContinuousActions:
 
     def __init__(self, cfg: ActionConfig, interval: float) -> None:
         self.max_t, self.max_r, self.interval = cfg.max_translation, cfg.max_rotation, interval
+        self.cfg = cfg
 
     def command(self, action: np.ndarray) -> RobotCommand:
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
         return RobotCommand(a[0] * self.max_t / self.interval, a[1] * self.max_r / self.interval)
+
+    def action_for(self, command: RobotCommand) -> np.ndarray:
+        """The action in [-1, 1]² that gives ``command`` (clipped to the bounds): the inverse
+        of :meth:`command`, so a discrete command can be replayed through this space."""
+        a = np.array(
+            [
+                command.translation_speed * self.interval / self.max_t,
+                command.rotation_speed * self.interval / self.max_r,
+            ]
+        )
+        return np.clip(a, -1.0, 1.0)
 
     def as_vector(self, action: np.ndarray) -> np.ndarray:
         return np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)

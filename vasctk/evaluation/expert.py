@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..env.spaces import DiscreteActions, signed_angle
+from ..env.spaces import ContinuousActions, DiscreteActions, signed_angle
 
 FORWARD, BACKWARD = 0, 5
 # offsets within a translation's five rotations (static, CCW slow, CCW fast, CW slow, CW fast)
@@ -48,6 +48,14 @@ class ExpertPolicy:
     def bind(self, env) -> None:
         self.env = env
         self.discrete = isinstance(env.actions, DiscreteActions)
+        # With continuous actions the expert still makes the discrete robot's moves (1 mm,
+        # 5° or 15° a step at the defaults), sent through the continuous space: its full-scale
+        # ±3 mm wiggles reversed the wire at 12 mm/s, jammed it and tripped the force limit.
+        self._moves = (
+            DiscreteActions(env.actions.cfg, env.actions.interval)
+            if isinstance(env.actions, ContinuousActions)
+            else None
+        )
         self._mode, self._count = "advance", 0
         self._turn_dir, self._last_error = 1, None
         self._wiggle = False
@@ -117,7 +125,8 @@ class ExpertPolicy:
         return self._action(1.0 if self._wiggle else -1.0, direction, fast)
 
     def _action(self, translation: float, rotation: int, fast: bool = True):
+        base = FORWARD if translation > 0 else BACKWARD
+        action = base + (ROTATION_OFFSET[(rotation, fast)] if rotation else 0)
         if self.discrete:
-            base = FORWARD if translation > 0 else BACKWARD
-            return base + (ROTATION_OFFSET[(rotation, fast)] if rotation else 0)
-        return np.array([translation, rotation * (1.0 if fast else 1.0 / 3.0)])
+            return action
+        return self.env.actions.action_for(self._moves.command(action))

@@ -205,6 +205,11 @@ class Trainer:
                 "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
                 "prefill=<recording> (e.g. from `vasctk record policy=expert`)"
             )
+        if getattr(a, "bc_trains_encoder", False) and (a.bc_weight <= 0 or cfg.obs.kind != "image"):
+            raise TrainingError(
+                "algo.bc_trains_encoder=true sends behaviour cloning into the pixel encoder: it "
+                "needs algo.bc_weight > 0 and obs=image"
+            )
         if cfg.backend.name == "serial":
             _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)

@@ -1,0 +1,55 @@
+# @package _global_
+# Continuous SAC (the thesis's algorithm and reward, Sec. 2.2 and Algorithm 3) on
+# path-following features (obs=state) on fig1, 3 seeds, then a report:
+# `vasctk train experiment=fig1_continuous`.
+# NOT the thesis's settings (Table 3.5); what differs, each from experiment=fig1_state's
+# recipe (see its header for the measurements behind them):
+# - action.max_rotation = 0.53 rad an action (thesis 0.3): at 0.5 s an action the discrete
+#   robot's fast turn is 30°, and with 0.3 rad the scripted expert turned too slowly at
+#   fig1's forks: 90 % success, median 218 steps, against 100 % and 131 steps at 0.53
+#   (the same moves as the discrete expert; 20 episodes, seeds 10000-10019);
+# - 20 scripted-expert episodes recorded into the run first (prefill=expert:20), a quarter
+#   of every batch, with behaviour cloning on them (‖tanh μ(s) − a_demo‖², weight 1);
+# - the last 4 signed feature vectors as the observation (obs.frames=4), normalised;
+# - a jammed tip ends the episode; episodes of 400 steps (the expert needs 131, median);
+# - 3-step TD targets; 1k random steps (thesis 5k), updates from 1k transitions.
+defaults:
+  - override /phantom: fig1
+  - override /algo: sac
+  - override /obs: state
+  - override /action: continuous
+  - override /reward: path_following
+
+prefill: expert:20
+obs:
+  signed_features: true
+  frames: 4
+action:
+  max_rotation: 0.53
+env:
+  max_steps: 400
+  end_on_unsafe: true
+algo:
+  random_steps: 1000
+  learning_starts: 1000
+  n_step: 3
+  normalize_obs: true
+  demo_fraction: 0.25
+  bc_weight: 1.0
+train:
+  mode: sync
+  total_steps: 25000
+  eval_every: 2500
+  eval_episodes: 20
+  checkpoint_every: 2500
+  log_every: 500
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: outputs/multirun/fig1_continuous/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      seed: 0,1,2
+  callbacks:
+    report:
+      _target_: vasctk.report.callback.ReportWhenSweepEnds
