@@ -1,7 +1,11 @@
 # @package _global_
 # Continuous SAC (the thesis's algorithm and reward, Sec. 2.2 and Algorithm 3) on
 # path-following features (obs=state) on fig1, 3 seeds, then a report:
-# `vasctk train experiment=fig1_continuous`.
+# `vasctk train experiment=fig1_continuous`. Measured (session 7, docs/results/
+# fig1_continuous/): best checkpoints 80, 100 and 100 % on 20 held-out episodes (seeds 0, 1,
+# 2; 90, 100, 90 % at their best evaluation during training), last evaluations 50, 100,
+# 80 %: seed 0 falls off after 17.5k steps (not yet stable). Always-forward and random 0 %,
+# the expert 100 %. 20 min a run with 3 side by side on 2 cores (one thread each).
 # NOT the thesis's settings (Table 3.5); what differs, each from experiment=fig1_state's
 # recipe (see its header for the measurements behind them):
 # - action.max_rotation = 0.53 rad an action (thesis 0.3): at 0.5 s an action the discrete

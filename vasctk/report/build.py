@@ -96,15 +96,23 @@ def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.Da
 
 
 def plot_curves(
-    curves: pd.DataFrame, ylabel: str, title: str, out: Path, markers: bool = False
+    curves: pd.DataFrame,
+    ylabel: str,
+    title: str,
+    out: Path,
+    markers: bool = False,
+    limits: tuple[float, float] | None = None,
 ) -> Path | None:
+    """Mean ± std over seeds per group; ``limits`` clips the band (a rate stays in [0, 1])."""
     if curves.empty:
         return None
     fig, ax = plt.subplots(figsize=(7, 4))
+    lo, hi = limits if limits is not None else (-np.inf, np.inf)
     for group, g in curves.groupby("group"):
         n = int(g.seeds.iloc[0])
         ax.plot(g.step, g["mean"], marker="o" if markers else None, label=f"{group} (n={n})")
-        ax.fill_between(g.step, g["mean"] - g["std"], g["mean"] + g["std"], alpha=0.2)
+        band_lo = (g["mean"] - g["std"]).clip(lo, hi)
+        ax.fill_between(g.step, band_lo, (g["mean"] + g["std"]).clip(lo, hi), alpha=0.2)
     ax.set_xlabel("env steps")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -339,7 +347,9 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
         ),
     ):
         c = curves[curves.metric == metric] if not curves.empty else curves
-        if plot_curves(c, ylabel, title, out_dir / name, markers=metric.startswith("eval_")):
+        rate = "success" in metric
+        markers = metric.startswith("eval_")
+        if plot_curves(c, ylabel, title, out_dir / name, markers, (0.0, 1.0) if rate else None):
             figures.append((title, name))
     try:
         if reconstruction_pairs(runs, out_dir / "reconstructions.png"):
