@@ -65,10 +65,12 @@ def test_submitit_local_sweep_runs_every_job(tmp_path):
 
 
 def test_joblib_sweep_runs_jobs_side_by_side_each_on_its_share_of_the_cores(tmp_path):
+    # the default async mode: each job's actor process is started from inside a joblib
+    # worker (it failed there with loky's start method)
     sweep = tmp_path / "sweep"
     res = vasctk(
         "train", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", *SMOKE, "seed=0,1",
-        "train.mode=sync", "train.total_steps=250", f"hydra.sweep.dir={sweep}",
+        "train.total_steps=250", f"hydra.sweep.dir={sweep}",
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     for job in ("0", "1"):

@@ -87,6 +87,17 @@ def _spaces(env, cfg) -> tuple[tuple[int, ...], int]:
     return env.observation_shape, (env.actions.n if cfg.action.kind == "discrete" else 2)
 
 
+def _standard_start_method() -> None:
+    """Inside a joblib worker (hydra/launcher=joblib) the global start method is loky's,
+    whose process launcher TorchRL's actor processes cannot use (they failed with
+    "'_ProcessNoWarn' object has no attribute 'env'"). Such a worker is a process of its own,
+    so its global setting can go back to spawn, TorchRL's default."""
+    import multiprocessing as mp
+
+    if mp.get_start_method(allow_none=True) not in (None, "fork", "spawn", "forkserver"):
+        mp.set_start_method("spawn", force=True)
+
+
 def _make_collector(cfg, policy, frames: int, env=None):
     from torchrl.collectors import Collector
 
@@ -101,6 +112,7 @@ def _make_collector(cfg, policy, frames: int, env=None):
     if t.mode == "sync":
         return Collector(EnvFactory(cfg, cfg.seed, env=env), policy, **kwargs)
     factory = EnvFactory(cfg, cfg.seed, main_pid=os.getpid())
+    _standard_start_method()
     if t.mode == "async":
         return Collector(
             factory,
