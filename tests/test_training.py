@@ -179,3 +179,42 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
     assert "resume=" in out + err
     blob = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=False)
     assert 0 < blob["progress"]["env_steps"] < 100000
+
+
+def test_resume_after_sigkill_logs_each_step_once(tmp_path):
+    # killed between checkpoints, a run has logged steps past its last.pt; resumed, it runs
+    # them again: their first rows are set aside, not kept twice (nor deleted)
+    run_dir = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=sync",
+            "train.total_steps=100000", "train.eval_every=0", "train.checkpoint_every=100",
+            "train.log_every=25", "algo.random_steps=100000", "algo.learning_starts=100000",
+            f"hydra.run.dir={run_dir}",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    deadline, last = time.time() + 180, run_dir / "checkpoints" / "last.pt"
+    try:
+        while time.time() < deadline:
+            if last.exists() and (run_dir / "metrics.parquet").exists():
+                logged = pd.read_parquet(run_dir / "metrics.parquet").step.max()
+                saved = torch.load(last, weights_only=False)["progress"]["env_steps"]
+                if logged > saved:
+                    break
+            time.sleep(0.2)
+    finally:
+        proc.kill()
+        proc.wait(timeout=60)
+    saved = torch.load(last, weights_only=False)["progress"]["env_steps"]
+    logged = pd.read_parquet(run_dir / "metrics.parquet").step.max()
+    res = vasctk("train", f"resume={run_dir}", f"train.total_steps={saved + 50}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    df = pd.read_parquet(run_dir / "metrics.parquet")
+    train = df[df.phase == "train"]
+    assert not train.duplicated(["step", "metric"]).any()
+    assert train.step.max() == saved + 50
+    if logged > saved:
+        aside = pd.read_parquet(run_dir / "metrics_after_checkpoint.parquet")
+        assert aside.step.min() > saved

@@ -30,7 +30,10 @@ class MetricsWriter:
 
     A whole rewrite keeps the file a single valid parquet at every moment (written to a
     temporary name, then renamed), so a crash never leaves a half-written table.
-    On resume the existing rows are read back and kept.
+    On resume the existing rows are read back and kept up to ``resume_at``, the step of the
+    checkpoint the run continues from: rows logged after it (by a run killed before its next
+    checkpoint) describe steps that will be run again, and would appear twice. They move to
+    ``<name>_after_checkpoint.parquet`` beside it, not deleted.
     """
 
     def __init__(
@@ -39,6 +42,7 @@ class MetricsWriter:
         tags: dict,
         start_time: float | None = None,
         tensorboard: Path | None = None,
+        resume_at: int | None = None,
     ) -> None:
         self.path, self.tags = Path(path), tags
         self.rows: list[dict] = []
@@ -46,6 +50,8 @@ class MetricsWriter:
         self._offset = 0.0
         if self.path.exists():
             old = pd.read_parquet(self.path)
+            if resume_at is not None:
+                old = self._set_aside_rows_after(old, resume_at)
             self.rows = old[COLUMNS].to_dict("records")
             self._offset = float(old["wall_time"].max()) if len(old) else 0.0
         self.tb = None
@@ -61,6 +67,23 @@ class MetricsWriter:
                     "train.tensorboard=true needs the tensorboard package: "
                     "pip install 'vasctk[tensorboard]'"
                 ) from e
+
+    def _set_aside_rows_after(self, old: pd.DataFrame, step: int) -> pd.DataFrame:
+        late = old[old["step"] > step]
+        if late.empty:
+            return old
+        aside = self.path.with_name(f"{self.path.stem}_after_checkpoint.parquet")
+        if aside.exists():
+            late = pd.concat([pd.read_parquet(aside), late], ignore_index=True)
+        late.to_parquet(aside, index=False)
+        log.warning(
+            "%d metric rows after step %d (the checkpoint this run resumes from) were set "
+            "aside in %s: those steps are run again",
+            int((old["step"] > step).sum()),
+            step,
+            aside,
+        )
+        return old[old["step"] <= step]
 
     def wall_time(self) -> float:
         return self._offset + time.time() - self.t0

@@ -256,7 +256,10 @@ class Trainer:
             self._resume()
         tb = self.run_dir / "tensorboard" if cfg.train.tensorboard else None
         self.metrics = MetricsWriter(
-            self.run_dir / "metrics.parquet", run_tags(cfg), tensorboard=tb
+            self.run_dir / "metrics.parquet",
+            run_tags(cfg),
+            tensorboard=tb,
+            resume_at=self.progress.env_steps if resume else None,
         )
         # demonstrations in their own buffer (algo.demo_fraction > 0) are never flushed by new
         # experience; they are not in checkpoints, so a resumed run reads them again
