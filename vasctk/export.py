@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from .algos.networks import for_export
 from .evaluation.policies import sample_observations
 from .train.artifacts import load_agent, resolve_checkpoint
 
@@ -52,7 +53,7 @@ def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None =
     checkpoint = resolve_checkpoint(run_dir, checkpoint)
     agent, cfg = load_agent(run_dir, checkpoint)
     discrete = cfg.action.kind == "discrete"
-    model = DeployedActor(agent.actor, discrete).eval()
+    model = DeployedActor(for_export(agent.actor), discrete).eval()
     obs = torch.as_tensor(sample_observations(cfg, 64))
     with torch.no_grad():
         reference = model(obs)

@@ -7,6 +7,7 @@ Shapes follow the DSAC-AE paper (Table I, Fig. 3): encoder channels 2→16→32�
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 from itertools import pairwise
 
@@ -76,15 +77,26 @@ class PixelEncoder(nn.Module):
             nn.Linear(n_flat, feature_dim), nn.LayerNorm(feature_dim), nn.Tanh()
         )
         self.feature_dim = feature_dim
-        self.to(memory_format=torch.channels_last)
+        self.memory_format = torch.channels_last
+        self.to(memory_format=self.memory_format)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         # observations are {0, 1} uint8 images; the float cast happens here, on the device
-        x = obs.float().contiguous(memory_format=torch.channels_last)
+        x = obs.float().contiguous(memory_format=self.memory_format)
         linear, norm, squash = self.head
         with mixed_precision(x.device, self.precision):
             h = linear(self.convs(x).flatten(1))
         return squash(norm(h.float()))
+
+
+def for_export(module: nn.Module) -> nn.Module:
+    """A copy of ``module`` in fp32 and the standard memory layout: graph exporters
+    (torch.export for ONNX) fail on a channels-last conversion with a dynamic batch size."""
+    module = copy.deepcopy(module).to(memory_format=torch.contiguous_format)
+    for m in module.modules():
+        if isinstance(m, PixelEncoder):
+            m.memory_format, m.precision = torch.contiguous_format, "fp32"
+    return module
 
 
 class PixelDecoder(nn.Module):
