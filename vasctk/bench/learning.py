@@ -193,7 +193,7 @@ def run() -> dict[str, float]:
             results[f"learner_{name}_{k}"] = v
     for name, overrides, n in (
         ("table1_140px_b512", [], 3),
-        ("fig1_image_96px_b64", ["experiment=fig1_image"], 15),
+        ("fig1_image_64px_b64", ["experiment=fig1_image"], 15),
     ):
         for k, v in precision_floor(overrides, n).items():
             results[f"precision_{name}_{k}"] = v
