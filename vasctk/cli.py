@@ -149,7 +149,7 @@ def _train(cfg: DictConfig) -> None:
 def _share_cores_among_parallel_jobs(c) -> None:
     """In a local parallel sweep (hydra/launcher=joblib) give each job its share of the
     cores, unless train.learner_threads is set: with every job's torch taking all of them,
-    three jobs on 2 cores ran 4x slower each than with one thread each (README)."""
+    three jobs on 2 cores ran at 7 env steps/s each, at 28 with one thread each (README)."""
     if c.train.learner_threads > 0 or c.device not in ("cpu", "auto"):
         return
     launcher = HydraConfig.get().launcher
@@ -159,8 +159,9 @@ def _share_cores_among_parallel_jobs(c) -> None:
     cores = os.cpu_count() or 1
     jobs = cores if n_jobs < 0 else max(1, int(n_jobs))
     if jobs > 1:
-        actors = 0 if c.train.mode == "sync" else c.train.num_collectors
-        c.train.learner_threads = max(1, cores // jobs - actors)
+        from .train.trainer import learner_threads_for
+
+        c.train.learner_threads = learner_threads_for(c.train, cores // jobs)
         log.info(
             "%d parallel jobs on %d cores: %d learner thread(s) each",
             jobs,

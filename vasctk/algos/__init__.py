@@ -7,7 +7,7 @@ import torch
 from .base import Agent, Batch, ema_update, resolve_device
 from .continuous_sac import ContinuousSAC
 from .discrete_sac import DiscreteSAC
-from .networks import PRECISIONS
+from .networks import check_precision
 
 __all__ = [
     "Agent",
@@ -30,9 +30,7 @@ def check_fit(algo, obs_kind: str, action_kind: str) -> None:
     name = algo.name
     if name not in DISCRETE + CONTINUOUS:
         raise ValueError(f"algo.name='{name}' is unknown: use dsac_ae, sac_discrete or sac")
-    precision = getattr(algo, "precision", "fp32")
-    if precision not in PRECISIONS:
-        raise ValueError(f"algo.precision='{precision}' is unknown: use fp32 or bf16")
+    check_precision(getattr(algo, "precision", "fp32"))
     if name in DISCRETE and action_kind != "discrete":
         raise ValueError(f"algo={name} chooses among the 10 discrete actions: use action=discrete")
     if name in CONTINUOUS and action_kind != "continuous":

@@ -17,15 +17,16 @@ from torch import nn
 PRECISIONS = ("fp32", "bf16")
 
 
-def mixed_precision(
-    device: torch.device | str, precision: str
-) -> contextlib.AbstractContextManager:
+def check_precision(precision: str) -> str:
+    if precision not in PRECISIONS:
+        raise ValueError(f"algo.precision='{precision}' is unknown: use fp32 or bf16")
+    return precision
+
+
+def mixed_precision(device_type: str, precision: str) -> contextlib.AbstractContextManager:
     """``bf16``: autocast convolutions and linear layers to bfloat16 (weights stay fp32, and so
     do the losses, which read the ``.float()`` outputs). On CPUs with AMX or AVX-512 BF16 the
     matrix units run bf16 several times faster than fp32 (issue "learner speed on CPU")."""
-    if precision not in PRECISIONS:
-        raise ValueError(f"algo.precision='{precision}' is unknown: use fp32 or bf16")
-    device_type = torch.device(device).type
     return torch.autocast(device_type, dtype=torch.bfloat16, enabled=precision == "bf16")
 
 
@@ -56,8 +57,7 @@ class PixelEncoder(nn.Module):
         self, image_size: int, channels: list[int], feature_dim: int, precision: str = "fp32"
     ) -> None:
         super().__init__()
-        mixed_precision("cpu", precision)  # an unknown name fails here, at construction
-        self.precision = precision
+        self.precision = check_precision(precision)
         if len(channels) < 2:
             raise ValueError("algo.encoder_channels needs at least [in, out]")
         convs: list[nn.Module] = []
@@ -84,7 +84,7 @@ class PixelEncoder(nn.Module):
         # observations are {0, 1} uint8 images; the float cast happens here, on the device
         x = obs.float().contiguous(memory_format=self.memory_format)
         linear, norm, squash = self.head
-        with mixed_precision(x.device, self.precision):
+        with mixed_precision(x.device.type, self.precision):
             h = linear(self.convs(x).flatten(1))
         return squash(norm(h.float()))
 
@@ -130,7 +130,7 @@ class PixelDecoder(nn.Module):
         self.to(memory_format=torch.channels_last)
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
-        with mixed_precision(h.device, self.precision):
+        with mixed_precision(h.device.type, self.precision):
             x = torch.relu(self.fc(h)).view(-1, *self.start)
             logits = self.deconvs(x.contiguous(memory_format=torch.channels_last))
         return logits.float()

@@ -118,12 +118,19 @@ def update_flops(overrides: list[str]) -> float:
     return float(counter.get_total_flops())
 
 
-def precision_floor(overrides: list[str], updates: int) -> dict[str, float]:
-    """Updates/s in fp32 and bf16, each against the matrix-product floor of its dtype."""
+def precision_floor(
+    overrides: list[str], updates: int, fp32_rate: dict[str, float] | None = None
+) -> dict[str, float]:
+    """Updates/s in fp32 and bf16, each against the matrix-product floor of its dtype;
+    ``fp32_rate``: :func:`learner_updates` already measured at these settings (fp32 is the
+    default), not measured again."""
     flops = update_flops(overrides)
     out = {"gflop_per_update": flops / 1e9}
     for precision, dtype in (("fp32", torch.float32), ("bf16", torch.bfloat16)):
-        rate = learner_updates([*overrides, f"algo.precision={precision}"], updates)
+        if precision == "fp32" and fp32_rate is not None:
+            rate = fp32_rate
+        else:
+            rate = learner_updates([*overrides, f"algo.precision={precision}"], updates)
         out[f"{precision}_updates_per_s"] = rate["bare_updates_per_s"]
         out[f"{precision}_matmul_gflops"] = gflops = matmul_gflops(dtype)
         floor_s = flops / (gflops * 1e9)
@@ -183,19 +190,21 @@ def async_vs_sync(steps: int = 3000) -> dict[str, float]:
 
 def run() -> dict[str, float]:
     results: dict[str, float] = {}
+    rates: dict[str, dict[str, float]] = {}
     torch.set_num_threads(2)
     for name, overrides, n in (
         ("table1_140px_b512", [], 3),
         ("quickstart_48px_b64", ["experiment=quickstart"], 15),
         ("budget_cpu_64px_b64", ["experiment=paper_fig5", "budget=cpu"], 15),
     ):
-        for k, v in learner_updates(overrides, n).items():
+        rates[name] = learner_updates(overrides, n)
+        for k, v in rates[name].items():
             results[f"learner_{name}_{k}"] = v
     for name, overrides, n in (
         ("table1_140px_b512", [], 3),
         ("fig1_image_64px_b64", ["experiment=fig1_image"], 15),
     ):
-        for k, v in precision_floor(overrides, n).items():
+        for k, v in precision_floor(overrides, n, rates.get(name)).items():
             results[f"precision_{name}_{k}"] = v
     for k, v in actor_latency().items():
         results[f"actor_latency_{k}"] = v

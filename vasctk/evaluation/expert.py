@@ -47,7 +47,6 @@ class ExpertPolicy:
 
     def bind(self, env) -> None:
         self.env = env
-        self.discrete = isinstance(env.actions, DiscreteActions)
         # With continuous actions the expert still makes the discrete robot's moves (1 mm,
         # 5° or 15° a step at the defaults), sent through the continuous space: its full-scale
         # ±3 mm wiggles reversed the wire at 12 mm/s, jammed it and tripped the force limit.
@@ -127,6 +126,6 @@ class ExpertPolicy:
     def _action(self, translation: float, rotation: int, fast: bool = True):
         base = FORWARD if translation > 0 else BACKWARD
         action = base + (ROTATION_OFFSET[(rotation, fast)] if rotation else 0)
-        if self.discrete:
+        if self._moves is None:  # discrete actions
             return action
         return self.env.actions.action_for(self._moves.command(action))

@@ -69,21 +69,20 @@ class MetricsWriter:
                 ) from e
 
     def _set_aside_rows_after(self, old: pd.DataFrame, step: int) -> pd.DataFrame:
-        late = old[old["step"] > step]
-        if late.empty:
+        is_late = old["step"] > step
+        if not is_late.any():
             return old
         aside = self.path.with_name(f"{self.path.stem}_after_checkpoint.parquet")
-        if aside.exists():
-            late = pd.concat([pd.read_parquet(aside), late], ignore_index=True)
-        late.to_parquet(aside, index=False)
+        earlier = [pd.read_parquet(aside)] if aside.exists() else []
+        pd.concat([*earlier, old[is_late]], ignore_index=True).to_parquet(aside, index=False)
         log.warning(
             "%d metric rows after step %d (the checkpoint this run resumes from) were set "
             "aside in %s: those steps are run again",
-            int((old["step"] > step).sum()),
+            int(is_late.sum()),
             step,
             aside,
         )
-        return old[old["step"] <= step]
+        return old[~is_late]
 
     def wall_time(self) -> float:
         return self._offset + time.time() - self.t0

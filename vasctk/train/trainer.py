@@ -87,6 +87,13 @@ def _spaces(env, cfg) -> tuple[tuple[int, ...], int]:
     return env.observation_shape, (env.actions.n if cfg.action.kind == "discrete" else 2)
 
 
+def learner_threads_for(train, cores: int) -> int:
+    """The learner's share of ``cores``: a core is left to each local actor process
+    (async mode) instead of fighting it for one."""
+    actors = 0 if train.mode == "sync" else train.num_collectors
+    return max(1, cores - actors)
+
+
 def _standard_start_method() -> None:
     """Inside a joblib worker (hydra/launcher=joblib) the global start method is loky's,
     whose process launcher TorchRL's actor processes cannot use (they failed with
@@ -497,8 +504,7 @@ class Trainer:
         if t.learner_threads > 0:
             torch.set_num_threads(t.learner_threads)
         elif t.mode != "sync" and self.device.type == "cpu":
-            # leave a core to each local actor process instead of fighting it for one
-            torch.set_num_threads(max(1, (os.cpu_count() or 1) - t.num_collectors))
+            torch.set_num_threads(learner_threads_for(t, os.cpu_count() or 1))
         return collector, policy
 
     def _log_rates(self) -> tuple[float, float]:
