@@ -11,6 +11,8 @@ defaults:
   - eval: paper
   - optional experiment: null
   - budget: paper  # after experiment, so budget=cpu can scale a preset down
+  - optional budget_recipe: ${budget}_${algo}_${obs}  # how a budget trains this learner
+  - optional budget_phantom: ${budget}_${phantom}  # and what it changes on this phantom
   - _self_
 
 hydra:

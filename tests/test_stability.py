@@ -224,3 +224,25 @@ def test_state_frames_stack_the_previous_feature_vectors():
     again, _ = env.reset(seed=0)  # a new episode forgets the last one's features
     np.testing.assert_array_equal(again, first)
     env.close()
+
+
+def test_cpu_budget_trains_image_learners_with_the_recipe_that_solved_fig1():
+    # budget=cpu picks conf/budget_recipe/cpu_<algo>_<obs>.yaml and budget_phantom/cpu_<phantom>
+    fig5 = {
+        a: compose(["experiment=paper_fig5", "budget=cpu", f"algo={a}"])
+        for a in ("dsac_ae", "sac_discrete")
+    }
+    for cfg in fig5.values():
+        assert (
+            cfg.prefill == "expert:20" and cfg.algo.bc_trains_encoder and cfg.algo.bc_weight == 1.0
+        )
+        assert cfg.env.end_on_unsafe and cfg.reward.name == "full"  # the study's reward stays
+    assert fig5["dsac_ae"].algo.aux_loss == "focal" and fig5["sac_discrete"].algo.aux_loss == "none"
+    # the study's own settings are the paper's, not the recipe's
+    paper = compose(["experiment=paper_fig5"])
+    assert not paper.prefill and not paper.algo.bc_trains_encoder and paper.algo.bc_weight == 0
+    # fig8's expert jams in its tortuous trunk: at budget=cpu a jam does not end the episode
+    assert not compose(["experiment=paper_fig8", "budget=cpu"]).env.end_on_unsafe
+    # a learner without a recipe (the thesis's SAC on path features) keeps its own settings
+    thesis = compose(["experiment=thesis_split", "budget=cpu"])
+    assert not thesis.prefill and thesis.algo.bc_weight == 0

@@ -22,13 +22,14 @@
 #   initial temperature 0.1 with learning rate 3e-4 and a target entropy of 0.5 ln 10, as in
 #   experiment=fig1_state; episodes of 400 steps (the expert needs 131, median).
 defaults:
+  - /budget_recipe/cpu_dsac_ae_image  # demonstrations, BC, temperature, reward scale
   - override /phantom: fig1
   - override /algo: dsac_ae
   - override /obs: image
   - override /action: discrete
   - override /reward: shaped
+  - _self_
 
-prefill: expert:20
 obs:
   image_size: 64
   tip_marker_px: 8
@@ -38,22 +39,11 @@ env:
   end_on_unsafe: true
 algo:
   batch_size: 64
-  buffer_size: 50000
-  hidden_units: 256
-  encoder_channels: [2, 16, 32, 32]
-  decoder_channels: [32, 32, 16, 2]
   updates_per_step: 1.0
   target_ema: 0.005
   random_steps: 1000
   learning_starts: 1000
   n_step: 3
-  reward_scale: 0.1
-  init_alpha: 0.1
-  lr_alpha: 3.0e-4
-  target_entropy_ratio: 0.5
-  demo_fraction: 0.25
-  bc_weight: 1.0
-  bc_trains_encoder: true
 train:
   mode: sync
   total_steps: 20000
