@@ -1,4 +1,5 @@
-"""`python -m vasctk.bench [env|learning|robot|reach]`: the benchmarks -> outputs/bench.json.
+"""`python -m vasctk.bench [env|learning|robot|reach|torsion]`: the benchmarks, written to
+outputs/bench.json.
 
 Medians of repeated measurements in one process; compare ratios from one run, not absolute
 numbers across runs, on a shared machine.
@@ -16,7 +17,8 @@ log = logging.getLogger("vasctk.bench")
 
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    which = (argv if argv is not None else sys.argv[1:]) or ["env", "learning", "robot", "reach"]
+    every = ["env", "learning", "robot", "reach", "torsion"]
+    which = (argv if argv is not None else sys.argv[1:]) or every
     results: dict = {}
     if "env" in which:
         from .env import run as run_env
@@ -34,6 +36,10 @@ def main(argv: list[str] | None = None) -> int:
         from .reach import run as run_reach
 
         results["reach"] = run_reach()
+    if "torsion" in which:
+        from .torsion import run as run_torsion
+
+        results["torsion"] = run_torsion()
     out = Path("outputs/bench.json")
     out.parent.mkdir(exist_ok=True)
     old = json.loads(out.read_text()) if out.exists() else {}

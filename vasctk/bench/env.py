@@ -105,6 +105,10 @@ def run() -> dict[str, float]:
         "env_steps_per_s_image_8_substeps_mesh_walls": env_steps_per_second(
             ["obs=image", "backend.wire.substeps=8", "backend.wire.walls=mesh"]
         ),
+        # torque through the shaft (backend.wire.torsion=elastic) against today's 1:1 roll
+        "env_steps_per_s_image_elastic_torsion": env_steps_per_second(
+            ["obs=image", "backend.wire.torsion=elastic"]
+        ),
         "render_observation_ms": render_ms(),
         **heading_visibility_px(),
         **recording_overhead(),

@@ -36,8 +36,8 @@ def _successes(env, seeds: range) -> int:
     return sum(run_episode(env, expert, s, threshold).success for s in seeds)
 
 
-def _on(tree: VesselTree, max_steps: int) -> GuidewireEnv:
-    cfg = compose(["obs=state", f"env.max_steps={max_steps}"])
+def _on(tree: VesselTree, max_steps: int, overrides: tuple[str, ...] = ()) -> GuidewireEnv:
+    cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
     backend = PyBulletBackend(tree, cfg.backend.wire)
     return GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
 
@@ -101,7 +101,12 @@ def blow_ups(actions: int = 2000) -> dict[str, int]:
     return out
 
 
-def wall_crossing(masks: int = 3, random_actions: int = 1000, expert_steps: int = 1600) -> dict:
+def wall_crossing(
+    masks: int = 3,
+    random_actions: int = 1000,
+    expert_steps: int = 1600,
+    overrides: tuple[str, ...] = (),
+) -> dict:
     """On hand-traced masks with sharp corners: how far (mm) any wire point got beyond the
     lumen (the model's radius), and the blow-ups, under random actions and the expert."""
     from scipy.spatial import cKDTree
@@ -114,7 +119,7 @@ def wall_crossing(masks: int = 3, random_actions: int = 1000, expert_steps: int 
         tree = from_mask(img, outset, [target])
         kd, (w, h) = cKDTree(tree.nodes), tree.plate_size
         # wire points on the plate: the shaft behind the outset lies in the introducer
-        env = _on(tree, 400)
+        env = _on(tree, 400, overrides)
         for kind, budget in (("random", random_actions), ("expert", expert_steps)):
             rng, n, ep = np.random.default_rng(m), 0, 0
             while n < budget:

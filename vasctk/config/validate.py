@@ -113,6 +113,9 @@ RULES: dict[str, Range] = {
     "backend.wire.distal_position_gain": Range(0.0, 1.0, low_open=True),
     "backend.wire.bend_position_gain": Range(0.0, 1.0, low_open=True),
     "backend.wire.wall_thickness": POSITIVE,
+    "backend.wire.torsional_rigidity": POSITIVE,
+    "backend.wire.torsion_friction": NON_NEGATIVE,
+    "backend.wire.torsion_kinetic_ratio": Range(0.0, 1.0, low_open=True),
     # evaluation
     "eval.episodes": AT_LEAST_1,
     "eval.max_steps": NON_NEGATIVE,

@@ -7,8 +7,9 @@ how a wire rests between the floor and ceiling of a planar phantom (and it keeps
 Bullet's 128 degrees of freedom per multibody).
 
 The distal end is three-dimensional: a roll joint about the wire's axis, then pre-bent joints.
-The robot's axial rotation reaches the roll joint 1:1 (a torque-responsive wire; torsion does
-not yet propagate through the shaft). Rolled, the bent tip tilts out
+The robot's axial rotation reaches the roll joint 1:1 (``torsion=rigid``, a torque-responsive
+wire) or through the shaft, held back by the walls (``torsion=elastic``, physics/torsion.py).
+Rolled, the bent tip tilts out
 of the plate, the floor and ceiling flatten it, and its heading in the plane changes: that is
 how the robot steers into a branch.
 
@@ -26,6 +27,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from ..phantoms.tree import VesselTree
 from .backend import Backend, RobotCommand, StartState, Telemetry
+from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
 
 log = logging.getLogger(__name__)
@@ -67,6 +69,14 @@ class WireParams:
     angular_damping: float = 0.5
     channel_clearance: float = 0.3  # introducer: half-width = wire radius + clearance
     divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
+    # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
+    # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
+    # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved
+    # vessel and whips when a pinned link breaks free (docs/physics.md, "Torque").
+    torsion: str = "rigid"
+    torsional_rigidity: float = 1.0e4  # GJ (g·mm³/s²): a link of length L has stiffness GJ/L
+    torsion_friction: float = 0.3  # μ of a link rolling against a wall: T = μ N (r + reach)
+    torsion_kinetic_ratio: float = 0.6  # sliding friction / sticking friction (whip)
     walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
     wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
 
@@ -79,6 +89,11 @@ class PyBulletBackend(Backend):
         self.params = prm = params or WireParams()
         if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
             raise ValueError("backend: need tip_links >= 1, link_length > 0 and substeps >= 1")
+        if prm.torsion not in ("rigid", "elastic"):
+            raise ValueError(
+                f"backend.wire.torsion={prm.torsion!r}: use rigid (the robot's angle reaches "
+                "the tip 1:1) or elastic (torque travels along the shaft)"
+            )
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         needed = longest + 10.0 - tip_len
@@ -102,6 +117,8 @@ class PyBulletBackend(Backend):
         self._build_wire()
         self._insertion_target = 0.0
         self._rotation_target = 0.0
+        self._torsion = self._build_torsion() if prm.torsion == "elastic" else None
+        self.tip_roll = 0.0  # the distal roll joint's angle (unwrapped), rad
 
     # ------------------------------------------------------------------ construction
     def _build_phantom(self) -> None:
@@ -231,6 +248,26 @@ class PyBulletBackend(Backend):
             prm.tip_max_torque
         ] * k
 
+    def _build_torsion(self) -> TorsionChain:
+        prm = self.params
+        # one node per shaft link and one for the tip (roll segment and bent links)
+        lengths = np.append(np.full(self.n_shaft, prm.link_length), prm.tip_link_length)
+        # a contact on tip link m twists the roll axis with the lever of the bend's reach
+        tip_rest = np.radians(prm.tip_angle_deg) / prm.tip_links
+        bends = np.arange(1, prm.tip_links + 1) * tip_rest
+        self._tip_reach = np.concatenate(([0.0], np.cumsum(prm.tip_link_length * np.sin(bends))))
+        return TorsionChain(prm.torsional_rigidity / lengths, prm.torsion_kinetic_ratio)
+
+    def _friction_torques(self) -> np.ndarray:
+        """T_i = μ N_i (r + reach_i) for each torsion node, from this moment's contacts."""
+        prm = self.params
+        normal = np.zeros(self.n_links + 1)
+        for contact in self.client.getContactPoints(bodyA=self.wire):
+            normal[contact[3]] += contact[9]
+        shaft = normal[1 : 1 + self.n_shaft] * prm.wire_radius
+        tip = normal[self.roll_joint :] @ (prm.wire_radius + self._tip_reach)
+        return prm.torsion_friction * np.append(shaft, tip)
+
     # ------------------------------------------------------------------ control
     def _apply_motors(self, insert_speed: float) -> None:
         c, prm = self.client, self.params
@@ -260,7 +297,9 @@ class PyBulletBackend(Backend):
         for j in self._bend_joints:
             c.resetJointState(self.wire, j, 0.0, 0.0)
         # the roll joint's range is ±pi; the robot's rotation is unbounded, so wrap it there
-        self._rotation = float(start.rotation)
+        self._rotation = self.tip_roll = float(start.rotation)
+        if self._torsion is not None:
+            self._torsion.reset(self._rotation)
         c.resetJointState(self.wire, self.roll_joint, _wrap(self._rotation), 0.0)
         self._time = 0.0
         self._apply_motors(0.0)
@@ -273,11 +312,10 @@ class PyBulletBackend(Backend):
         return tel
 
     def _set_roll(self) -> None:
-        # Torsion is transmitted 1:1 (a torque-responsive wire): the distal roll joint follows
-        # the robot's angle kinematically, in small increments per substep; the tip's bend
-        # joints and contacts then respond dynamically. A torque-limited motor here made the
-        # pinned tip wind up and snap at these time steps.
-        self.client.resetJointState(self.wire, self.roll_joint, _wrap(self._rotation), 0.0)
+        # The distal roll joint is placed kinematically, in small increments per substep; the
+        # tip's bend joints and contacts then respond dynamically. A torque-limited motor here
+        # made the pinned tip wind up and snap at these time steps.
+        self.client.resetJointState(self.wire, self.roll_joint, _wrap(self.tip_roll), 0.0)
 
     def step(self, command: RobotCommand, duration: float) -> Telemetry:
         c, prm = self.client, self.params
@@ -285,8 +323,17 @@ class PyBulletBackend(Backend):
         c.setTimeStep(dt)
         self._apply_motors(command.translation_speed)
         forces = np.empty(prm.substeps)
+        roll_from, roll_to = self.tip_roll, None
+        if self._torsion is not None:
+            # where the tip ends up this step, from the contacts at its start
+            drive = self._rotation + command.rotation_speed * duration
+            roll_to = self._torsion.step(drive, self._friction_torques())
         for i in range(prm.substeps):
             self._rotation += command.rotation_speed * dt
+            if roll_to is None:
+                self.tip_roll = self._rotation
+            else:
+                self.tip_roll = roll_from + (roll_to - roll_from) * (i + 1) / prm.substeps
             self._set_roll()
             c.stepSimulation()
             forces[i] = c.getJointState(self.wire, self.insert_joint)[3]
