@@ -108,6 +108,9 @@ def test_eval_video_has_a_frame_per_step(tmp_path):
     steps = int(pd.read_csv(out / "episodes.csv").steps.iloc[0])
     assert frames == steps + 1  # the start and every step
     assert frame.shape == (480, 480, 3)
+    # PyBullet's C banner and per-connect "argv[0]=" stay out of the command's output
+    assert "pybullet build time" not in res.stdout + res.stderr
+    assert "argv[0]=" not in res.stdout + res.stderr
 
 
 @pytest.mark.parametrize("fmt", ["torchscript", "onnx"])

@@ -22,8 +22,12 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
-from pybullet_utils.bullet_client import BulletClient
+
+from ._quiet import c_output_silenced
+
+with c_output_silenced():
+    import pybullet as p
+    from pybullet_utils.bullet_client import BulletClient
 
 from ..phantoms.tree import VesselTree
 from .backend import Backend, RobotCommand, StartState, Telemetry
@@ -106,7 +110,8 @@ class PyBulletBackend(Backend):
             )
         self.n_links = self.n_shaft + prm.tip_links + 1
         self.wire_length = self.n_shaft * prm.link_length + tip_len
-        self.client = BulletClient(connection_mode=p.DIRECT)
+        with c_output_silenced():
+            self.client = BulletClient(connection_mode=p.DIRECT)
         c = self.client
         c.setGravity(0, 0, -prm.gravity)
         c.setPhysicsEngineParameter(
