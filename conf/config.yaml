@@ -23,3 +23,7 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
+  callbacks:
+    # a parallel sweep signalled stops its workers, each saving last.pt (vasctk/train/sweep_signals.py)
+    forward_signals:
+      _target_: vasctk.train.sweep_signals.ForwardSignalsToWorkers

@@ -77,3 +77,40 @@ def test_joblib_sweep_runs_jobs_side_by_side_each_on_its_share_of_the_cores(tmp_
         df = pd.read_parquet(sweep / job / "metrics.parquet")
         assert df[df.phase == "train"].step.max() == 250
         assert "2 parallel jobs on" in (sweep / job / "cli.log").read_text()
+
+
+def test_a_signalled_joblib_sweep_stops_its_workers_each_saving_its_run(tmp_path):
+    # signalled, the parent used to die alone and leave its loky workers training on
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    sweep = tmp_path / "sweep"
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "vasctk.cli", "train", "-m", "hydra/launcher=joblib",
+            "hydra.launcher.n_jobs=2", *SMOKE, "seed=0,1", "train.mode=sync",
+            "train.total_steps=100000", "train.checkpoint_every=0", f"hydra.sweep.dir={sweep}",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    deadline = time.time() + 240
+    metrics = [sweep / job / "metrics.parquet" for job in ("0", "1")]
+    while not all(m.exists() for m in metrics) and time.time() < deadline:
+        time.sleep(0.5)
+    assert all(m.exists() for m in metrics), "the two jobs did not start"
+    workers = psutil.Process(proc.pid).children(recursive=True)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=240)
+    assert proc.returncode == 143, err[-3000:]
+    _, alive = psutil.wait_procs(workers, timeout=30)
+    assert not alive, [w.cmdline() for w in alive]
+    for job in ("0", "1"):
+        blob = torch.load(sweep / job / "checkpoints" / "last.pt", weights_only=False)
+        assert 0 < blob["progress"]["env_steps"] < 100000
+        assert "vasctk train resume=" in (sweep / job / "cli.log").read_text()
