@@ -218,3 +218,15 @@ def test_resume_after_sigkill_logs_each_step_once(tmp_path):
     if logged > saved:
         aside = pd.read_parquet(run_dir / "metrics_after_checkpoint.parquet")
         assert aside.step.min() > saved
+
+
+def test_train_says_what_it_trains_and_where_at_start_without_dependency_chatter(tmp_path):
+    run_dir = tmp_path / "said"
+    res = vasctk(
+        "train", *SMOKE, "train.mode=sync", "train.total_steps=50", "algo.random_steps=50",
+        "algo.learning_starts=64", "train.eval_every=0", f"hydra.run.dir={run_dir}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    first = next(line for line in (res.stdout + res.stderr).splitlines() if "[vasctk" in line)
+    assert "train dsac_ae (focal) on straight" in first and str(run_dir) in first
+    assert "Initialized" not in res.stdout + res.stderr  # TorchRL's storage INFO lines

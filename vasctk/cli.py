@@ -34,7 +34,9 @@ commands:
   robot calibrate     camera calibration from a reference frame (+ overlay PNG)
   robot check         connect, report firmware and telemetry, bounded motion test
 
-Config groups: phantom, backend, obs, action, reward, algo, eval, experiment.
+Config groups: phantom, backend, obs, action, reward, algo, eval, experiment, budget
+(budget=cpu: the studies scaled down for a CPU; it brings conf/budget_recipe/ and
+conf/budget_phantom/ with it).
 Any command runs on the real robot with backend=serial (docs/robot.md).
 Examples: vasctk phantom show phantom=fig8
           vasctk rollout obs=state action=continuous rollout.episodes=5
@@ -137,6 +139,8 @@ def _train(cfg: DictConfig) -> None:
             c = _resume_config(run_dir)
         else:
             run_dir, c = _run_dir(), _typed(cfg)
+        if not resume:
+            log.info("%s -> %s", _summary(c), run_dir)
         _share_cores_among_parallel_jobs(c)
         trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
         if not resume:  # after the trainer claimed the directory: .hydra/ may be another's
@@ -144,6 +148,20 @@ def _train(cfg: DictConfig) -> None:
             overrides = list(HydraConfig.get().overrides.task)
             (run_dir / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
         trainer.run()
+
+
+def _summary(c) -> str:
+    """One line of what is about to train: the choices a reader of the log needs first."""
+    choices = HydraConfig.get().runtime.choices
+    algo = c.algo.name + (f" ({c.algo.aux_loss})" if c.algo.name == "dsac_ae" else "")
+    obs = f"{c.obs.kind} {c.obs.image_size} px" if c.obs.kind == "image" else c.obs.kind
+    chosen = [g for g in ("experiment", "budget") if choices.get(g) not in (None, "null")]
+    preset = ", ".join(f"{g}={choices[g]}" for g in chosen)
+    return (
+        f"train {algo} on {c.phantom.name}, obs={obs}, action={c.action.kind}, "
+        f"reward={c.reward.name}, {c.train.total_steps} env steps, seed {c.seed}"
+        + (f" ({preset})" if preset else "")
+    )
 
 
 def _share_cores_among_parallel_jobs(c) -> None:
@@ -351,6 +369,8 @@ def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> in
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    # TorchRL logs every storage it allocates at INFO; RL_LOGGING_LEVEL=INFO brings it back
+    os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
     if not argv or argv[0] in ("-h", "--help", "help"):
         sys.stdout.write(USAGE)
         return 0
