@@ -98,7 +98,8 @@ def test_eval_video_has_a_frame_per_step(tmp_path):
     res = vasctk("eval", "policy=forward", *STRAIGHT, "eval.episodes=1", "video=true",
                  f"hydra.run.dir={out}")  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
-    (video,) = (out / "videos").glob("*.mp4")
+    (video,) = (out / "videos").glob("*.webm")  # VP9: browsers play it
+    assert video.stem.endswith(("_success", "_fail"))
     cap = cv2.VideoCapture(str(video))
     frames = 0
     ok, frame = cap.read()

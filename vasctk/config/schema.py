@@ -244,8 +244,8 @@ class EvalConfig:
     targets_per_anatomy: int = 5
     select_checkpoint: bool = False
     checkpoint: str = "best"  # best, last or step_<N> (when not selecting)
-    video_episodes: int = 3  # with video=true: the first episode of this many cases
-    video_format: str = "mp4"  # mp4 | gif
+    video_episodes: int = 3  # with video=true: the first this many episodes; 0: every one
+    video_format: str = "webm"  # webm (VP9: plays in browsers) | mp4 (mp4v) | gif
 
 
 @dataclass

@@ -69,22 +69,31 @@ def run_cases(
     progress: bool = True,
     video_dir: Path | None = None,
 ) -> pd.DataFrame:
-    """Every episode of every case, one row each. With ``video_dir``, the first episode of
-    each case (up to ``eval.video_episodes``) is also written as a video there."""
+    """Every episode of every case, one row each. With ``video_dir``, the first
+    ``eval.video_episodes`` episodes (0: all) are also written there as videos, named by
+    case, seed and outcome."""
     from .video import EpisodeVideo
 
     rows = []
-    videos_left = cfg.eval.video_episodes if video_dir is not None else 0
+    videos_left = 0
+    if video_dir is not None:
+        if cfg.eval.video_format not in ("webm", "mp4", "gif"):
+            raise ValueError(
+                f"eval.video_format={cfg.eval.video_format!r}: use webm (plays in browsers), "
+                "mp4 or gif"
+            )
+        videos_left = cfg.eval.video_episodes or sum(len(c.seeds) for c in case_list)
     total = sum(len(c.seeds) for c in case_list)
     with tqdm(total=total, desc=f"eval {label}".strip(), unit="ep", disable=not progress) as bar:
         for case in case_list:
             env = make_env(_case_config(cfg, case))
             try:
-                for k, seed in enumerate(case.seeds):
-                    video = EpisodeVideo(env) if (k == 0 and videos_left > 0) else None
+                for seed in case.seeds:
+                    video = EpisodeVideo(env) if videos_left > 0 else None
                     rec = run_episode(env, policy, seed, cfg.reward.force_threshold, video)
                     if video is not None:
-                        name = f"{case.split}_{case.phantom}_t{case.target}_seed{seed}"
+                        outcome = "success" if rec.success else "fail"
+                        name = f"{case.split}_{case.phantom}_t{case.target}_seed{seed}_{outcome}"
                         video.write(video_dir / f"{name}.{cfg.eval.video_format}")
                         videos_left -= 1
                     rows.append(

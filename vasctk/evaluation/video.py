@@ -1,8 +1,9 @@
 """Episode videos: the overhead view of the plate like the paper's test video.
 
 Vessels grey, the correct path green, the target red, the wire yellow; a caption with the
-step, the last reward and the running total. MP4 through OpenCV (``mp4v``); GIF with
-``video_format=gif`` through Pillow.
+step, the last reward and the running total. WebM (VP9, which browsers play) through
+OpenCV's FFmpeg by default; MP4 (``mp4v``, which most browsers do not) with
+``eval.video_format=mp4``; GIF with ``eval.video_format=gif`` through Pillow.
 """
 
 from __future__ import annotations
@@ -59,7 +60,8 @@ class EpisodeVideo:
         self.frames.append(frame)
 
     def write(self, path: Path, fps: float = 4.0) -> Path:
-        """Write ``path`` (.mp4 or .gif); 4 fps is 2× real time at the paper's 0.5 s action."""
+        """Write ``path`` (.webm, .mp4 or .gif); 4 fps is 2× real time at the paper's 0.5 s
+        action."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix == ".gif":
@@ -70,11 +72,14 @@ class EpisodeVideo:
                 path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
             )
             return path
+        codecs = {".webm": "VP90", ".mp4": "mp4v"}
+        if path.suffix not in codecs:
+            raise ValueError(f"{path}: eval.video_format must be webm, mp4 or gif")
         writer = cv2.VideoWriter(
-            str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (self.size, self.size)
+            str(path), cv2.VideoWriter_fourcc(*codecs[path.suffix]), fps, (self.size, self.size)
         )
         if not writer.isOpened():
-            raise RuntimeError(f"OpenCV cannot write {path}: use video_format=gif")
+            raise RuntimeError(f"OpenCV cannot write {path}: use eval.video_format=gif")
         for f in self.frames:
             writer.write(f)
         writer.release()
