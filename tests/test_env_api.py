@@ -26,6 +26,16 @@ def test_gymnasium_env_passes_check_env(overrides):
     check_env(GuidewireGymEnv(make_env(compose(overrides))), skip_render_check=True)
 
 
+def test_gymnasium_env_gives_8_bit_images_for_pixel_pipelines():
+    # Stable-Baselines3's CnnPolicy and most pixel pipelines expect 0-255 images
+    env = GuidewireGymEnv(make_env(compose(["obs=image", "obs.image_size=48"])), pixel_max=255)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.high.max() == 255 and set(np.unique(obs)) == {0, 255}
+    with pytest.raises(ValueError, match="pixel_max=7"):
+        GuidewireGymEnv(make_env(compose(["obs=image", "obs.image_size=48"])), pixel_max=7)
+
+
 def test_gymnasium_id_is_registered():
     env = gym.make(ENV_ID)
     obs, _ = env.reset(seed=0)

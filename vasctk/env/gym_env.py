@@ -19,8 +19,18 @@ class GuidewireGymEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"]}  # noqa: RUF012 - gymnasium API
 
     def __init__(
-        self, core: GuidewireEnv | None = None, cfg: Any = None, render_mode: str | None = None
+        self,
+        core: GuidewireEnv | None = None,
+        cfg: Any = None,
+        render_mode: str | None = None,
+        pixel_max: int = 1,
     ) -> None:
+        """``pixel_max``: the value of a lit pixel in image observations, 1 (vasctk's own
+        learners, the paper's binary images) or 255 (what Stable-Baselines3's ``CnnPolicy``
+        and most pixel pipelines expect)."""
+        if pixel_max not in (1, 255):
+            raise ValueError(f"pixel_max={pixel_max}: use 1 (binary images) or 255 (8-bit)")
+        self.pixel_max = pixel_max
         if core is None:
             from ..config.compose import compose
             from .core import make_env
@@ -30,7 +40,7 @@ class GuidewireGymEnv(gym.Env):
         self.render_mode = render_mode
         shape = core.observation_shape
         if len(shape) == 3:
-            self.observation_space = spaces.Box(0, 1, shape=shape, dtype=np.uint8)
+            self.observation_space = spaces.Box(0, pixel_max, shape=shape, dtype=np.uint8)
         else:
             self.observation_space = spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
         if isinstance(core.actions, DiscreteActions):
@@ -45,12 +55,17 @@ class GuidewireGymEnv(gym.Env):
             seed = int(self.np_random.integers(2**31))
         obs, info = self.core.reset(seed=seed)
         self._last_obs = obs
-        return obs, info
+        return self._scaled(obs), info
 
     def step(self, action):
         res = self.core.step(action)
         self._last_obs = res.observation
-        return res.observation, res.reward, res.terminated, res.truncated, res.info
+        return self._scaled(res.observation), res.reward, res.terminated, res.truncated, res.info
+
+    def _scaled(self, obs: np.ndarray) -> np.ndarray:
+        if self.pixel_max == 1 or obs.dtype != np.uint8:
+            return obs
+        return obs * np.uint8(255)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array" or self._last_obs is None:
