@@ -41,13 +41,16 @@ def test_report_on_a_sweep_writes_md_html_csv_and_plots(sweep, tmp_path):
     # evaluation success at the evaluation steps themselves, over both seeds
     ev = curves[curves.metric == "eval_success_rate"]
     assert set(ev.step) == {150} and set(ev.seeds) == {2} and ev.group.nunique() == 2
-    pngs = ("reward.png", "eval_success.png", "success.png", "reconstruction.png")
-    for png in (*pngs, "reconstructions.png"):
-        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+    curves_png = ("eval_success", "eval_progress", "reward", "success", "reconstruction")
+    for name in (*curves_png, "reconstructions"):
+        assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    for name in curves_png:  # vector copies for a paper
+        assert (out / f"{name}.pdf").read_bytes()[:4] == b"%PDF"
     md = (out / "report.md").read_text()
     assert "tiny CPU budget" in md and "![Learning curves" in md
+    assert "Fig." not in md  # no figure numbers of the papers in the titles
     page = (out / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 5  # self-contained
+    assert page.count("data:image/png;base64,") == 6  # self-contained
     assert pd.read_csv(out / "missing.csv").empty
 
 

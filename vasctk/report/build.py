@@ -95,6 +95,28 @@ def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.Da
     return pd.DataFrame(rows)
 
 
+ALGORITHMS = {"dsac_ae": "DSAC-AE", "sac_discrete": "SAC-Discrete", "sac": "SAC (continuous)"}
+AUX_LOSSES = {"focal": "focal", "ce": "cross-entropy"}
+
+
+def group_labels(runs: list[Run]) -> dict[str, str]:
+    """A legend label per group: the algorithm by name ("DSAC-AE (focal)"), then whichever
+    of reward, phantom and observation differ between the groups of this report."""
+    groups = {r.group: r.tags for r in runs}
+    varying = [
+        k for k in ("reward", "phantom", "obs") if len({str(t.get(k)) for t in groups.values()}) > 1
+    ]
+    labels = {}
+    for group, tags in groups.items():
+        algo = str(tags.get("algo", "?"))
+        label = ALGORITHMS.get(algo, algo)
+        if algo == "dsac_ae":
+            aux = str(tags.get("aux_loss", "?"))
+            label += f" ({AUX_LOSSES.get(aux, aux)})"
+        labels[group] = ", ".join([label, *(f"{k}={tags.get(k)}" for k in varying)])
+    return labels
+
+
 def plot_curves(
     curves: pd.DataFrame,
     ylabel: str,
@@ -102,25 +124,37 @@ def plot_curves(
     out: Path,
     markers: bool = False,
     limits: tuple[float, float] | None = None,
+    labels: dict[str, str] | None = None,
 ) -> Path | None:
-    """Mean ± std over seeds per group; ``limits`` clips the band (a rate stays in [0, 1])."""
+    """Mean ± std over seeds per group, shaded; ``limits`` clips the band (a rate stays in
+    [0, 1]). Written as PNG and, beside it, PDF (vector, for a paper)."""
     if curves.empty:
         return None
-    fig, ax = plt.subplots(figsize=(7, 4))
-    lo, hi = limits if limits is not None else (-np.inf, np.inf)
-    for group, g in curves.groupby("group"):
-        n = int(g.seeds.iloc[0])
-        ax.plot(g.step, g["mean"], marker="o" if markers else None, label=f"{group} (n={n})")
-        band_lo = (g["mean"] - g["std"]).clip(lo, hi)
-        ax.fill_between(g.step, band_lo, (g["mean"] + g["std"]).clip(lo, hi), alpha=0.2)
-    ax.set_xlabel("env steps")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    labels = labels or {}
+    with plt.style.context("seaborn-v0_8-colorblind"):
+        fig, ax = plt.subplots(figsize=(6.4, 3.8))
+        lo, hi = limits if limits is not None else (-np.inf, np.inf)
+        for group, g in curves.groupby("group"):
+            n = int(g.seeds.iloc[0])
+            seeds = f"{n} seeds" if n > 1 else "1 seed"
+            ax.plot(
+                g.step, g["mean"], marker="o" if markers else None, markersize=4,
+                label=f"{labels.get(group, group)} ({seeds})",
+            )  # fmt: skip
+            if n > 1:
+                band_lo = (g["mean"] - g["std"]).clip(lo, hi)
+                ax.fill_between(g.step, band_lo, (g["mean"] + g["std"]).clip(lo, hi), alpha=0.2)
+        if limits is not None:
+            ax.set_ylim(limits[0] - 0.03, limits[1] + 0.03)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out, dpi=130)
+        fig.savefig(out.with_suffix(".pdf"))
+        plt.close(fig)
     return out
 
 
@@ -216,7 +250,9 @@ def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
             axes[row, i].set_axis_off()
         axes[0, i].set_title(f"input {i + 1}", fontsize=8)
         axes[1, i].set_title("reconstruction", fontsize=8)
-    fig.suptitle(f"{run.path.name}: {run.group} (vessel blue, wire yellow)", fontsize=8)
+    title = f"{run.path.name}: {group_labels([run])[run.group]}"
+    colours = "vessel blue, wire yellow, white where it lies on the vessel"
+    fig.suptitle(f"{title} ({colours})", fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -310,6 +346,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
             group_curves(runs, episode_curve, "success"),
             group_curves(runs, train_curve, "reconstruction"),
             group_eval_curves(runs, "success_rate"),
+            group_eval_curves(runs, "progress"),
         ],
         ignore_index=True,
     )
@@ -320,40 +357,48 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
     train_ev.to_csv(out_dir / "training_eval.csv", index=False)
 
     figures = []
+    labels = group_labels(runs)
     for metric, ylabel, title, name in (
         (
-            "episode_reward",
-            "mean reward, last 10 episodes",
-            "Learning curves (paper Fig. 5, 7, 8)",
-            "reward.png",
-        ),
-        (
             "eval_success_rate",
-            "success rate, deterministic evaluation",
-            "Evaluation success during training (mean ± std over seeds)",
+            "success rate (deterministic evaluation)",
+            "Evaluation success during training, mean ± std over seeds",
             "eval_success.png",
         ),
         (
+            "eval_progress",
+            "progress along the correct path",
+            "Evaluation progress during training, mean ± std over seeds",
+            "eval_progress.png",
+        ),
+        (
+            "episode_reward",
+            "training reward, mean of the last 10 episodes",
+            "Learning curves",
+            "reward.png",
+        ),
+        (
             "success",
-            "success rate, last 10 episodes",
-            "Success rate (training episodes)",
+            "success rate, last 10 training episodes",
+            "Success of the training episodes (exploring policy)",
             "success.png",
         ),
         (
             "reconstruction",
             "reconstruction loss",
-            "Auxiliary loss (paper Fig. 6a)",
+            "Auxiliary reconstruction loss",
             "reconstruction.png",
         ),
     ):
         c = curves[curves.metric == metric] if not curves.empty else curves
-        rate = "success" in metric
+        bounded = "success" in metric or "progress" in metric
         markers = metric.startswith("eval_")
-        if plot_curves(c, ylabel, title, out_dir / name, markers, (0.0, 1.0) if rate else None):
+        limits = (0.0, 1.0) if bounded else None
+        if plot_curves(c, ylabel, title, out_dir / name, markers, limits, labels):
             figures.append((title, name))
     try:
         if reconstruction_pairs(runs, out_dir / "reconstructions.png"):
-            figures.append(("Inputs and reconstructions (paper Fig. 6b)", "reconstructions.png"))
+            figures.append(("Inputs and their reconstructions", "reconstructions.png"))
     except Exception as e:  # an old or damaged checkpoint must not sink the report
         log.warning("reconstruction images skipped: %s", e)
 
