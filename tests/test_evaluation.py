@@ -62,7 +62,7 @@ def test_checkpoint_selection_picks_the_best_on_validation():
 def test_eval_cli_on_a_trained_run_writes_tables(dsac_run):
     res = vasctk("eval", f"run={dsac_run}", "eval.episodes=4")
     assert res.returncode == 0, res.stderr[-3000:]
-    out = dsac_run / "eval" / "paper-best"
+    out = dsac_run / "eval" / "paper-best-episodes4"  # named by what the command changed
     episodes = pd.read_parquet(out / "episodes.parquet")
     assert len(episodes) == 4 and set(episodes.checkpoint) == {"best"}
     assert episodes.success.mean() >= 0.5
@@ -70,6 +70,13 @@ def test_eval_cli_on_a_trained_run_writes_tables(dsac_run):
     summary = pd.read_csv(out / "summary.csv")
     assert {"success", "progress", "steps", "reward_per_step", "bend_energy"} <= set(summary.metric)
     assert "| paper | 4 |" in (out / "summary.md").read_text()
+    # held-out episodes go beside it, not over it
+    res = vasctk("eval", f"run={dsac_run}", "eval.episodes=2", "eval.seed=20000")
+    assert res.returncode == 0, res.stderr[-3000:]
+    held_out = pd.read_parquet(
+        dsac_run / "eval" / "paper-best-episodes2-seed20000" / "episodes.parquet"
+    )
+    assert len(held_out) == 2 and len(pd.read_parquet(out / "episodes.parquet")) == 4
 
 
 def test_eval_cli_split_protocol_with_checkpoint_selection(dsac_run):

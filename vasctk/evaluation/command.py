@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -37,11 +39,30 @@ def saved_checkpoints(run_dir: Path) -> list[str]:
     return names
 
 
+def _name_part(override: str) -> str:
+    key, _, value = override.lstrip("+").partition("=")
+    key = key.removeprefix("eval.").removeprefix("backend.")
+    return re.sub(r"[^A-Za-z0-9._]+", "", f"{key}{value}" if key != "eval" else value)
+
+
+def evaluation_name(protocol: str, checkpoint: str, overrides: list[str]) -> str:
+    """The folder of one evaluation: ``paper-best``, and with overrides (another seed, a
+    replayed recording) their gist, so that one evaluation never overwrites another:
+    ``paper-best-seed20000-episodes20``. Long ones end in a hash of the whole."""
+    parts = [_name_part(o) for o in overrides if not o.startswith(("eval=", "device="))]
+    suffix = "-".join(p for p in parts if p)
+    if len(suffix) > 60:
+        digest = hashlib.sha1(" ".join(sorted(overrides)).encode()).hexdigest()[:8]
+        suffix = f"{suffix[:50]}-{digest}"
+    return f"{protocol}-{checkpoint}" + (f"-{suffix}" if suffix else "")
+
+
 def evaluate_run(
     run: str, overrides: list[str], progress: bool = True, video: bool = False
 ) -> pd.DataFrame:
     run_dir, chosen = resolve_run(run)
-    cfg = load_run_config(run_dir, [o for o in overrides if o.startswith(EVAL_OVERRIDES)])
+    given = [o for o in overrides if o.startswith(EVAL_OVERRIDES)]
+    cfg = load_run_config(run_dir, given)
     ev = cfg.eval
     discrete = cfg.action.kind == "discrete"
 
@@ -55,7 +76,7 @@ def evaluate_run(
         log.info("selected checkpoint %s on val", chosen)
     elif chosen is None:
         chosen = resolve_checkpoint(run_dir, ev.checkpoint)
-    out_dir = run_dir / "eval" / f"{ev.name}-{chosen}"
+    out_dir = run_dir / "eval" / evaluation_name(ev.name, chosen, given)
     video_dir = out_dir / "videos" if video else None
     episodes = run_cases(cfg, policy_for(chosen), cases(cfg), chosen, progress, video_dir)
     episodes.insert(0, "checkpoint", chosen)
