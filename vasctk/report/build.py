@@ -410,12 +410,17 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
         md += [f"## {title}", "", f"![{title}]({name})", ""]
     shown = ["group", "seed", "evaluation", "split", "episodes", *EVAL_SHOWN]
     ev_md = ev[[c for c in shown if c in ev.columns]] if not ev.empty else ev
+    if not ev_md.empty:  # readable group names in the page; the CSVs keep the raw keys
+        ev_md = ev_md.assign(group=ev_md.group.map(labels))
+    train_ev_md = train_ev
+    if not train_ev.empty:
+        train_ev_md = train_ev.assign(group=train_ev.group.map(labels))
     md += [
         "## Last evaluation during training",
         "",
         "Deterministic policy, `train.eval_episodes` episodes per run; mean ± std over seeds.",
         "",
-        _md_table(train_ev),
+        _md_table(train_ev_md),
     ]
     md += ["## Evaluation (`vasctk eval`)", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
     md += [
