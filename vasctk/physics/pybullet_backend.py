@@ -268,7 +268,8 @@ class PyBulletBackend(Backend):
         prm = self.params
         normal = np.zeros(self.n_links + 1)
         for contact in self.client.getContactPoints(bodyA=self.wire):
-            normal[contact[3]] += contact[9]
+            if contact[3] >= 0:  # a link (the robot's base has no shape, but be sure)
+                normal[contact[3]] += contact[9]
         shaft = normal[1 : 1 + self.n_shaft] * prm.wire_radius
         tip = normal[self.roll_joint :] @ (prm.wire_radius + self._tip_reach)
         return prm.torsion_friction * np.append(shaft, tip)
