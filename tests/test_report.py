@@ -54,6 +54,40 @@ def test_report_on_a_sweep_writes_md_html_csv_and_plots(sweep, tmp_path):
     assert pd.read_csv(out / "missing.csv").empty
 
 
+def test_an_archived_report_rebuilds_after_the_runs_are_gone(sweep, tmp_path):
+    runs_dir = tmp_path / "sweep"
+    shutil.copytree(sweep, runs_dir)
+    first = tmp_path / "first"
+    res = vasctk("report", str(runs_dir), f"out={first}", "archive=true")
+    assert res.returncode == 0, res.stderr[-3000:]
+    archived = sorted(p.name for p in (first / "runs").iterdir())
+    assert archived == [
+        "dsac_ae-focal-full-straight-image-seed0", "dsac_ae-focal-full-straight-image-seed1",
+        "sac_discrete-none-full-straight-image-seed0",
+        "sac_discrete-none-full-straight-image-seed1",
+    ]  # fmt: skip
+    # small: no buffer, demonstrations or checkpoints
+    sizes = [f.stat().st_size for f in (first / "runs").rglob("*") if f.is_file()]
+    assert sum(sizes) < 500_000
+    assert not list((first / "runs").rglob("*.pt"))
+    shutil.rmtree(runs_dir)
+    again = tmp_path / "again"
+    res = vasctk("report", str(first / "runs"), f"out={again}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    cols = ["algo", "seed", "status", "last_step", "final_eval_success"]
+    before = pd.read_csv(first / "runs.csv")[cols].sort_values(["algo", "seed"])
+    after = pd.read_csv(again / "runs.csv")[cols].sort_values(["algo", "seed"])
+    pd.testing.assert_frame_equal(before.reset_index(drop=True), after.reset_index(drop=True))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(first / "curves.csv"), pd.read_csv(again / "curves.csv")
+    )
+
+
+def test_report_refuses_an_archive_option_it_does_not_know(sweep, tmp_path):
+    res = vasctk("report", str(sweep), f"out={tmp_path}", "archive=yes")
+    assert res.returncode == 2 and "archive=yes: use true or false" in res.stderr
+
+
 def test_report_lists_a_deleted_job_as_missing(sweep, tmp_path):
     shutil.rmtree(sweep / "3")
     out = tmp_path / "report"

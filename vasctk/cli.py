@@ -26,7 +26,7 @@ commands:
   rollout             run the env with a random or forward policy (trajectory PNG + CSV)
   train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
   eval                evaluate run=<dir> or a scripted policy=expert|forward|... (eval=paper|split)
-  report PATH...      report on run / multirun dirs [out=DIR] (md, html, PNG, CSV)
+  report PATH...      report on run / multirun dirs [out=DIR] [archive=true] (md, html, PNG, CSV)
   export              run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]
   record              record episodes: policy=random|forward|...|checkpoint:<run> episodes=N out=DIR
   record info|check   summarise / validate a recording folder
@@ -207,23 +207,30 @@ def _eval(cfg: DictConfig) -> None:
 
 
 def _report(args: list[str]) -> int:
-    """`vasctk report PATH... [out=DIR] [note=TEXT]`: plain arguments, no config needed."""
+    """`vasctk report PATH... [out=DIR] [note=TEXT] [archive=true]`: plain arguments, no
+    config needed."""
     from .report import build_report
 
     _plain_logging()
     opts = dict(a.split("=", 1) for a in args if "=" in a)
     paths = [Path(a) for a in args if "=" not in a]
-    unknown = set(opts) - {"out", "note"}
-    if not paths or unknown:
+    unknown = set(opts) - {"out", "note", "archive"}
+    archive = opts.get("archive", "false").lower()
+    if not paths or unknown or archive not in ("true", "false"):
         sys.stderr.write(
-            "usage: vasctk report PATH... [out=DIR] [note=TEXT]"
+            "usage: vasctk report PATH... [out=DIR] [note=TEXT] [archive=true|false]"
             + (f"\nunknown option(s): {', '.join(sorted(unknown))}" if unknown else "")
+            + (
+                f"\narchive={opts['archive']}: use true or false"
+                if "archive" in opts and archive not in ("true", "false")
+                else ""
+            )
             + "\n"
         )
         return 2
     out = Path(opts["out"]) if "out" in opts else paths[0] / "report"
     with _exit_2_on(FileNotFoundError):
-        build_report(paths, out, note=opts.get("note", ""))
+        build_report(paths, out, note=opts.get("note", ""), archive=archive == "true")
     return 0
 
 

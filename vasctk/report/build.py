@@ -3,7 +3,10 @@
 Writes into the output directory: ``report.md``, a self-contained ``report.html`` (PNG plots
 embedded), the PNGs, and CSV tables: ``runs.csv`` (one row per run: status, steps, wall time,
 steps/s), ``curves.csv`` (the plotted means and stds), ``eval.csv`` (every evaluation summary
-found) and ``missing.csv``.
+found) and ``missing.csv``. With ``archive=true`` it also copies each run's tidy data (configs,
+metrics, evaluation summaries; no buffers or checkpoints) into ``runs/``, so that the
+report can be rebuilt, or a later study compared with these runs, after the run
+directories are gone: ``vasctk report <out>/runs <new runs>``.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import base64
 import html
 import logging
 import re
+import shutil
 from pathlib import Path
 
 import matplotlib
@@ -21,7 +25,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from .runs import Run, find_runs
+from .runs import GROUP_KEYS, Run, find_runs
 
 log = logging.getLogger(__name__)
 
@@ -259,6 +263,52 @@ def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
     return out
 
 
+# What a run directory needs to be reported on again: its composed config (``config.yaml``,
+# read by evaluation and the report), Hydra's record of it, the metrics and every
+# evaluation summary. Buffers, demonstrations and checkpoints are MBs to GBs and are left.
+ARCHIVED = ("config.yaml", ".hydra/config.yaml", ".hydra/overrides.yaml", ".hydra/hydra.yaml")
+ARCHIVED_GLOBS = (
+    "metrics.parquet",
+    "eval/*/summary.csv",
+    "eval/*/episodes.csv",
+    "eval/*/selection.csv",
+)
+
+
+def archive_name(run: Run) -> str:
+    """``dsac_ae-focal-dense-fig1-image-seed0``: the group and seed, readable in a listing."""
+    parts = [str(run.tags.get(k, "unknown")) for k in GROUP_KEYS]
+    return "-".join([*parts, f"seed{run.tags.get('seed', 'unknown')}"])
+
+
+def archive_runs(runs: list[Run], out_dir: Path) -> Path:
+    """Copy the tidy data of each run into ``out_dir/runs/<group>-seed<s>/`` (replacing an
+    earlier archive of the same name); returns the archive folder."""
+    root = out_dir / "runs"
+    taken: set[str] = set()
+    for run in runs:
+        name = base = archive_name(run)
+        n = 1
+        while name in taken:  # two runs of one group and seed (a repeat): keep both
+            n += 1
+            name = f"{base}-{n}"
+        taken.add(name)
+        dest = root / name
+        if run.path.resolve() == dest.resolve():
+            continue  # reporting on the archive itself
+        if dest.exists():
+            shutil.rmtree(dest)
+        files = [run.path / f for f in ARCHIVED if (run.path / f).is_file()]
+        for pattern in ARCHIVED_GLOBS:
+            files += sorted(run.path.glob(pattern))
+        for f in files:
+            target = dest / f.relative_to(run.path)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(f, target)
+    log.info("tidy data of %d runs archived -> %s", len(runs), root)
+    return root
+
+
 def _md_table(df: pd.DataFrame) -> str:
     if df.empty:
         return "(none)\n"
@@ -315,7 +365,7 @@ def _markdown_to_html(md: str, out_dir: Path) -> str:
     return f"<!doctype html><html><head>{head}</head><body>{''.join(body)}</body></html>\n"
 
 
-def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
+def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool = False) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     runs, missing = find_runs(paths)
     if not runs:
@@ -324,6 +374,8 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "") -> Path:
             + ", ".join(str(p) for p in paths)
             + " (a run directory holds .hydra/overrides.yaml and config.yaml)"
         )
+    if archive:
+        archive_runs(runs, out_dir)
     runs_df = run_table(runs)
     runs_df.to_csv(out_dir / "runs.csv", index=False)
     miss_df = pd.DataFrame(
