@@ -121,6 +121,14 @@ def test_eval_video_has_a_frame_per_step(tmp_path):
     assert "argv[0]=" not in res.stdout + res.stderr
 
 
+def test_eval_refuses_a_video_format_it_cannot_write(tmp_path):
+    res = vasctk("eval", "policy=forward", *STRAIGHT, "eval.episodes=1", "video=true",
+                 "eval.video_format=avi", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
+    assert res.returncode != 0
+    assert "eval.video_format='avi': use webm" in res.stdout + res.stderr
+    assert not (tmp_path / "ev" / "videos").exists()
+
+
 @pytest.mark.parametrize("fmt", ["torchscript", "onnx"])
 def test_exported_actor_matches_the_original(dsac_run, fmt):
     import json

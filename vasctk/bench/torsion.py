@@ -15,9 +15,11 @@ from ..physics.pybullet_backend import PyBulletBackend
 
 
 def straight_vessel() -> VesselTree:
+    """Exactly straight and 140 mm long, unlike the built-in ``straight`` (62 mm, slightly
+    bent): the wire's own torsional lag, with no wall contact from curvature."""
     path = np.array([[75.0, 0.0], [75.0, 140.0]])
     return VesselTree.from_branches(
-        "straight", [Branch(path, 2.2, None)], targets_mm=[(75.0, 130.0)]
+        "straight_140mm", [Branch(path, 2.2, None)], targets_mm=[(75.0, 130.0)]
     )
 
 

@@ -72,18 +72,15 @@ def run_cases(
     """Every episode of every case, one row each. With ``video_dir``, the first
     ``eval.video_episodes`` episodes (0: all) are also written there as videos, named by
     case, seed and outcome."""
-    from .video import EpisodeVideo
+    from .video import VIDEO_FORMAT_HINT, VIDEO_FORMATS, EpisodeVideo
 
     rows = []
+    total = sum(len(c.seeds) for c in case_list)
     videos_left = 0
     if video_dir is not None:
-        if cfg.eval.video_format not in ("webm", "mp4", "gif"):
-            raise ValueError(
-                f"eval.video_format={cfg.eval.video_format!r}: use webm (plays in browsers), "
-                "mp4 or gif"
-            )
-        videos_left = cfg.eval.video_episodes or sum(len(c.seeds) for c in case_list)
-    total = sum(len(c.seeds) for c in case_list)
+        if cfg.eval.video_format not in VIDEO_FORMATS:
+            raise ValueError(f"eval.video_format={cfg.eval.video_format!r}: {VIDEO_FORMAT_HINT}")
+        videos_left = cfg.eval.video_episodes or total
     with tqdm(total=total, desc=f"eval {label}".strip(), unit="ep", disable=not progress) as bar:
         for case in case_list:
             env = make_env(_case_config(cfg, case))

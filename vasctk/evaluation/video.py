@@ -18,6 +18,11 @@ from ..env.core import GuidewireEnv
 SIZE = 480
 
 
+# eval.video_format -> OpenCV fourcc ("" for GIF, which Pillow writes)
+VIDEO_FORMATS = {"webm": "VP90", "mp4": "mp4v", "gif": ""}
+VIDEO_FORMAT_HINT = "use webm (VP9: plays in browsers), mp4 or gif"
+
+
 class EpisodeVideo:
     """Collects frames of one episode; ``write`` saves them."""
 
@@ -72,11 +77,11 @@ class EpisodeVideo:
                 path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
             )
             return path
-        codecs = {".webm": "VP90", ".mp4": "mp4v"}
-        if path.suffix not in codecs:
-            raise ValueError(f"{path}: eval.video_format must be webm, mp4 or gif")
+        fourcc = VIDEO_FORMATS.get(path.suffix.lstrip("."), "")
+        if not fourcc:
+            raise ValueError(f"{path}: eval.video_format: {VIDEO_FORMAT_HINT}")
         writer = cv2.VideoWriter(
-            str(path), cv2.VideoWriter_fourcc(*codecs[path.suffix]), fps, (self.size, self.size)
+            str(path), cv2.VideoWriter_fourcc(*fourcc), fps, (self.size, self.size)
         )
         if not writer.isOpened():
             raise RuntimeError(f"OpenCV cannot write {path}: use eval.video_format=gif")
