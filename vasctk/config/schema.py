@@ -218,7 +218,7 @@ class TrainConfig:
     checkpoint_every: int = 10_000  # env steps; 0 = only last and best
     log_every: int = 500  # env steps between metric rows
     buffer_storage: str = "memmap"  # memmap (on disk, under the run dir) | memory
-    tensorboard: bool = False
+    tensorboard: bool = False  # the older switch: same as adding tensorboard to `logger`
     progress: bool = True
     ray_address: str = ""  # "" = start a local Ray instance
 
@@ -290,6 +290,10 @@ class Config:
     episodes: int = 10  # `vasctk record ... episodes=N`
     prefill: str = ""  # `vasctk train prefill=<recording>`: recorded transitions first
     budget_note: str = ""  # set by config group `budget`; printed at the top of reports
+    # experiment trackers beside metrics.parquet: any of csv, tensorboard, wandb, mlflow
+    # (vasctk/train/loggers.py), e.g. logger=[csv,wandb]; W&B project / MLflow experiment name
+    logger: list[str] = field(default_factory=list)
+    logger_project: str = "vasctk"
     seed: int = 0
     device: str = "auto"
     out: str = ""  # output file for `vasctk phantom show` (default: in the run directory)

@@ -36,6 +36,9 @@ class Range:
         return " and ".join(s for s in (lo, hi) if s)
 
 
+# experiment trackers (vasctk/train/loggers.py); metrics.parquet is written in every case
+LOGGERS = ("csv", "tensorboard", "wandb", "mlflow")
+
 POSITIVE = Range(0.0, low_open=True)
 AT_LEAST_1 = Range(1.0)
 NON_NEGATIVE = Range(0.0)
@@ -146,6 +149,13 @@ def validate(cfg: object) -> object:
     if env is not None and getattr(env, "start_min_px", 0) > getattr(env, "start_max_px", 0):
         bad.append(
             f"env.start_min_px={env.start_min_px} is above env.start_max_px={env.start_max_px}"
+        )
+    loggers = list(getattr(cfg, "logger", None) or [])
+    unknown = [n for n in loggers if n not in LOGGERS]
+    if unknown:
+        bad.append(
+            f"logger={loggers}: unknown logger(s) {', '.join(map(str, unknown))}; choose from "
+            f"{', '.join(LOGGERS)}, e.g. logger=[csv,tensorboard]"
         )
     if bad:
         raise ConfigError("invalid config: " + "; ".join(bad))

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from .loggers import Trackers
+
 log = logging.getLogger(__name__)
 
 COLUMNS = ["step", "wall_time", "phase", "metric", "value"]
@@ -41,7 +43,7 @@ class MetricsWriter:
         path: Path,
         tags: dict,
         start_time: float | None = None,
-        tensorboard: Path | None = None,
+        trackers: Trackers | None = None,
         resume_at: int | None = None,
     ) -> None:
         self.path, self.tags = Path(path), tags
@@ -54,19 +56,7 @@ class MetricsWriter:
                 old = self._set_aside_rows_after(old, resume_at)
             self.rows = old[COLUMNS].to_dict("records")
             self._offset = float(old["wall_time"].max()) if len(old) else 0.0
-        self.tb = None
-        if tensorboard is not None:
-            try:
-                from torchrl.record.loggers import TensorboardLogger
-
-                self.tb = TensorboardLogger(
-                    exp_name=tensorboard.name, log_dir=str(tensorboard.parent)
-                )
-            except ImportError as e:
-                raise RuntimeError(
-                    "train.tensorboard=true needs the tensorboard package: "
-                    "pip install 'vasctk[tensorboard]'"
-                ) from e
+        self.trackers = trackers  # csv / tensorboard / W&B / MLflow: a copy of every row
 
     def _set_aside_rows_after(self, old: pd.DataFrame, step: int) -> pd.DataFrame:
         is_late = old["step"] > step
@@ -99,8 +89,8 @@ class MetricsWriter:
                     "value": float(v),
                 }
             )
-            if self.tb is not None:
-                self.tb.log_scalar(f"{phase}/{k}", float(v), step=int(step))
+            if self.trackers is not None:
+                self.trackers.log_scalar(f"{phase}/{k}", float(v), step=int(step))
 
     def frame(self) -> pd.DataFrame:
         df = pd.DataFrame(self.rows, columns=COLUMNS)
@@ -112,10 +102,10 @@ class MetricsWriter:
         tmp = self.path.with_suffix(".parquet.tmp")
         self.frame().to_parquet(tmp, index=False)
         tmp.replace(self.path)
-        if self.tb is not None:
-            self.tb.experiment.flush()
+        if self.trackers is not None:
+            self.trackers.flush()
 
     def close(self) -> None:
         self.flush()
-        if self.tb is not None:
-            self.tb.experiment.close()
+        if self.trackers is not None:
+            self.trackers.close()

@@ -39,6 +39,7 @@ from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy
 from . import checkpoint as ckpt
+from .loggers import make_trackers
 from .metrics import MetricsWriter, run_tags
 from .policy import make_collector_policy
 
@@ -261,12 +262,12 @@ class Trainer:
         self.progress = ckpt.Progress()
         if resume:
             self._resume()
-        tb = self.run_dir / "tensorboard" if cfg.train.tensorboard else None
+        resume_at = self.progress.env_steps if resume else None
         self.metrics = MetricsWriter(
             self.run_dir / "metrics.parquet",
             run_tags(cfg),
-            tensorboard=tb,
-            resume_at=self.progress.env_steps if resume else None,
+            trackers=make_trackers(cfg, self.run_dir, resume_at),
+            resume_at=resume_at,
         )
         # demonstrations in their own buffer (algo.demo_fraction > 0) are never flushed by new
         # experience; they are not in checkpoints, so a resumed run reads them again
