@@ -126,3 +126,22 @@ def test_bad_inputs_raise_clear_errors(tmp_path):
         phantoms.load(PhantomConfig(name="fig9"))
     with pytest.raises(PhantomError, match="target index 3 does not exist"):
         phantoms.load(PhantomConfig(name="fig1", target=3))
+
+
+def test_mask_pixels_may_be_written_as_integers_on_the_command_line(tmp_path):
+    """`phantom.targets_px=[[415,150]]`, as users type it (and conf/phantom/mask.yaml shows),
+    composes; a target that is not a pair names the key."""
+    from vasctk.config.compose import compose
+
+    png = write_mask(fig1(), tmp_path / "fig1.png", width_px=600)
+    tree, s = fig1(), 600 / fig1().plate_size[0]
+    out, target = tree.to_pixels(tree.nodes[[tree.outset, tree.targets[0]]], s, s, 600).round()
+    cfg = compose([
+        "phantom=mask", f"phantom.mask_path={png}",
+        f"phantom.outset_px=[{int(out[0])},{int(out[1])}]",
+        f"phantom.targets_px=[[{int(target[0])},{int(target[1])}]]",
+    ])  # fmt: skip
+    assert phantoms.load(cfg.phantom).correct_path().length > 100
+    bad = PhantomConfig(name="mask", mask_path=str(png), outset_px=[1.0, 2.0], targets_px=[[3]])
+    with pytest.raises(PhantomError, match=r"phantom.targets_px\[0\]=\[3\]: give \[col,row\]"):
+        phantoms.load(bad)

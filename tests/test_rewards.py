@@ -89,3 +89,35 @@ def test_end_on_unsafe_terminates_at_the_force_threshold():
     env.reset(seed=0)
     res = env.step(0)
     assert not res.terminated and res.info["reward_safe"] == -200.0
+
+
+class ForcePenalty:
+    """A user's term, loaded by import path (reward.extra_terms)."""
+
+    name = "force_penalty"
+
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
+        return -1e3 * cur.force
+
+
+def test_extra_terms_are_loaded_by_import_path_and_summed():
+    prev, cur = info(100.0), info(90.0, force=2e-4)
+    cfg = RewardConfig(sparse=False, safe=False, extra_terms=[f"{__name__}:ForcePenalty"])
+    total, parts = make_reward(cfg)(prev, cur)
+    assert parts == {"dense": pytest.approx(10.0), "force_penalty": pytest.approx(-0.2)}
+    assert total == pytest.approx(9.8)
+
+
+@pytest.mark.parametrize(
+    ("path", "message"),
+    [
+        ("ForcePenalty", "is not module:Class"),
+        ("no_such_module_here:X", "cannot import 'no_such_module_here'"),
+        (f"{__name__}:Missing", "has no 'Missing'"),
+        (f"{__name__}:info", "needs a `name`"),
+    ],
+)
+def test_a_bad_extra_term_names_the_key_and_the_fix(path, message):
+    with pytest.raises(ValueError, match=message) as err:
+        make_reward(RewardConfig(extra_terms=[path]))
+    assert "reward.extra_terms" in str(err.value)

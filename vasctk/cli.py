@@ -322,7 +322,7 @@ def _robot_emulate(cfg: DictConfig) -> None:
 
 
 def _robot_calibrate(cfg: DictConfig) -> None:
-    from .phantoms import PhantomError
+    from .phantoms import PhantomError, pixel_pair
     from .robot.calibration import CalibrationError, calibrate
     from .robot.camera import Camera, CameraError
 
@@ -342,6 +342,7 @@ def _robot_calibrate(cfg: DictConfig) -> None:
                 "calibrate.roi=[x,y,w,h] calibrate.outset_px=[c,r] calibrate.targets_px=[[c,r]] "
                 "(or calibrate.endpoint=<emulator endpoint file>)"
             )
+        targets = [pixel_pair(t, f"calibrate.targets_px[{i}]") for i, t in enumerate(targets)]
         out = Path(c.out) if c.out else _run_dir() / "calibration"
         cal, overlay = calibrate(Camera.snapshot(source), roi, outset, targets, width, out)
         tree = cal.phantom()

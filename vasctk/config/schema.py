@@ -28,7 +28,8 @@ class PhantomConfig:
     # name=mask: a PNG of white vessels on black, with outset and targets in pixels
     mask_path: str = ""
     outset_px: list[float] = field(default_factory=list)
-    targets_px: list[list[float]] = field(default_factory=list)
+    # [[col,row], ...]; Any: OmegaConf refuses ints in a nested list[list[float]]
+    targets_px: list[Any] = field(default_factory=list)
     plate_width_mm: float = 150.0
     # name=proc<seed>: generator knobs
     n_bifurcations: int = 4
@@ -106,6 +107,10 @@ class RewardConfig:
     pf_bend_gain: float = 0.005
     pf_step_penalty: float = 0.5
     pf_scale: float = 0.1
+    # your own terms, summed with the ones above: "module:Class" import paths, each class
+    # built with no arguments, with a `name` and `__call__(prev, cur) -> float` on StepInfo
+    # (examples/custom_reward_term.py), e.g. reward.extra_terms=[my_terms:WallContact]
+    extra_terms: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -256,7 +261,8 @@ class CalibrateConfig:
 
     roi: list[int] = field(default_factory=list)
     outset_px: list[float] = field(default_factory=list)
-    targets_px: list[list[float]] = field(default_factory=list)
+    # [[col,row], ...]; Any: OmegaConf refuses ints in a nested list[list[float]]
+    targets_px: list[Any] = field(default_factory=list)
     plate_width_mm: float = 150.0
     endpoint: str = ""
 

@@ -42,7 +42,32 @@ def make_reward(cfg: RewardConfig) -> Reward:
                 scale=cfg.pf_scale,
             )
         )
+    terms += [load_reward_term(path) for path in cfg.extra_terms]
     return Reward(terms)
+
+
+def load_reward_term(path: str):
+    """``module:Class`` → an instance; a clear error for each way the path can be wrong."""
+    import importlib
+
+    module_name, _, attr = path.partition(":")
+    hint = "give reward.extra_terms=[module:Class], the module importable (on PYTHONPATH)"
+    if not module_name or not attr:
+        raise ValueError(f"reward.extra_terms: '{path}' is not module:Class; {hint}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ValueError(f"reward.extra_terms: cannot import '{module_name}' ({e}); {hint}") from e
+    cls = getattr(module, attr, None)
+    if cls is None:
+        raise ValueError(f"reward.extra_terms: '{module_name}' has no '{attr}'; {hint}")
+    term = cls()
+    if not callable(term) or not isinstance(getattr(term, "name", None), str):
+        raise ValueError(
+            f"reward.extra_terms: {path} needs a `name` (str) and `__call__(prev, cur)` "
+            "returning the term's reward"
+        )
+    return term
 
 
 @dataclass

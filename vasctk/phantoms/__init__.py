@@ -11,6 +11,15 @@ from .tree import PhantomError, VesselTree
 __all__ = ["ANATOMY_SETS", "PhantomError", "VesselTree", "anatomy_set", "available", "load"]
 
 
+def pixel_pair(value: object, key: str) -> tuple[float, float]:
+    """``[col, row]`` (ints or floats) → a float pair, or a PhantomError naming ``key``."""
+    try:
+        col, row = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise PhantomError(f"{key}={value!r}: give [col,row] in image pixels") from None
+    return col, row
+
+
 def available() -> list[str]:
     """Names `phantom.name` accepts (besides ``mask``)."""
     sets = [f"proc{s}" for seeds in ANATOMY_SETS.values() for s in seeds]
@@ -40,10 +49,11 @@ def load(cfg) -> VesselTree:
                 "phantom=mask needs phantom.outset_px=[col,row] and "
                 "phantom.targets_px=[[col,row],...] in image pixels"
             )
+        targets = [pixel_pair(t, f"phantom.targets_px[{i}]") for i, t in enumerate(cfg.targets_px)]
         tree = from_mask(
             cfg.mask_path,
             tuple(cfg.outset_px),
-            [tuple(t) for t in cfg.targets_px],
+            targets,
             plate_width_mm=cfg.plate_width_mm,
         )
     else:

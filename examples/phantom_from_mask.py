@@ -1,0 +1,56 @@
+"""Your own phantom from a mask: draw (or photograph and threshold) a plate, give the
+insertion point and a target, and check that the scripted expert reaches it before you train.
+
+    python examples/phantom_from_mask.py --out outputs/examples/mask
+
+The mask is a white-on-black PNG of the lumen (here drawn with OpenCV: a trunk with a Y fork
+whose right daughter leads to the target). `vasctk` finds the centre lines, the radii and the
+forks from it; `vasctk phantom show` draws what it found, with the correct path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from vasctk import api
+
+log = logging.getLogger("example")
+
+
+def draw_plate(path: Path, size: int = 600) -> Path:
+    """A 600 px plate (0.25 mm a pixel): trunk up the middle, forking at a third of the way."""
+    mask = np.zeros((size, size), np.uint8)
+    width = 18  # px: a 4.5 mm lumen
+    cv2.line(mask, (300, 599), (300, 380), 255, width)
+    cv2.line(mask, (300, 380), (200, 150), 255, width)  # left daughter
+    cv2.line(mask, (300, 380), (420, 140), 255, width)  # right daughter: the target's
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), mask)
+    return path
+
+
+def main(out: Path, episodes: int) -> dict[str, float]:
+    mask = draw_plate(out / "plate.png")
+    phantom = ["phantom=mask", f"phantom.mask_path={mask}", "phantom.outset_px=[300,599]",
+               "phantom.targets_px=[[415,150]]", "env.max_steps=300"]  # fmt: skip
+    success = {}
+    for policy in ("expert", "forward", "random"):
+        ep = api.evaluate_policy(policy, [*phantom, f"eval.episodes={episodes}"], out / policy)
+        success[policy] = float(ep.success.mean())
+        log.info("%s: success %.0f %%, progress %.2f", policy, 100 * success[policy],
+                 ep.progress.mean())  # fmt: skip
+    return success
+
+
+if __name__ == "__main__":
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("outputs/examples/mask"))
+    parser.add_argument("--episodes", type=int, default=10)
+    args = parser.parse_args()
+    main(args.out, args.episodes)
