@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test bench lint format clean
+.PHONY: setup run test bench lint format docs gallery clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -29,6 +29,19 @@ test: setup
 
 bench: setup
 	$(BIN)/python -m vasctk.bench
+
+# the documentation site (MkDocs, API pages from the docstrings) into outputs/site;
+# warnings are errors (mkdocs.yml: strict), as in tests/test_docs.py
+docs: setup
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build
+
+# redraw docs/gallery/: every built-in phantom and a sample of the generated anatomies
+gallery: setup
+	for p in fig1 fig8 fork straight; do \
+	  $(BIN)/vasctk phantom show phantom=$$p out=docs/gallery/phantom_$$p.png || exit 1; done
+	for s in 0 1 100 200; do \
+	  $(BIN)/vasctk phantom show phantom=procedural phantom.name=proc$$s \
+	    out=docs/gallery/phantom_proc$$s.png || exit 1; done
 
 lint: setup
 	$(BIN)/ruff check .

@@ -1,0 +1,58 @@
+# The documentation site: `make docs` (built in CI by tests/test_docs.py, warnings as errors)
+site_name: vasctk
+site_description: RL for robot-assisted guidewire delivery, in simulation, on replays and on robots
+repo_url: https://github.com/vasctk/vasctk
+docs_dir: docs
+site_dir: outputs/site
+strict: true
+theme:
+  name: material
+  features: [navigation.sections, content.code.copy]
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            show_source: false
+            docstring_style: sphinx
+            members_order: source
+            show_if_no_docstring: false
+            heading_level: 2
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+nav:
+  - Home: index.md
+  - Gallery:
+      - Phantoms: gallery/phantoms.md
+      - Report figures: gallery/figures.md
+  - Guides:
+      - Wire physics: physics.md
+      - The real robot: robot.md
+      - What is guarded: guarded.md
+  - Results:
+      - Overview: results/README.md
+      - Learning that works: results/learning.md
+      - paper_fig5: results/paper_fig5/report.md
+      - paper_fig7a: results/paper_fig7a/report.md
+      - paper_fig8 pilot: results/paper_fig8_pilot/report.md
+      - fig1_image: results/fig1_image/report.md
+      - fig1_state: results/fig1_state/report.md
+      - fig1_continuous: results/fig1_continuous/report.md
+      - fork_state: results/fork_state/report.md
+      - quickstart: results/quickstart/report.md
+      - Superseded (paper_fig5, sessions 2-3): results/superseded/paper_fig5_cpu/report.md
+      - Superseded (paper_fig7b, sessions 2-3): results/superseded/paper_fig7b_cpu/report.md
+  - API:
+      - vasctk.api: api/api.md
+      - Environment: api/env.md
+      - Learners: api/algos.md
+      - Physics: api/physics.md
+      - Phantoms: api/phantoms.md
+      - Evaluation and reports: api/evaluation.md
+      - Recordings and the robot: api/robot.md
+      - Config: api/config.md

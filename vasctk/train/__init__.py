@@ -1,0 +1,2 @@
+"""Training: the trainer (async actor and learner, sync, Ray), checkpoints, metrics and the
+experiment trackers."""
