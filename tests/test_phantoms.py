@@ -145,3 +145,59 @@ def test_mask_pixels_may_be_written_as_integers_on_the_command_line(tmp_path):
     bad = PhantomConfig(name="mask", mask_path=str(png), outset_px=[1.0, 2.0], targets_px=[[3]])
     with pytest.raises(PhantomError, match=r"phantom.targets_px\[0\]=\[3\]: give \[col,row\]"):
         phantoms.load(bad)
+
+
+def _plate(tmp_path, name: str, image: np.ndarray) -> str:
+    import cv2
+
+    path = tmp_path / name
+    assert cv2.imwrite(str(path), image)
+    return str(path)
+
+
+def test_masks_in_other_encodings_read_as_the_same_vessel(tmp_path):
+    """0/1 values, 16 bits, colour and an alpha-only drawing: the same lumen, the same path."""
+    png = write_mask(fig1(), tmp_path / "fig1.png", width_px=600)
+    import cv2
+
+    grey = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE)
+    shape = grey > 127
+    alpha = np.zeros((*grey.shape, 4), np.uint8)
+    alpha[..., 3] = grey
+    variants = {
+        "zero_one.png": shape.astype(np.uint8),
+        "sixteen_bit.png": shape.astype(np.uint16) * 65535,
+        "colour.png": np.dstack([grey, grey // 2, grey]),
+        "alpha_only.png": alpha,
+    }
+    for name, image in variants.items():
+        from vasctk.phantoms.mask import read_mask
+
+        assert np.array_equal(read_mask(_plate(tmp_path, name, image)), shape), name
+
+
+def test_masks_that_are_not_white_vessels_on_black_are_named(tmp_path):
+    png = write_mask(fig1(), tmp_path / "fig1.png", width_px=600)
+    import cv2
+
+    grey = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE)
+    inverted = _plate(tmp_path, "inverted.png", 255 - grey)
+    with pytest.raises(PhantomError, match=r"looks inverted.*invert the image"):
+        from_mask(inverted, (300, 599), [(500, 200)])
+    white = _plate(tmp_path, "white.png", np.full((200, 200), 255, np.uint8))
+    with pytest.raises(PhantomError, match="white everywhere"):
+        from_mask(white, (100, 199), [(100, 10)])
+    one = np.zeros((100, 100), bool)
+    one[10:90, 40:50] = True
+    with pytest.raises(PhantomError, match=r"target 0 .* mm from the outset"):
+        from_mask(one, (45, 80), [(45, 80)])
+
+
+def test_phantom_show_of_a_bad_mask_is_one_line_not_a_traceback(tmp_path):
+    from .conftest import vasctk
+
+    res = vasctk("phantom", "show", "phantom=mask", f"phantom.mask_path={tmp_path / 'no.png'}",
+                 "phantom.outset_px=[1,2]", "phantom.targets_px=[[3,4]]")  # fmt: skip
+    assert res.returncode == 2
+    assert "does not exist" in res.stdout + res.stderr
+    assert "Traceback" not in res.stdout + res.stderr

@@ -59,7 +59,8 @@ def _phantom_show(cfg: DictConfig) -> None:
     from .phantoms.render import show_phantom
 
     c = _typed(cfg)
-    tree = phantoms.load(c.phantom)
+    with _exit_2_on(phantoms.PhantomError):
+        tree = phantoms.load(c.phantom)
     out = Path(c.out) if c.out else _run_dir() / f"phantom_{tree.name}.png"
     show_phantom(tree, out, target_index=c.phantom.target)
     log.info(

@@ -21,14 +21,44 @@ _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1,
 
 
 def read_mask(path: str | Path) -> np.ndarray:
-    """Binary mask (bool) from a PNG/JPEG; vessels are the bright pixels."""
+    """Binary mask (bool) from a PNG/JPEG; vessels are the bright pixels.
+
+    8- or 16-bit, grey or colour, 0/255 or 0/1: a pixel is vessel above half the image's
+    brightest value. An image whose colour is uniform and whose alpha channel carries the
+    shape (a drawing exported with transparency) is read from its alpha channel.
+    """
     path = Path(path)
     if not path.is_file():
         raise PhantomError(f"phantom mask '{path}' does not exist; give the path to a PNG file")
-    img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if img is None:
         raise PhantomError(f"phantom mask '{path}' is not a readable image; save it as PNG")
-    return img > 127
+    if img.ndim == 3:
+        colour, alpha = img[..., :3], img[..., 3] if img.shape[2] == 4 else None
+        if alpha is not None and np.ptp(colour) == 0 and np.ptp(alpha) > 0:
+            img = alpha  # the shape is only in the transparency
+        else:
+            img = colour.astype(np.float64).mean(axis=2)
+    img = img.astype(np.float64)
+    top = float(img.max())
+    return img > top / 2 if top > 0 else np.zeros(img.shape, bool)
+
+
+def _check_polarity(mask: np.ndarray, label: str) -> None:
+    """Refuse a mask whose "vessel" is the background: white everywhere, or white touching
+    all four borders and covering most of the plate (black vessels on white)."""
+    if mask.all():
+        raise PhantomError(
+            f"phantom mask '{label}' is white everywhere: no vessel outline; vessels must be "
+            "white on a black background"
+        )
+    borders = (mask[0].any(), mask[-1].any(), mask[:, 0].any(), mask[:, -1].any())
+    if all(borders) and mask.mean() > 0.5:
+        raise PhantomError(
+            f"phantom mask '{label}' looks inverted: its white region covers "
+            f"{100 * mask.mean():.0f} % of the image and touches every border; vessels must be "
+            "white on black (invert the image, e.g. with OpenCV's bitwise_not)"
+        )
 
 
 def from_mask(
@@ -51,6 +81,7 @@ def from_mask(
         raise PhantomError(
             f"phantom mask '{label}' is empty: no vessel pixels (vessels must be white on black)"
         )
+    _check_polarity(mask, label)
     n_lab, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     big = [i for i in range(1, n_lab) if stats[i, cv2.CC_STAT_AREA] >= 20]
     if len(big) > 1:
@@ -101,6 +132,14 @@ def from_mask(
 
     outset = snap(outset_px, "outset")
     targets = [snap(t, f"target {i}") for i, t in enumerate(targets_px)]
+    for i, t in enumerate(targets):
+        gap_mm = float(np.linalg.norm(nodes_mm[t] - nodes_mm[outset]))
+        if gap_mm < 2.0:
+            raise PhantomError(
+                f"phantom mask '{label}': target {i} at pixel {tuple(targets_px[i])} is "
+                f"{gap_mm:.1f} mm from the outset at {tuple(outset_px)}; put the target further "
+                "along the vessel"
+            )
     # Direction into the vessel at the outset: towards the centerline points 5 mm further in.
     d_out = np.linalg.norm(nodes_mm - nodes_mm[outset], axis=1)
     ahead = (d_out > 3.0) & (d_out < 6.0)
