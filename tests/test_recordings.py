@@ -111,6 +111,19 @@ def test_sigkill_mid_episode_keeps_earlier_episodes_and_reports_the_partial_one(
     assert len(problems) == 1 and "interrupted episode" in problems[0]
     res = vasctk("record", "check", str(out))
     assert res.returncode == 1 and "interrupted episode" in res.stdout + res.stderr
+    # recording again into the crashed folder: the numbering and the seeds go on, the
+    # interrupted episode's log is left as it was
+    (partial,) = out.glob("*.partial")
+    logged = partial.read_text()
+    before = len(rec)
+    cfg = compose(["policy=forward_turning", "env.max_steps=150"])
+    record(cfg, out, scripted("forward_turning", True), episodes=1, progress=False)
+    again = Recording(out)
+    assert len(again) == before + 1
+    assert again.index[-1]["episode"] == int(partial.name[3:9]) + 1
+    assert partial.read_text() == logged
+    new, first = again.episode(before).arrays, again.episode(0).arrays
+    assert not np.array_equal(new["insertion"][:1], first["insertion"][:1])  # another seed
 
 
 def mid_episode(out) -> bool:
@@ -244,3 +257,62 @@ def test_prefill_expert_records_demonstrations_once_and_refuses_a_bad_count(tmp_
     again.metrics.close()
     with pytest.raises(TrainingError, match="prefill=expert:20"):
         Trainer(compose([*overrides[:-1], "prefill=expert:many"]), tmp_path / "run3")
+
+
+def _copy(recording, tmp_path, name):
+    import shutil
+
+    dest = tmp_path / name
+    shutil.copytree(recording, dest)
+    return dest
+
+
+def test_record_check_finds_what_a_checksum_cannot(recording, tmp_path):
+    import hashlib
+    import io
+
+    no_index = _copy(recording, tmp_path, "no_index")
+    (no_index / "index.jsonl").unlink()
+    assert any("no index.jsonl" in p for p in Recording(no_index).check())
+
+    torn = _copy(recording, tmp_path, "torn")
+    with open(torn / "index.jsonl", "a") as f:
+        f.write('{"episode": 3, "file": "ep_0000')
+    problems = Recording(torn).check()
+    assert len(Recording(torn)) == 3 and any("line 4 is torn" in p for p in problems)
+
+    garbage = _copy(recording, tmp_path, "garbage")
+    lines = (garbage / "index.jsonl").read_text().splitlines()
+    (garbage / "index.jsonl").write_text("\n".join([lines[0], "garbage", *lines[1:]]) + "\n")
+    res = vasctk("record", "check", str(garbage))
+    assert res.returncode == 2 and "line 2 is damaged" in res.stdout + res.stderr
+
+    short = _copy(recording, tmp_path, "short")
+    with np.load(short / "ep_000000.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["action"] = arrays["action"][:-3]  # a checksum over wrong data still matches
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    (short / "ep_000000.npz").write_bytes(buf.getvalue())
+    index = [json.loads(x) for x in (short / "index.jsonl").read_text().splitlines()]
+    index[0].update(bytes=len(buf.getvalue()), sha256=hashlib.sha256(buf.getvalue()).hexdigest())
+    (short / "index.jsonl").write_text("".join(json.dumps(e) + "\n" for e in index))
+    (short / "ep_000009.npz.tmp").write_bytes(b"half")
+    problems = Recording(short).check()
+    assert any("episode 0" in p and "action" in p and "steps but" in p for p in problems)
+    assert any("ep_000009.npz.tmp" in p for p in problems)
+    env = replay_env(short)  # the replay skips the episode it cannot replay
+    env.backend.pin(None)
+    env.reset(seed=0)
+    assert env.backend.episode.index == 1 and env.backend.skipped == 1
+
+
+def test_eval_on_an_unreadable_recording_is_an_error_line_not_a_traceback(recording, tmp_path):
+    broken = _copy(recording, tmp_path, "broken")
+    for f in broken.glob("ep_*.npz"):
+        f.write_bytes(b"x")
+    res = vasctk("eval", "policy=forward", *BASE, "backend=replay", f"backend.path={broken}",
+                 "eval.episodes=1", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
+    out = res.stdout + res.stderr
+    assert res.returncode == 2 and "no readable episode left" in out
+    assert "Traceback" not in out

@@ -125,11 +125,13 @@ def _resume_config(run_dir: Path):
 
 def _train(cfg: DictConfig) -> None:
     from .phantoms import PhantomError
+    from .recordings import RecordingError
     from .train.checkpoint import CheckpointError
     from .train.trainer import Trainer, TrainingError
 
     resume = bool(cfg.resume)
-    with _exit_2_on(TrainingError, CheckpointError, PhantomError, ValueError, *_robot_errors()):
+    errors = (TrainingError, CheckpointError, PhantomError, RecordingError, ValueError)
+    with _exit_2_on(*errors, *_robot_errors()):
         if resume:
             run_dir = Path(cfg.resume)
             if not (run_dir / "checkpoints" / "last.pt").is_file():
@@ -193,9 +195,11 @@ def _eval(cfg: DictConfig) -> None:
     from .evaluation.command import evaluate_run, evaluate_scripted
     from .evaluation.policies import SCRIPTED
     from .phantoms import PhantomError
+    from .recordings import RecordingError
     from .train.checkpoint import CheckpointError
 
-    with _exit_2_on(CheckpointError, PhantomError, ValueError, *_robot_errors()):
+    errors = (CheckpointError, PhantomError, RecordingError, ValueError, *_robot_errors())
+    with _exit_2_on(*errors):
         if cfg.run:
             evaluate_run(cfg.run, list(HydraConfig.get().overrides.task), video=cfg.video)
         elif cfg.policy:

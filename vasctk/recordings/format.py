@@ -76,7 +76,11 @@ class RecordingWriter:
             _fsync_write(
                 meta_file, json.dumps({"format_version": FORMAT_VERSION, **meta}, indent=2).encode()
             )
-        self.next_index = len(read_index(self.path))
+        # Continue after every episode already there, listed or interrupted: a crashed
+        # episode's step log stays as it was (reported by `record check`), never appended to
+        listed = [int(e.get("episode", i)) for i, e in enumerate(read_index(self.path))]
+        partial = [int(p.name[3:9]) for p in self.path.glob("ep_??????.partial")]
+        self.next_index = max([*listed, *partial], default=-1) + 1
         self._steps: list[dict] | None = None
         self._partial = None
 
@@ -148,7 +152,12 @@ def read_meta(path: Path) -> dict:
     return meta
 
 
-def read_index(path: Path) -> list[dict]:
+INDEX_KEYS = ("file", "steps", "bytes", "sha256")
+
+
+def read_index(path: Path, torn: list[int] | None = None) -> list[dict]:
+    """The listed episodes. A last line torn by a crash while appending was never listed:
+    skipped (its number appended to ``torn``); a damaged line before it is an error."""
     f = Path(path) / "index.jsonl"
     if not f.is_file():
         return []
@@ -158,11 +167,18 @@ def read_index(path: Path) -> list[dict]:
         if not line.strip():
             continue
         try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            if n == len(lines):  # torn by a crash while appending: never listed
+            entry = json.loads(line)
+            if not isinstance(entry, dict) or not all(k in entry for k in INDEX_KEYS):
+                raise ValueError("not an episode entry")
+        except (json.JSONDecodeError, ValueError):
+            if n == len(lines):
+                if torn is not None:
+                    torn.append(n)
                 break
-            raise RecordingError(f"{f} line {n} is damaged") from None
+            raise RecordingError(
+                f"{f} line {n} is damaged; remove the line (its episode is lost) or record anew"
+            ) from None
+        out.append(entry)
     return out
 
 
@@ -177,13 +193,34 @@ class Episode:
         return len(self.arrays["reward"])
 
 
+def episode_problems(ep: Episode) -> list[str]:
+    """What makes an episode unreplayable although its checksum matches: missing arrays, or
+    arrays whose lengths disagree (T steps: T actions and rewards, T+1 states)."""
+    missing = {"obs", "action", "reward", "terminated", "command", *TELEMETRY} - set(ep.arrays)
+    if missing:
+        return [f"{ep.file.name} lacks {sorted(missing)}"]
+    steps = len(ep.arrays["reward"])
+    rewards = [k for k in ep.arrays if k.startswith("reward")]
+    per_step = ("action", "command", "terminated", *rewards)
+    wrong = [k for k in per_step if len(ep.arrays[k]) != steps]
+    wrong += [k for k in ("obs", *TELEMETRY) if len(ep.arrays[k]) != steps + 1]
+    if wrong:
+        lengths = ", ".join(f"{k} {len(ep.arrays[k])}" for k in sorted(wrong))
+        return [
+            f"{ep.file.name}: {steps} steps but {lengths} (want {steps} per step, "
+            f"{steps + 1} per state)"
+        ]
+    return []
+
+
 class Recording:
     """Read access to a recording folder; every episode is checked against its checksum."""
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self.meta = read_meta(self.path)
-        self.index = read_index(self.path)
+        self.torn_index_lines: list[int] = []
+        self.index = read_index(self.path, self.torn_index_lines)
 
     def __len__(self) -> int:
         return len(self.index)
@@ -216,16 +253,24 @@ class Recording:
     def check(self) -> list[str]:
         """Problems found, one line each (empty: every episode is intact)."""
         problems = []
+        if not (self.path / "index.jsonl").is_file():
+            problems.append(f"{self.path} has no index.jsonl: no episode was ever finished")
+        elif not self.index:
+            problems.append(f"{self.path}/index.jsonl lists no episode")
+        for n in self.torn_index_lines:
+            problems.append(
+                f"index.jsonl line {n} is torn (a crash while appending): its episode is not "
+                "listed and not replayed"
+            )
         for k in range(len(self.index)):
             try:
-                ep = self.episode(k)
-                missing = {"obs", "action", "reward", "terminated", *TELEMETRY} - set(ep.arrays)
-                if missing:
-                    problems.append(f"episode {k}: {ep.file.name} lacks {sorted(missing)}")
+                problems += [f"episode {k}: {p}" for p in episode_problems(self.episode(k))]
             except RecordingError as e:
                 problems.append(str(e))
         for name, n in self.partial_episodes():
             problems.append(f"{name}: interrupted episode ({n} steps logged, not replayable)")
+        for tmp in sorted(self.path.glob("*.tmp")):
+            problems.append(f"{tmp.name}: a file left half-written by a crash (safe to delete)")
         return problems
 
     def info(self) -> dict:

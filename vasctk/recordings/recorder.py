@@ -112,10 +112,18 @@ def record(cfg, out: Path, policy, episodes: int, progress: bool = True) -> Path
     from ..env.core import make_env
     from ..evaluation.policies import start_episode
 
-    env = RecordingEnv(make_env(cfg), RecordingWriter(out, recording_meta(cfg)))
+    writer = RecordingWriter(out, recording_meta(cfg))
+    first = writer.next_index
+    if first:  # appending: go on with the numbering and the seeds, never repeat an episode
+        log.info(
+            "%s already holds episodes 0-%d: recording episodes %d-%d with seeds %d-%d",
+            out, first - 1, first, first + episodes - 1, cfg.seed + first,
+            cfg.seed + first + episodes - 1,
+        )  # fmt: skip
+    env = RecordingEnv(make_env(cfg), writer)
     try:
         for ep in tqdm(range(episodes), desc="record", unit="ep", disable=not progress):
-            obs, _ = env.reset(seed=cfg.seed + ep)
+            obs, _ = env.reset(seed=cfg.seed + first + ep)
             start_episode(policy, env)
             while True:
                 res = env.step(policy(obs))

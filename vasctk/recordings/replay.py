@@ -17,7 +17,7 @@ import numpy as np
 
 from ..phantoms.tree import VesselTree
 from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
-from .format import Episode, Recording, RecordingError
+from .format import Episode, Recording, RecordingError, episode_problems
 
 log = logging.getLogger(__name__)
 
@@ -67,9 +67,17 @@ class ReplayBackend(Backend):
         """Make the next reset start episode ``k`` exactly (no skipping), or unpin."""
         self._pinned = k
 
+    def _episode(self, k: int) -> Episode:
+        """Episode ``k``, checked: one whose arrays disagree in length cannot be replayed."""
+        ep = self.recording.episode(k)
+        problems = episode_problems(ep)
+        if problems:
+            raise RecordingError(f"episode {k}: {problems[0]}")
+        return ep
+
     def _next_episode(self, seed: int | None) -> Episode:
         if self._pinned is not None:
-            return self.recording.episode(self._pinned)
+            return self._episode(self._pinned)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         for _ in range(len(self.recording)):
@@ -80,7 +88,7 @@ class ReplayBackend(Backend):
                 self._queue = ids
             k = self._queue.pop(0)
             try:
-                return self.recording.episode(k)
+                return self._episode(k)
             except RecordingError as e:
                 self.skipped += 1
                 log.warning("replay: skipping %s (%d skipped so far)", e, self.skipped)
