@@ -213,6 +213,50 @@ def test_over_current_stops_within_one_control_step_and_ends_the_episode(tmp_pat
     assert steps["reward_safe"][-1] == -200.0
 
 
+def test_a_persistent_over_current_ends_the_run_with_an_error(tmp_path):
+    res = _record_under_faults(tmp_path, ["emulator.faults.overcurrent_after=3"],
+                               "episodes=20", "env.max_steps=40",
+                               "backend.max_consecutive_safety_stops=3")  # fmt: skip
+    out = res.stdout + res.stderr
+    assert res.returncode == 2, out[-3000:]
+    assert "3 current-limit stops in a row" in out and "Traceback" not in out
+    from vasctk.recordings import Recording
+
+    assert len(Recording(tmp_path / "rec")) <= 3  # not 20 one-step episodes
+
+
+def test_a_fault_free_expert_episode_over_the_serial_link_reaches_the_target(tmp_path):
+    """The emulator's wire at the simulator's own time step and forces: free insertion reads
+    well below the current limit (at 20 ms ticks the same moves read 10-20x the force and
+    the expert's episodes ended on the limit after 2-3 steps)."""
+    proc, ep = spawn(tmp_path, "phantom=fork")
+    try:
+        cal = _calibrate(tmp_path)
+        serial = [*_serial(ep, cal), "env.action_interval=0.5"]  # the paper's 0.5 s actions
+        res = vasctk("eval", "policy=expert", "phantom=fork", *serial, "eval.episodes=1",
+                     "env.max_steps=150", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
+    finally:
+        _stop(proc)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-3000:]
+    assert "above the" not in out  # no current-limit stop
+    import pandas as pd
+
+    episode = pd.read_csv(tmp_path / "ev" / "episodes.csv").iloc[0]
+    assert episode.success and episode.max_force < 0.7e-3 * 1.5
+
+
+def test_the_travel_limit_is_reported_once_not_ignored(robot, tmp_path):
+    ep, cal, _ = robot
+    # a target the tip never reaches: forward insertion runs into the end of the travel
+    res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=1",
+                 "env.max_steps=60", "reward.target_radius_px=0.01",
+                 f"out={tmp_path / 'rec'}")  # fmt: skip
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-3000:]
+    assert out.count("at its travel limit") == 1
+
+
 def test_the_watchdog_stops_the_motors_when_the_driver_is_killed(tmp_path):
     proc, ep = spawn(tmp_path)
     script = textwrap.dedent(f"""

@@ -56,6 +56,9 @@ class SerialBackendConfig:
     reset_speed_mm_s: float = 6.0
     reset_tolerance_mm: float = 1.0
     reset_timeout_s: float = 60.0
+    # this many current-limit stops in a row (across episodes: a reset does not clear a jam)
+    # end the run with an error; 0: never
+    max_consecutive_safety_stops: int = 5
 
 
 class SerialBackend(Backend):
@@ -83,6 +86,9 @@ class SerialBackend(Backend):
         self._last_tip = self.phantom.nodes[self.phantom.outset].copy()
         self._last_dir = np.asarray(self.phantom.outset_direction, np.float64)
         self._t0 = time.monotonic()
+        self._stops_in_a_row = 0
+        self._warned_travel_limit = False
+        self._last_flags: set[str] = set()
 
     # ------------------------------------------------------------------ observation
     def detect(self, after: float) -> WireDetection:
@@ -153,6 +159,14 @@ class SerialBackend(Backend):
                 v = cfg.reset_speed_mm_s * (1.0 if s is None else -np.sign(error))
                 dt = min(abs(error) / cfg.reset_speed_mm_s, 1.0) if s is not None else 0.5
                 self._move_and_wait(v, 0.0, max(dt, 0.05))
+                if "LIM" in self._last_flags:
+                    seen = "not seen" if s is None else f"at {s:.1f} mm along the path"
+                    raise RobotFault(
+                        "LIM",
+                        f"travel limit reached while resetting the wire to {start.insertion:.1f} "
+                        f"mm (tip {seen}): the robot cannot move it further that way; check "
+                        "the wire's travel and the calibration's outset",
+                    )
                 det = self.detect(time.monotonic())
             turn = float(np.degrees((start.rotation + np.pi) % (2 * np.pi) - np.pi))
             if abs(turn) > 1.0:
@@ -169,6 +183,7 @@ class SerialBackend(Backend):
         peak = 0.0
         while True:
             st = self.robot.status()
+            self._last_flags = set(st.flags)
             peak = max(peak, st.current_ma)
             if st.current_ma > self.cfg.current_limit_ma or "OC" in st.flags:
                 self.robot.stop()
@@ -187,8 +202,31 @@ class SerialBackend(Backend):
             peak, stopped = self._move_and_wait(
                 command.translation_speed, float(np.degrees(command.rotation_speed)), duration
             )
+            self._count_safety_stop(stopped)
             det = self.detect(time.monotonic())
-            return self._telemetry(det, peak, stopped)
+            tel = self._telemetry(det, peak, stopped)
+            at_limit = "LIM" in self._last_flags
+            tel.extras["travel_limit"] = float(at_limit)
+            if at_limit and not self._warned_travel_limit:
+                self._warned_travel_limit = True  # once a run: a policy may keep pushing
+                log.warning(
+                    "the robot is at its travel limit: it cannot insert the wire further "
+                    "(it moves again when retracted)"
+                )
+            return tel
+
+    def _count_safety_stop(self, stopped: bool) -> None:
+        """A jam that outlasts resets must end the run, not record 1-step episodes forever."""
+        self._stops_in_a_row = self._stops_in_a_row + 1 if stopped else 0
+        limit = self.cfg.max_consecutive_safety_stops
+        if limit and self._stops_in_a_row >= limit:
+            raise RobotFault(
+                "OC",
+                f"{self._stops_in_a_row} current-limit stops in a row (limit "
+                f"{self.cfg.current_limit_ma:.0f} mA): the wire is jammed or the robot is "
+                "faulty; free it, then run again (backend.max_consecutive_safety_stops="
+                f"{limit})",
+            )
 
     @contextmanager
     def _stop_on_error(self) -> Iterator[None]:

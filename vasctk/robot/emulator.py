@@ -12,6 +12,7 @@ are appended as JSON lines to ``events.jsonl`` next to the endpoint file.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
@@ -56,8 +57,11 @@ class EmulatorConfig:
     """``vasctk robot emulate``. The phantom is the run's ``phantom``."""
 
     watchdog_s: float = 0.5  # no command (or keep-alive) for this long: motors stop
-    tick_s: float = 0.02  # physics in real time, in steps of this
-    substeps: int = 2  # simulator substeps per tick
+    # physics in real time, in ticks of this; 0: the simulator's own time step (0.5 s /
+    # backend.wire.substeps), at which its contact forces, and so reward.force_threshold and
+    # the current limit, were measured: at 20 ms ticks the same jam read 10-20x the force
+    tick_s: float = 0.0
+    substeps: int = 1  # simulator substeps per tick
     fps: float = 20.0  # camera frames per second
     http_port: int = 0  # 0: any free port
     max_translation_mm_s: float = 20.0  # the robot's own limits (E06 beyond)
@@ -66,7 +70,9 @@ class EmulatorConfig:
     idle_current_ma: float = 60.0
     ma_per_newton: float = 5.0e5  # motor current per newton on the wire (700 mA at 1.4 mN)
     current_noise_ma: float = 5.0
-    current_filter_s: float = 0.08  # time constant of the current reading
+    # time constant of the current reading: the first time step of a move reads up to 3.5 mN
+    # (accelerating the wire); the simulator reports forces averaged over its 0.5 s step
+    current_filter_s: float = 0.25
     seed: int = 0
     endpoint: str = ""  # write port, camera URL and calibration hints here (JSON)
     faults: FaultConfig = field(default_factory=FaultConfig)
@@ -85,8 +91,10 @@ class RobotEmulator:
         self.cfg, self.tree = cfg, tree
         self.rng = np.random.default_rng(cfg.seed)
         wire = wire or WireParams()
-        wire.substeps = cfg.substeps
-        self.sim = PyBulletBackend(tree, wire)
+        if cfg.tick_s <= 0:  # tick at the simulator's own time step
+            cfg = dataclasses.replace(cfg, tick_s=0.5 / wire.substeps)
+            self.cfg = cfg
+        self.sim = PyBulletBackend(tree, dataclasses.replace(wire, substeps=cfg.substeps))
         # the wire starts withdrawn into the introducer, out of the camera's view
         self.tel = self.sim.reset(StartState(insertion=-5.0, rotation=0.0))
         self.travel = cfg.travel_mm or self.sim.wire_length - 5.0
