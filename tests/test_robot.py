@@ -307,6 +307,20 @@ def test_speeds_beyond_the_limits_are_never_sent(robot):
     assert -90.0 * 0.2 - 1.0 <= after.angle_deg - before.angle_deg < -5.0
 
 
+def test_a_refused_command_names_the_port_and_the_command(robot):
+    from vasctk.robot import protocol as P
+    from vasctk.robot.driver import RobotFault, SerialRobot
+
+    ep, _, _ = robot
+    driver = SerialRobot(ep["port"])
+    try:  # past the driver's clamp, straight to the robot: its own limit refuses it (E06)
+        with pytest.raises(RobotFault, match="E06") as err:
+            driver.transact(P.MOVE, 1000.0, 0.0, 100)
+    finally:
+        driver.close()
+    assert ep["port"] in str(err.value) and "MOVE 1000.0 0.0 100" in str(err.value)
+
+
 def test_serial_backend_without_port_camera_or_calibration_names_them():
     res = vasctk("eval", "backend=serial", "policy=forward", "eval.episodes=1")
     assert res.returncode == 2
@@ -331,5 +345,7 @@ def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
     interrupted = time.monotonic()
     proc.wait(timeout=30)
     stops = [e for e in _events(folder) if e["event"] == "stop" and e["t"] >= interrupted]
-    assert proc.returncode != 0
+    output = proc.stdout.read()
+    assert proc.returncode == 130, output[-2000:]  # a clean exit, as a shell expects
+    assert "Traceback" not in output and "KeyboardInterrupt" not in output
     assert stops and stops[0]["t"] - interrupted < 1.0

@@ -368,8 +368,12 @@ def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> in
     from .config.validate import ConfigError
 
     def guarded(cfg: DictConfig) -> None:  # a value out of range ends every command the same way
-        with _exit_2_on(ConfigError):
-            task(cfg)
+        try:
+            with _exit_2_on(ConfigError):
+                task(cfg)
+        except KeyboardInterrupt:  # Ctrl-C outside training (which saves and exits itself)
+            log.warning("interrupted (Ctrl-C): stopped")
+            raise SystemExit(130) from None
 
     register_configs()
     sys.argv = [prog, *args]

@@ -238,7 +238,7 @@ class SerialBackend(Backend):
             try:
                 self.robot.stop()
             except (RobotLinkError, RobotFault) as stop_error:
-                log.error("could not stop the robot after %r: %s", e, stop_error)
+                log.error("after %r: %s", e, self.robot.stop_outcome(stop_error))
             raise
 
     def close(self) -> None:

@@ -112,9 +112,9 @@ class SerialRobot:
                         if code == "E01":  # our command arrived garbled: send it again
                             fault = "garbled command: the robot saw a bad checksum"
                             continue
-                        raise RobotFault(
-                            code, " ".join(reply.args[1:]) or P.ERROR_CODES.get(code, "")
-                        )
+                        text = " ".join(reply.args[1:]) or P.ERROR_CODES.get(code, "")
+                        sent = " ".join([verb, *map(str, args)])
+                        raise RobotFault(code, f"{text} (the reply to '{sent}' on {self.port})")
                     if reply.verb != expect[0] or len(reply.args) < expect[1]:
                         fault = f"garbled reply: expected {expect[0]} with {expect[1]} fields"
                         continue
@@ -184,6 +184,17 @@ class SerialRobot:
     def stop(self) -> None:
         self.transact(P.STOP)
 
+    def stop_outcome(self, error: Exception) -> str:
+        """What became of a STOP whose reply did not come: the robot's own status says
+        whether it executed (only the reply was lost) or the motors may still run."""
+        try:
+            moving = self.status().moving
+        except (RobotLinkError, RobotFault):
+            return f"STOP to {self.port} got no reply ({error}) and the robot does not answer"
+        if moving:
+            return f"STOP to {self.port} did not take effect ({error}): the motors still run"
+        return f"STOP's reply from {self.port} was lost ({error}), but the robot is stopped"
+
     def status(self) -> P.RobotStatus:
         return P.RobotStatus.from_frame(self.transact(P.STATUS, expect=(P.TEL, 6)))
 
@@ -201,7 +212,7 @@ class SerialRobot:
                     self.transact(P.STOP)
                     self.retries = saved
             except (RobotLinkError, RobotFault) as e:
-                log.warning("could not send STOP while closing %s: %s", self.port, e)
+                log.warning("%s", self.stop_outcome(e))
         self._closed = True
         with contextlib.suppress(self._serial_error):
             self._ser.close()
