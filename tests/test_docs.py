@@ -27,3 +27,54 @@ def test_the_gallery_draws_every_built_in_phantom():
     for name in BUILTIN:
         assert (ROOT / "docs" / "gallery" / f"phantom_{name}.png").is_file(), name
         assert f"phantom_{name}.png" in gallery, name
+
+
+def _documented_commands() -> list[tuple[str, list[str]]]:
+    """Every ``vasctk <command> key=value ...`` line in the README, docs/ and examples/ that
+    names concrete values (lines with placeholders like ``<run dir>`` or ``...`` are left)."""
+    import re
+
+    commands = "train|eval|rollout|record|phantom show|robot emulate|robot calibrate|robot check"
+    pattern = re.compile(rf"\s*(?:\$\s*)?(vasctk (?:{commands})\b[^#`]*)")
+    found = []
+    pages = [ROOT / "README.md", ROOT / "examples" / "README.md", *(ROOT / "docs").glob("*.md")]
+    for page in pages:
+        for line in page.read_text().replace("\\\n", " ").splitlines():  # join continued lines
+            m = pattern.match(line)
+            if not m or any(s in m.group(1) for s in ("<", "...", "$", "\\")):
+                continue
+            words = m.group(1).split()
+            args = [w for w in words[2:] if "=" in w and not w.startswith("-")]
+            found.append((f"{page.name}: {m.group(1).strip()}", args))
+    return found
+
+
+def _first_of_sweep(arg: str) -> str:
+    """``seed=0,1,2`` → ``seed=0`` (a comma inside brackets is a list, not a sweep)."""
+    key, value = arg.split("=", 1)
+    depth, cut = 0, len(value)
+    for i, ch in enumerate(value):
+        depth += ch in "[("
+        depth -= ch in "])"
+        if ch == "," and depth == 0:
+            cut = i
+            break
+    return f"{key}={value[:cut]}"
+
+
+def test_every_command_the_docs_show_composes():
+    """A key the README shows must exist and take the value shown (the README's own mask
+    example once failed on integer pixels)."""
+    from omegaconf import OmegaConf
+
+    from vasctk.config.compose import compose_node
+    from vasctk.config.validate import validate
+
+    commands = _documented_commands()
+    assert len(commands) >= 15
+    for where, args in commands:
+        overrides = [_first_of_sweep(a) for a in args if not a.startswith("hydra")]
+        try:
+            validate(OmegaConf.to_object(compose_node(overrides)))
+        except Exception as e:  # report which documented command fails
+            raise AssertionError(f"{where}\n  {type(e).__name__}: {e}") from e
