@@ -264,3 +264,31 @@ def test_the_expert_makes_the_same_moves_through_continuous_actions():
     assert discrete.success and continuous.success
     assert continuous.steps == discrete.steps
     assert continuous.tip_path_length == pytest.approx(discrete.tip_path_length, abs=1e-6)
+
+
+def _headings_while_rolling(*overrides: str) -> np.ndarray:
+    """The tip's in-plane heading (deg) over a full roll in 15° steps, in a straight vessel."""
+    from vasctk.bench.torsion import straight_vessel
+    from vasctk.config.compose import compose
+    from vasctk.physics.backend import RobotCommand, StartState
+    from vasctk.physics.pybullet_backend import PyBulletBackend
+
+    backend = PyBulletBackend(straight_vessel(), compose(list(overrides)).backend.wire)
+    backend.reset(StartState(insertion=20.0, rotation=0.0))
+    headings = []
+    for _ in range(25):
+        tel = backend.step(RobotCommand(0.0, np.radians(30.0)), 0.5)
+        headings.append(np.degrees(np.arctan2(tel.tip_direction[0], tel.tip_direction[1])))
+    backend.close()
+    return np.array(headings)
+
+
+def test_a_planar_tip_turns_its_heading_smoothly_with_the_roll():
+    """A 90° tip of 3 links: rolled in 3-D, the floor and ceiling flatten it one way or the
+    other and the heading plateaus, then jumps (measured 38° for a 15° roll); in the plate's
+    projection (tip_model=planar) it follows 90° cos(roll), both ways, up to ±80°."""
+    tip = ["backend.wire.tip_angle_deg=90", "backend.wire.tip_links=3"]
+    rolled = _headings_while_rolling(*tip)
+    planar = _headings_while_rolling(*tip, "backend.wire.tip_model=planar")
+    assert np.abs(np.diff(planar)).max() < 30.0 < np.abs(np.diff(rolled)).max()
+    assert planar.max() > 70.0 and planar.min() < -70.0

@@ -81,6 +81,11 @@ class WireParams:
     torsional_rigidity: float = 1.0e4  # GJ (g·mm³/s²): a link of length L has stiffness GJ/L
     torsion_friction: float = 0.3  # μ of a link rolling against a wall: T = μ N (r + reach)
     torsion_kinetic_ratio: float = 0.6  # sliding friction / sticking friction (whip)
+    # How a rolled pre-bent tip bends. rolled: a 3-D tip on a roll joint, flattened by the
+    # floor and ceiling (its heading jumps where the flattening flips sides). planar: the
+    # tip's bend joints lie in the plate and rest at (tip_angle / tip_links) cos(roll), the
+    # plate's projection of the rolled tip, so its heading follows the roll smoothly.
+    tip_model: str = "rolled"
     walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
     wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
 
@@ -93,6 +98,11 @@ class PyBulletBackend(Backend):
         self.params = prm = params or WireParams()
         if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
             raise ValueError("backend: need tip_links >= 1, link_length > 0 and substeps >= 1")
+        if prm.tip_model not in ("rolled", "planar"):
+            raise ValueError(
+                f"backend.wire.tip_model={prm.tip_model!r}: use rolled (a 3-D bent tip) or "
+                "planar (the tip bends in the plate by its roll's cosine)"
+            )
         if prm.torsion not in ("rigid", "elastic"):
             raise ValueError(
                 f"backend.wire.torsion={prm.torsion!r}: use rigid (the robot's angle reaches "
@@ -193,6 +203,8 @@ class PyBulletBackend(Backend):
         types = [p.JOINT_PRISMATIC, p.JOINT_FIXED] + [p.JOINT_REVOLUTE] * (n_shaft - 1)
         axes = [[0, 0, 1], [1, 0, 0]] + [[1, 0, 0]] * (n_shaft - 1)
         types += [p.JOINT_REVOLUTE] + [p.JOINT_REVOLUTE] * k
+        # the roll segment turns about the wire's axis; with tip_model=planar it stays at 0
+        # and the roll sets the in-plane rest angles of the bent joints instead
         axes += [[0, 0, 1]] + [[1, 0, 0]] * k
         masses = [1e-3] + [prm.link_mass] * n_shaft + [prm.link_mass * Lt / L] * (k + 1)
         shapes = [-1] + [shaft_capsule] * n_shaft + [tip_capsule] * (k + 1)
@@ -306,7 +318,8 @@ class PyBulletBackend(Backend):
         self._rotation = self.tip_roll = float(start.rotation)
         if self._torsion is not None:
             self._torsion.reset(self._rotation)
-        c.resetJointState(self.wire, self.roll_joint, _wrap(self._rotation), 0.0)
+        roll_angle = 0.0 if self.params.tip_model == "planar" else _wrap(self._rotation)
+        c.resetJointState(self.wire, self.roll_joint, roll_angle, 0.0)
         self._time = 0.0
         self._apply_motors(0.0)
         self._set_roll()
@@ -321,7 +334,26 @@ class PyBulletBackend(Backend):
         # The distal roll joint is placed kinematically, in small increments per substep; the
         # tip's bend joints and contacts then respond dynamically. A torque-limited motor here
         # made the pinned tip wind up and snap at these time steps.
+        if self.params.tip_model == "planar":
+            self._set_planar_tip()
+            return
         self.client.resetJointState(self.wire, self.roll_joint, _wrap(self.tip_roll), 0.0)
+
+    def _set_planar_tip(self) -> None:
+        """The bent joints' rest angles for this roll: the plate's projection of the tip."""
+        prm, k = self.params, self.params.tip_links
+        self.client.resetJointState(self.wire, self.roll_joint, 0.0, 0.0)  # held in the plate
+        rest = np.radians(prm.tip_angle_deg) / k * np.cos(self.tip_roll)
+        self._bend_rest[-k:] = [float(rest)] * k
+        self.client.setJointMotorControlArray(
+            self.wire,
+            self.tip_joints,
+            p.POSITION_CONTROL,
+            targetPositions=[float(rest)] * k,
+            positionGains=[prm.bend_position_gain] * k,
+            velocityGains=[prm.bend_velocity_gain] * k,
+            forces=[prm.tip_max_torque] * k,
+        )
 
     def step(self, command: RobotCommand, duration: float) -> Telemetry:
         c, prm = self.client, self.params
