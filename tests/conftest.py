@@ -1,3 +1,4 @@
+import os
 import signal
 import subprocess
 import sys
@@ -7,6 +8,33 @@ import pytest
 
 from vasctk.config.compose import compose
 from vasctk.physics.backend import Telemetry
+
+
+def slowdown() -> float:
+    """How many times slower than idle this machine runs now: its load per core, at least 1.
+    CI may run on a busy machine (load 8-12 on 2 cores made fixed 120-300 s deadlines fail),
+    so every deadline in the tests is a budget measured idle times this factor."""
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return 1.0
+    return max(1.0, load / (os.cpu_count() or 1))
+
+
+def slow(seconds: float) -> float:
+    """A deadline of ``seconds`` on an idle machine, scaled to the load right now."""
+    return seconds * slowdown()
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """pytest-timeout's limit (pyproject: 300 s idle) scaled by the load at collection."""
+    limit = config.getini("timeout")
+    factor = slowdown()
+    if not limit or factor <= 1.0:
+        return
+    for item in items:
+        if item.get_closest_marker("timeout") is None:
+            item.add_marker(pytest.mark.timeout(float(limit) * factor))
 
 
 @pytest.fixture(scope="session")
@@ -37,8 +65,9 @@ def ctrl_c_delivered() -> None:
 def vasctk(*args, timeout=300):
     """Run the `vasctk` CLI in a subprocess, as a user would."""
     return subprocess.run(
-        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=timeout
-    )
+        [sys.executable, "-m", "vasctk.cli", *args],
+        capture_output=True, text=True, timeout=slow(timeout),
+    )  # fmt: skip
 
 
 @pytest.fixture(scope="session")

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from vasctk.phantoms.builtin import BUILTIN
 
+from .conftest import slow
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -14,7 +16,7 @@ def test_the_docs_site_builds_without_a_warning(tmp_path):
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
     res = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(tmp_path / "site")],
-        cwd=ROOT, capture_output=True, text=True, timeout=300, env=env,
+        cwd=ROOT, capture_output=True, text=True, timeout=slow(300), env=env,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     api_page = (tmp_path / "site" / "api" / "api" / "index.html").read_text()

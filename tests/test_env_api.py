@@ -12,6 +12,8 @@ from vasctk.env.core import make_env
 from vasctk.env.gym_env import ENV_ID, GuidewireGymEnv
 from vasctk.env.torchrl_env import GuidewireTorchEnv
 
+from .conftest import slow
+
 
 @pytest.mark.parametrize("overrides", [["obs=image"], ["obs=state", "action=continuous"]])
 def test_torchrl_env_passes_check_env_specs(overrides):
@@ -46,7 +48,10 @@ def test_gymnasium_id_is_registered():
 
 def run_cli(*args):
     return subprocess.run(
-        [sys.executable, "-m", "vasctk.cli", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "vasctk.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=slow(120),
     )
 
 

@@ -9,7 +9,7 @@ from vasctk.evaluation import run_episodes
 from vasctk.evaluation.policies import agent_policy, scripted
 from vasctk.train.artifacts import load_agent
 
-from .conftest import vasctk
+from .conftest import slow, vasctk
 
 
 @pytest.mark.timeout(1200)  # 28 s on an idle 2-core machine, 190 s on a loaded one
@@ -22,7 +22,7 @@ def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
         "train.mode=sync",
         "train.progress=false",
         f"hydra.run.dir={run_dir}",
-        timeout=1200,
+        timeout=slow(1200),
     )
     assert res.returncode == 0, res.stderr[-3000:]
     agent, cfg = load_agent(run_dir, "best")

@@ -15,7 +15,7 @@ from vasctk.evaluation.policies import scripted
 from vasctk.recordings import Recording, RecordingError
 from vasctk.recordings.recorder import record
 
-from .conftest import vasctk
+from .conftest import slow, vasctk
 
 BASE = ["env.max_steps=40", "obs.image_size=64"]
 
@@ -98,11 +98,11 @@ def test_sigkill_mid_episode_keeps_earlier_episodes_and_reports_the_partial_one(
          "env.max_steps=150", f"out={out}"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
-    deadline = time.time() + 120
+    deadline = time.time() + slow(120)
     while time.time() < deadline and not mid_episode(out):
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
+    proc.wait(timeout=slow(30))
     rec = Recording(out)
     assert len(rec) >= 2
     for k in range(len(rec)):

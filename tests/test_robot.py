@@ -16,7 +16,7 @@ import pytest
 from vasctk.robot import protocol as P
 from vasctk.robot.emulator import spawn
 
-from .conftest import ctrl_c_delivered, vasctk
+from .conftest import ctrl_c_delivered, slow, vasctk
 
 SERIAL_ENV = ["env.action_interval=0.2", "obs.image_size=64"]
 
@@ -25,7 +25,7 @@ def _stop(proc: subprocess.Popen) -> None:
     if proc.poll() is None:
         proc.send_signal(signal.SIGTERM)
         try:
-            proc.wait(timeout=20)
+            proc.wait(timeout=slow(20))
         except subprocess.TimeoutExpired:
             proc.kill()
 
@@ -275,7 +275,7 @@ def test_the_watchdog_stops_the_motors_when_the_driver_is_killed(tmp_path):
         assert not any(e["event"] == "watchdog_stop" for e in _events(tmp_path))
         driver.send_signal(signal.SIGKILL)
         killed = time.monotonic()
-        driver.wait(timeout=10)
+        driver.wait(timeout=slow(10))
         time.sleep(1.5)
         stops = [e for e in _events(tmp_path) if e["event"] == "watchdog_stop"]
         assert stops and stops[0]["t"] - killed < 0.5 + 0.25  # watchdog 0.5 s, ticks 20 ms
@@ -336,14 +336,14 @@ def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         preexec_fn=ctrl_c_delivered,
     )  # fmt: skip
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + slow(60)
     while not list((tmp_path / "rec").glob("ep_*.partial")):  # an episode is under way
         assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read()[-2000:]
         time.sleep(0.05)
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
     interrupted = time.monotonic()
-    proc.wait(timeout=30)
+    proc.wait(timeout=slow(30))
     stops = [e for e in _events(folder) if e["event"] == "stop" and e["t"] >= interrupted]
     output = proc.stdout.read()
     assert proc.returncode == 130, output[-2000:]  # a clean exit, as a shell expects

@@ -10,7 +10,7 @@ from vasctk.env.core import make_env
 from vasctk.train.policy import make_collector_policy
 from vasctk.train.trainer import _make_collector, _spaces
 
-from .conftest import vasctk
+from .conftest import slow, vasctk
 
 SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
 
@@ -99,16 +99,16 @@ def test_a_signalled_joblib_sweep_stops_its_workers_each_saving_its_run(tmp_path
         stderr=subprocess.PIPE,
         text=True,
     )  # fmt: skip
-    deadline = time.time() + 240
+    deadline = time.time() + slow(240)
     metrics = [sweep / job / "metrics.parquet" for job in ("0", "1")]
     while not all(m.exists() for m in metrics) and time.time() < deadline:
         time.sleep(0.5)
     assert all(m.exists() for m in metrics), "the two jobs did not start"
     workers = psutil.Process(proc.pid).children(recursive=True)
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=240)
+    _, err = proc.communicate(timeout=slow(240))
     assert proc.returncode == 143, err[-3000:]
-    _, alive = psutil.wait_procs(workers, timeout=30)
+    _, alive = psutil.wait_procs(workers, timeout=slow(30))
     assert not alive, [w.cmdline() for w in alive]
     for job in ("0", "1"):
         blob = torch.load(sweep / job / "checkpoints" / "last.pt", weights_only=False)

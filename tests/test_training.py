@@ -13,7 +13,7 @@ import torch
 from vasctk.env.core import make_env
 from vasctk.train.artifacts import load_agent
 
-from .conftest import ctrl_c_delivered, vasctk
+from .conftest import ctrl_c_delivered, slow, vasctk
 
 SMOKE = ["experiment=smoke_train"]
 
@@ -140,7 +140,7 @@ def test_two_runs_started_in_one_directory_do_not_mix(tmp_path):
            "train.total_steps=200", "train.eval_every=0", f"hydra.run.dir={run_dir}"]  # fmt: skip
     procs = [subprocess.Popen([*cmd, f"seed={seed}"], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True) for seed in (0, 1)]  # fmt: skip
-    outs = [p.communicate(timeout=600)[0] for p in procs]
+    outs = [p.communicate(timeout=slow(600))[0] for p in procs]
     codes = sorted(p.returncode for p in procs)
     assert codes == [0, 2], outs
     refused = outs[[p.returncode for p in procs].index(2)]
@@ -169,12 +169,12 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
         text=True,
         preexec_fn=ctrl_c_delivered,
     )  # fmt: skip
-    deadline = time.time() + 120
+    deadline = time.time() + slow(120)
     # metrics are flushed at every train log: once the file exists, training is underway
     while not (run_dir / "metrics.parquet").exists() and time.time() < deadline:
         time.sleep(0.5)
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=120)
+    out, err = proc.communicate(timeout=slow(120))
     assert proc.returncode == status, err[-3000:]
     assert "resume=" in out + err
     blob = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=False)
@@ -195,7 +195,7 @@ def test_resume_after_sigkill_logs_each_step_once(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )  # fmt: skip
-    deadline, last = time.time() + 180, run_dir / "checkpoints" / "last.pt"
+    deadline, last = time.time() + slow(180), run_dir / "checkpoints" / "last.pt"
     try:
         while time.time() < deadline:
             if last.exists() and (run_dir / "metrics.parquet").exists():
@@ -206,7 +206,7 @@ def test_resume_after_sigkill_logs_each_step_once(tmp_path):
             time.sleep(0.2)
     finally:
         proc.kill()
-        proc.wait(timeout=60)
+        proc.wait(timeout=slow(60))
     saved = torch.load(last, weights_only=False)["progress"]["env_steps"]
     logged = pd.read_parquet(run_dir / "metrics.parquet").step.max()
     res = vasctk("train", f"resume={run_dir}", f"train.total_steps={saved + 50}")
