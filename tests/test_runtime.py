@@ -47,6 +47,8 @@ def test_ray_actors_on_a_local_ray_instance(tmp_path):
     train = df[df.phase == "train"]
     assert train.step.max() == 300
     assert train[train.metric == "critic"].value.notna().all()
+    # Ray names an actor's log lines by its repr: not the collector's 76-line one
+    assert "env=TransformedEnv(" not in res.stdout + res.stderr
 
 
 def test_submitit_local_sweep_runs_every_job(tmp_path):

@@ -28,6 +28,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from tensordict import TensorDict, TensorDictBase
+from torchrl.collectors import Collector
 from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayBuffer
 from tqdm import tqdm
 
@@ -107,8 +108,6 @@ def _standard_start_method() -> None:
 
 
 def _make_collector(cfg, policy, frames: int, env=None):
-    from torchrl.collectors import Collector
-
     t = cfg.train
     kwargs = dict(
         frames_per_batch=t.sync_every,
@@ -142,9 +141,18 @@ def _make_collector(cfg, policy, frames: int, env=None):
         backend="ray",
         num_collectors=t.num_collectors,
         sync=False,
-        backend_options={"ray_init_config": init},
+        backend_options={"ray_init_config": init, "collector_class": RayWorkerCollector},
         **kwargs,
     )
+
+
+class RayWorkerCollector(Collector):
+    """TorchRL's collector as a Ray actor, with a one-line repr: Ray names an actor's log
+    lines by its repr, and the collector's own repr is 76 lines (the env, transforms and
+    policy), printed into the training log at start."""
+
+    def __repr__(self) -> str:
+        return "Collector"
 
 
 def _one_robot(cfg) -> None:
