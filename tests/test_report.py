@@ -134,3 +134,19 @@ def test_thesis_preset_selects_on_val_and_reports_test(tmp_path):
     ev = pd.read_csv(sweep / "report" / "eval.csv")
     assert set(ev.split) == {"train", "val", "test"}
     assert ev.set_index("split").loc["test", "episodes"] == 5  # 5 unseen anatomies
+
+
+def test_a_command_line_sweep_narrows_the_presets_sweep(tmp_path):
+    """`experiment=paper_fig7b reward=sparse seed=0,1`: 2 jobs expected, not the preset's 9."""
+    import yaml
+
+    from vasctk.report.runs import expected_jobs
+
+    multirun = tmp_path / "multirun.yaml"
+    multirun.write_text(yaml.safe_dump({"hydra": {
+        "overrides": {"task": ["experiment=paper_fig7b", "reward=sparse", "seed=0,1"]},
+        "sweeper": {"params": {"algo": "dsac_ae", "reward": "full,dense,sparse",
+                               "seed": "0,1,2"}},
+    }}))  # fmt: skip
+    jobs = expected_jobs(multirun)
+    assert sorted((j["reward"], j["seed"]) for j in jobs) == [("sparse", "0"), ("sparse", "1")]

@@ -75,9 +75,10 @@ def expected_jobs(multirun_yaml: Path) -> list[dict[str, str]]:
     command line (``key=a,b``) and of the config (``hydra.sweeper.params``)."""
     cfg = yaml.safe_load(multirun_yaml.read_text()) or {}
     hydra = cfg.get("hydra", {})
-    pairs = [o.partition("=")[::2] for o in hydra.get("overrides", {}).get("task", []) or []]
     params = (hydra.get("sweeper") or {}).get("params") or {}
-    pairs += [(k, str(v)) for k, v in params.items()]
+    pairs = [(k, str(v)) for k, v in params.items()]
+    # the command line wins over the preset's sweep (`reward=sparse` narrows `full,dense,sparse`)
+    pairs += [o.partition("=")[::2] for o in hydra.get("overrides", {}).get("task", []) or []]
     axes = {}
     for key, value in pairs:
         axes[key] = _split_top_level(value)

@@ -1,0 +1,7 @@
+- algo=dsac_ae
+- reward=dense
+- seed=2
+- experiment=paper_fig7b
+- budget=cpu
+- train.progress=False
+- train.learner_threads=1

@@ -1,0 +1,6 @@
+- algo=dsac_ae
+- reward=sparse
+- seed=0
+- experiment=paper_fig7b
+- budget=cpu
+- train.progress=False
