@@ -246,12 +246,11 @@ def test_a_fault_free_expert_episode_over_the_serial_link_reaches_the_target(tmp
     assert episode.success and episode.max_force < 0.7e-3 * 1.5
 
 
-def test_the_travel_limit_is_reported_once_not_ignored(robot, tmp_path):
-    ep, cal, _ = robot
+def test_the_travel_limit_is_reported_once_not_ignored(tmp_path):
     # a target the tip never reaches: forward insertion runs into the end of the travel
-    res = vasctk("record", *_serial(ep, cal), "policy=forward", "episodes=1",
-                 "env.max_steps=60", "reward.target_radius_px=0.01",
-                 f"out={tmp_path / 'rec'}")  # fmt: skip
+    # (an emulator of its own: the shared one's wire would be left at the limit)
+    res = _record_under_faults(tmp_path, [], "episodes=1", "env.max_steps=60",
+                               "reward.target_radius_px=0.01")  # fmt: skip
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
     assert out.count("at its travel limit") == 1
