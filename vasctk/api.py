@@ -38,19 +38,17 @@ def make_env(overrides: list[str] | None = None):
 def train(overrides: list[str], run_dir: str | Path) -> Path:
     """``vasctk train <overrides>`` into ``run_dir`` (which must not hold another run);
     returns the run directory."""
+    from .train.artifacts import write_run_record
     from .train.trainer import Trainer
 
     run_dir = Path(run_dir)
     node = compose_node(list(overrides))
     cfg: Config = validate(OmegaConf.to_object(node))
     trainer = Trainer(cfg, run_dir)  # refuses a directory that holds another run
-    # what the CLI writes: the composed config and the overrides, in the run and in .hydra/,
-    # so that `vasctk eval`, `report` and `resume=` read this run like any other
-    hydra_dir = run_dir / ".hydra"
-    hydra_dir.mkdir(parents=True, exist_ok=True)
-    for folder in (run_dir, hydra_dir):
-        (folder / "config.yaml").write_text(OmegaConf.to_yaml(node))
-        (folder / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
+    # what the CLI writes, and in .hydra/ what Hydra would (the report finds runs by it)
+    for folder in (run_dir, run_dir / ".hydra"):
+        folder.mkdir(parents=True, exist_ok=True)
+        write_run_record(folder, node, list(overrides))
     trainer.run()
     return run_dir
 

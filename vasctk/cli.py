@@ -126,6 +126,7 @@ def _resume_config(run_dir: Path):
 def _train(cfg: DictConfig) -> None:
     from .phantoms import PhantomError
     from .recordings import RecordingError
+    from .train.artifacts import write_run_record
     from .train.checkpoint import CheckpointError
     from .train.trainer import Trainer, TrainingError
 
@@ -147,9 +148,7 @@ def _train(cfg: DictConfig) -> None:
         _share_cores_among_parallel_jobs(c)
         trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
         if not resume:  # after the trainer claimed the directory: .hydra/ may be another's
-            (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
-            overrides = list(HydraConfig.get().overrides.task)
-            (run_dir / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
+            write_run_record(run_dir, cfg, list(HydraConfig.get().overrides.task))
         trainer.run()
 
 

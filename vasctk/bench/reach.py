@@ -31,8 +31,9 @@ def _fork(left_deg: float, right_deg: float, side: int, trunk_goes_on: bool) -> 
     return VesselTree.from_branches("fork", branches, targets_mm=[tuple(target)])
 
 
-def _successes(env, seeds: range) -> int:
-    expert, threshold = ExpertPolicy(), compose([]).reward.force_threshold
+def _successes(env, seeds: range, max_aim_deg: float = 40.0) -> int:
+    expert = ExpertPolicy(max_aim_deg=max_aim_deg)
+    threshold = compose([]).reward.force_threshold
     return sum(run_episode(env, expert, s, threshold).success for s in seeds)
 
 
@@ -42,20 +43,26 @@ def _on(tree: VesselTree, max_steps: int, overrides: tuple[str, ...] = ()) -> Gu
     return GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
 
 
-def forks(seeds: int = 4) -> dict[str, str]:
+def forks(
+    seeds: int = 4, overrides: tuple[str, ...] = (), max_aim_deg: float = 40.0
+) -> dict[str, str]:
+    """The expert's entries into side branches and Y-fork daughters; ``overrides`` change the
+    wire (e.g. ``("backend.wire.tip_model=planar",)``, docs/physics.md)."""
     out = {}
+
+    def successes(env) -> str:
+        return f"{_successes(env, range(seeds), max_aim_deg)}/{seeds}"
+
     for angle in (30, 45, 60, 90):
-        env = _on(_fork(0, angle, +1, trunk_goes_on=True), 150)
-        out[f"side branch {angle} deg"] = f"{_successes(env, range(seeds))}/{seeds}"
+        env = _on(_fork(0, angle, +1, trunk_goes_on=True), 150, overrides)
+        out[f"side branch {angle} deg"] = successes(env)
         env.close()
     for left, right, sides in ((30, 30, (-1, 1)), (45, 45, (-1, 1)), (20, 50, (-1, 1)),
                                (10, 60, (1,))):  # fmt: skip
         for side in sides:
-            env = _on(_fork(left, right, side, trunk_goes_on=False), 150)
+            env = _on(_fork(left, right, side, trunk_goes_on=False), 150, overrides)
             deg = right if side > 0 else -left
-            out[f"Y -{left}/+{right} deg, into {deg:+d}"] = (
-                f"{_successes(env, range(seeds))}/{seeds}"
-            )
+            out[f"Y -{left}/+{right} deg, into {deg:+d}"] = successes(env)
             env.close()
     return out
 

@@ -127,6 +127,17 @@ RULES: dict[str, Range] = {
 }
 
 
+def unknown_loggers(names: list[str]) -> str | None:
+    """What is wrong with ``logger=names`` (unknown names, with the choices), or None."""
+    unknown = [n for n in names if n not in LOGGERS]
+    if not unknown:
+        return None
+    return (
+        f"logger={list(names)}: unknown logger(s) {', '.join(map(str, unknown))}; choose from "
+        f"{', '.join(LOGGERS)}, e.g. logger=[csv,tensorboard]"
+    )
+
+
 def _lookup(cfg: object, dotted: str) -> object:
     node = cfg
     for part in dotted.split("."):
@@ -150,13 +161,9 @@ def validate(cfg: object) -> object:
         bad.append(
             f"env.start_min_px={env.start_min_px} is above env.start_max_px={env.start_max_px}"
         )
-    loggers = list(getattr(cfg, "logger", None) or [])
-    unknown = [n for n in loggers if n not in LOGGERS]
-    if unknown:
-        bad.append(
-            f"logger={loggers}: unknown logger(s) {', '.join(map(str, unknown))}; choose from "
-            f"{', '.join(LOGGERS)}, e.g. logger=[csv,tensorboard]"
-        )
+    logger_problem = unknown_loggers(list(getattr(cfg, "logger", None) or []))
+    if logger_problem:
+        bad.append(logger_problem)
     if bad:
         raise ConfigError("invalid config: " + "; ".join(bad))
     return cfg

@@ -31,6 +31,13 @@ def run_overrides(run_dir: Path) -> list[str]:
     return [o for o in yaml.safe_load(saved.read_text()) or [] if not o.startswith("resume=")]
 
 
+def write_run_record(run_dir: Path, node: DictConfig, overrides: list[str]) -> None:
+    """What `vasctk eval`, `report` and `resume=` read back: the composed config and the
+    command-line overrides, written once the trainer owns the directory."""
+    (Path(run_dir) / "config.yaml").write_text(OmegaConf.to_yaml(node))
+    (Path(run_dir) / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
+
+
 def load_run_config(run_dir: Path, extra: list[str] | None = None):
     """The run's own typed config: the values it saved in ``config.yaml`` when it started,
     with ``extra`` overrides (``eval=split``, ``train.total_steps=...``) applied on top.

@@ -22,21 +22,11 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..config.validate import LOGGERS
+from ..config.validate import unknown_loggers
 
 log = logging.getLogger(__name__)
 
 ID_FILE = "tracker_ids.yaml"  # W&B run id, so that a resumed run appends to the same W&B run
-
-
-def check_logger_names(names: list[str]) -> None:
-    """Raise ``ValueError`` naming an unknown logger and the choices (checked at start)."""
-    unknown = [n for n in names if n not in LOGGERS]
-    if unknown:
-        raise ValueError(
-            f"logger={list(names)}: unknown logger(s) {', '.join(unknown)}; "
-            f"choose from {', '.join(LOGGERS)}, e.g. logger=[csv,tensorboard]"
-        )
 
 
 def flatten(tree: Any, prefix: str = "") -> dict[str, str | int | float | bool]:
@@ -74,7 +64,9 @@ class Trackers:
         project: str = "vasctk",
         resume_at: int | None = None,
     ) -> None:
-        check_logger_names(names)
+        problem = unknown_loggers(names)
+        if problem:
+            raise ValueError(problem)
         self.run_dir = Path(run_dir)
         if resume_at is not None:
             self._drop_csv_rows_after(resume_at)
