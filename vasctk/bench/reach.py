@@ -67,11 +67,14 @@ def forks(
     return out
 
 
-def phantoms(seeds: int = 8) -> dict[str, str]:
+def phantoms(
+    seeds: int = 8, overrides: tuple[str, ...] = (), max_aim_deg: float = 40.0
+) -> dict[str, str]:
     out = {}
     for name, n in (("fig1", seeds), ("fig8", seeds), ("straight", seeds // 2)):
-        env = make_env(compose([f"phantom={name}", "obs=state", "env.max_steps=400"]))
-        out[name] = f"{_successes(env, range(n))}/{n}"
+        cfg = compose([f"phantom={name}", "obs=state", "env.max_steps=400", *overrides])
+        env = make_env(cfg)
+        out[name] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
         env.close()
     return out
 

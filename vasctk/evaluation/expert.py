@@ -34,7 +34,12 @@ class ExpertPolicy:
         max_aim_deg: float = 40.0,
         search_steps: int = 24,
         off_path_steps: int = 1,
+        fork_lookahead_mm: float | None = None,
     ) -> None:
+        # None: steer at every turn of the path. A distance: steer only with a fork of the
+        # path this close ahead and push straight on elsewhere, for a tip whose heading in a
+        # winding vessel is set by the walls rather than by its roll (an angled tip).
+        self.fork_lookahead_mm = fork_lookahead_mm
         self.search_steps, self.off_path_steps = search_steps, off_path_steps
         self.overshoot, self.max_aim = overshoot, np.radians(max_aim_deg)
         self.lookahead_mm, self.align = lookahead_mm, np.radians(align_deg)
@@ -60,6 +65,12 @@ class ExpertPolicy:
         self._wiggle = False
         self._aim, self._worse, self._searched, self._off_path = None, 0, 0, 0
         self._best_s, self._since_progress, self._pushed = -1.0, 0, False
+        # alignment tolerance: align, or (after a search that found no roll reaching the
+        # aim) the closest the tip came, kept while the aims ahead stay alike
+        self._tol, self._best_err, self._relaxed, self._last_aim = self.align, np.inf, False, None
+        tracker = env.tracker
+        on_path = (tracker.project(xy) for xy in tracker.tree.nodes[tracker.tree.branch_points()])
+        self._fork_s = np.array([tracker.s[i] for d, i in on_path if d <= tracker.radius[i]])
 
     def __call__(self, obs: np.ndarray):
         if self.env is None:
@@ -88,13 +99,23 @@ class ExpertPolicy:
             self._count += 1
             if self._count >= self.turn_steps:
                 self._mode, self._last_error, self._aim = "advance", None, None
+                self._last_aim = None
             return self._rotate_in_place(self._turn_dir)
+        if self._aim is None and not self._fork_ahead(info, tracker):
+            self._pushed = True
+            return self._action(1.0, 0)
         if self._aim is None:
-            self._aim, self._worse, self._searched = self._aim_heading(info, tracker), 0, 0
+            self._new_aim(self._aim_heading(info, tracker))
         error = signed_angle(tel.tip_direction, np.array([np.cos(self._aim), np.sin(self._aim)]))
-        if abs(error) < self.align or self._searched > self.search_steps:
-            # aligned (or no roll reaches the aim here): push, then aim afresh
-            self._aim, self._last_error, self._pushed = None, None, True
+        self._best_err = min(self._best_err, abs(error))
+        if self._searched > self.search_steps and not self._relaxed:
+            # No roll reaches the aim here (a tip pressed flat against the wall): go back to
+            # the roll that came closest and push from there, rather than push where the
+            # search happened to stop.
+            self._tol, self._relaxed, self._searched = self._best_err + 0.5 * self.align, True, 0
+        if abs(error) < self._tol or self._searched > self.search_steps:
+            # aligned (or not even the closest roll is found again): push, then aim afresh
+            self._last_aim, self._aim, self._last_error, self._pushed = self._aim, None, None, True
             return self._action(1.0, 0)
         if self._last_error is not None and abs(error) > abs(self._last_error) + 0.02:
             self._worse += 1
@@ -106,6 +127,20 @@ class ExpertPolicy:
         self._searched += 1
         # fine turns near the aim, or each step overshoots it and the search oscillates
         return self._rotate_in_place(self._turn_dir, fast=abs(error) > 2.5 * self.align)
+
+    def _fork_ahead(self, info, tracker) -> bool:
+        if self.fork_lookahead_mm is None:
+            return True
+        ahead = self._fork_s - tracker.s[info.path_index]
+        return bool(
+            np.any((ahead > -tracker.radius[info.path_index]) & (ahead < self.fork_lookahead_mm))
+        )
+
+    def _new_aim(self, aim: float) -> None:
+        self._aim, self._worse, self._searched, self._best_err = aim, 0, 0, np.inf
+        last = self._last_aim
+        if last is None or abs(signed_angle(_unit(aim), _unit(last))) > self.align:
+            self._tol, self._relaxed = self.align, False
 
     def _aim_heading(self, info, tracker) -> float:
         """The heading to point the tip at: past the path's turn ahead (overshoot), since
@@ -129,3 +164,7 @@ class ExpertPolicy:
         if self._moves is None:  # discrete actions
             return action
         return self.env.actions.action_for(self._moves.command(action))
+
+
+def _unit(angle: float) -> np.ndarray:
+    return np.array([np.cos(angle), np.sin(angle)])

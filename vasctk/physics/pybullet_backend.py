@@ -86,6 +86,13 @@ class WireParams:
     # tip's bend joints lie in the plate and rest at (tip_angle / tip_links) cos(roll), the
     # plate's projection of the rolled tip, so its heading follows the roll smoothly.
     tip_model: str = "rolled"
+    # Where the pre-bend sits. arc: spread evenly over the tip_links joints (a curved tip).
+    # angled: all of it at the first bent joint and straight links beyond (an angled tip,
+    # "hockey stick"), whose reach across the lumen grows with the length of the straight part.
+    tip_shape: str = "arc"
+    # angled: the gain that keeps the straight links straight; below the bend's, they give
+    # in winding vessels while the bend still presses the tip against the wall
+    tip_straight_gain: float = 0.5
     walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
     wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
 
@@ -102,6 +109,11 @@ class PyBulletBackend(Backend):
             raise ValueError(
                 f"backend.wire.tip_model={prm.tip_model!r}: use rolled (a 3-D bent tip) or "
                 "planar (the tip bends in the plate by its roll's cosine)"
+            )
+        if prm.tip_shape not in ("arc", "angled"):
+            raise ValueError(
+                f"backend.wire.tip_shape={prm.tip_shape!r}: use arc (the bend spread over the "
+                "tip's joints) or angled (all of it at the first, straight links beyond)"
             )
         if prm.torsion not in ("rigid", "elastic"):
             raise ValueError(
@@ -252,15 +264,15 @@ class PyBulletBackend(Backend):
             for b in self.wire_links:
                 if a < b:
                     c.setCollisionFilterPair(self.wire, self.wire, a, b, 0)
-        tip_rest = np.radians(prm.tip_angle_deg) / k
+        self._tip_rest = _tip_rest(prm)
         self._bend_joints = self.shaft_joints + self.tip_joints
-        self._bend_rest = [0.0] * len(self.shaft_joints) + [tip_rest] * k
+        self._bend_rest = [0.0] * len(self.shaft_joints) + self._tip_rest.tolist()
         # shaft joint i sits (n_shaft - i) links behind the roll segment
         behind = (n_shaft - 1 - np.arange(len(self.shaft_joints))) * L
         distal = behind < prm.distal_length
         self._bend_gains = [
             prm.distal_position_gain if d else prm.bend_position_gain for d in distal
-        ] + [prm.bend_position_gain] * k
+        ] + _tip_gains(prm)
         self._bend_forces = [prm.bend_max_torque] * len(self.shaft_joints) + [
             prm.tip_max_torque
         ] * k
@@ -270,8 +282,7 @@ class PyBulletBackend(Backend):
         # one node per shaft link and one for the tip (roll segment and bent links)
         lengths = np.append(np.full(self.n_shaft, prm.link_length), prm.tip_link_length)
         # a contact on tip link m twists the roll axis with the lever of the bend's reach
-        tip_rest = np.radians(prm.tip_angle_deg) / prm.tip_links
-        bends = np.arange(1, prm.tip_links + 1) * tip_rest
+        bends = np.cumsum(_tip_rest(prm))
         self._tip_reach = np.concatenate(([0.0], np.cumsum(prm.tip_link_length * np.sin(bends))))
         return TorsionChain(prm.torsional_rigidity / lengths, prm.torsion_kinetic_ratio)
 
@@ -343,14 +354,14 @@ class PyBulletBackend(Backend):
         """The bent joints' rest angles for this roll: the plate's projection of the tip."""
         prm, k = self.params, self.params.tip_links
         self.client.resetJointState(self.wire, self.roll_joint, 0.0, 0.0)  # held in the plate
-        rest = np.radians(prm.tip_angle_deg) / k * np.cos(self.tip_roll)
-        self._bend_rest[-k:] = [float(rest)] * k
+        rest = (self._tip_rest * np.cos(self.tip_roll)).tolist()
+        self._bend_rest[-k:] = rest
         self.client.setJointMotorControlArray(
             self.wire,
             self.tip_joints,
             p.POSITION_CONTROL,
-            targetPositions=[float(rest)] * k,
-            positionGains=[prm.bend_position_gain] * k,
+            targetPositions=rest,
+            positionGains=self._bend_gains[-k:],
             velocityGains=[prm.bend_velocity_gain] * k,
             forces=[prm.tip_max_torque] * k,
         )
@@ -421,6 +432,21 @@ class PyBulletBackend(Backend):
         if self.client is not None:
             self.client.disconnect()
             self.client = None
+
+
+def _tip_rest(prm: WireParams) -> np.ndarray:
+    """Rest angle of each pre-bent joint, proximal first (rad)."""
+    k, total = prm.tip_links, np.radians(prm.tip_angle_deg)
+    if prm.tip_shape == "angled":
+        return np.array([total] + [0.0] * (k - 1))
+    return np.full(k, total / k)
+
+
+def _tip_gains(prm: WireParams) -> list[float]:
+    """Position gain of each pre-bent joint, proximal first."""
+    if prm.tip_shape == "angled":
+        return [prm.bend_position_gain] + [prm.tip_straight_gain] * (prm.tip_links - 1)
+    return [prm.bend_position_gain] * prm.tip_links
 
 
 def _wrap(angle: float) -> float:
