@@ -292,3 +292,51 @@ def test_a_planar_tip_turns_its_heading_smoothly_with_the_roll():
     planar = _headings_while_rolling(*tip, "backend.wire.tip_model=planar")
     assert np.abs(np.diff(planar)).max() < 30.0 < np.abs(np.diff(rolled)).max()
     assert planar.max() > 70.0 and planar.min() < -70.0
+
+
+def _pushed_into_side_branch(wire: list[str], start_mm: float) -> float:
+    """Closest approach (mm) to a target 40 mm into a 45° side branch (the vessel goes on
+    past it) when the wire is only pushed, its bend turned towards the branch."""
+    from vasctk.bench.reach import _fork
+
+    tree = _fork(0, 45, +1, trunk_goes_on=True)
+    target = tree.nodes[tree.targets[0]]
+    backend = PyBulletBackend(tree, compose(wire).backend.wire)
+    backend.reset(StartState(insertion=start_mm, rotation=np.pi))
+    closest = np.inf
+    for _ in range(45):
+        tel = backend.step(RobotCommand(4.0, 0.0), 0.5)
+        closest = min(closest, float(np.linalg.norm(tel.tip - target)))
+    backend.close()
+    return closest
+
+
+@pytest.mark.parametrize("start_mm", [44.0, 48.0])
+def test_an_angled_tip_springs_into_a_side_branch_that_a_curved_tip_passes(start_mm):
+    """The angled tip reaches further across the lumen than the vessel is wide, so the wall
+    holds it pressed flat until the ostium, where it springs in and the pushed wire follows;
+    the curved 45° tip (the same bend, in the plate) reaches 1.2 mm off the shaft and the
+    pushed wire goes on up the vessel (measured: 26 mm short at both starts)."""
+    curved = _pushed_into_side_branch(["backend.wire.tip_model=planar"], start_mm)
+    angled = _pushed_into_side_branch(["backend/wire=angled"], start_mm)
+    assert angled < 4.0 < 20.0 < curved, (angled, curved)
+
+
+def test_the_expert_enters_a_60_degree_side_branch_with_the_angled_wire():
+    from vasctk.bench.reach import _fork, _on, _successes
+
+    env = _on(_fork(0, 60, +1, trunk_goes_on=True), 150, ("backend/wire=angled",))
+    assert _successes(env, range(2)) >= 1  # make bench: 4 of 4 (standard wire: 0 of 4)
+    env.close()
+
+
+def test_the_wire_presets_compose_and_a_bad_tip_shape_names_the_fix():
+    from vasctk.bench.torsion import straight_vessel
+
+    angled = compose(["backend/wire=angled"]).backend.wire
+    assert (angled.tip_shape, angled.tip_model, angled.substeps) == ("angled", "planar", 24)
+    standard = compose([]).backend.wire
+    assert (standard.tip_shape, standard.tip_model, standard.substeps) == ("arc", "rolled", 12)
+    bad = compose(["backend.wire.tip_shape=hooked"]).backend.wire
+    with pytest.raises(ValueError, match="tip_shape='hooked'.*arc.*angled"):
+        PyBulletBackend(straight_vessel(), bad)

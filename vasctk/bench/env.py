@@ -109,6 +109,10 @@ def run() -> dict[str, float]:
         "env_steps_per_s_image_elastic_torsion": env_steps_per_second(
             ["obs=image", "backend.wire.torsion=elastic"]
         ),
+        # the angled tip that enters side branches (24 substeps, 4 tip links), same run
+        "env_steps_per_s_image_angled_wire": env_steps_per_second(
+            ["obs=image", "backend/wire=angled"]
+        ),
         "render_observation_ms": render_ms(),
         **heading_visibility_px(),
         **recording_overhead(),

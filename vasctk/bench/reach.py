@@ -79,25 +79,29 @@ def phantoms(
     return out
 
 
-def anatomy_sets(targets: int = 3, seeds: int = 2) -> dict[str, str]:
+def anatomy_sets(
+    targets: int = 3, seeds: int = 2, overrides: tuple[str, ...] = (), max_aim_deg: float = 40.0
+) -> dict[str, str]:
     reached = total = 0
     for split in ("train", "val", "test"):
         for s in ANATOMY_SETS[split][:3]:
             for t in range(targets):
                 env = make_env(compose(["phantom=straight", f"phantom.name=proc{s}",
                                         f"phantom.target={t}", "obs=state",
-                                        "env.max_steps=400"]))  # fmt: skip
-                reached += int(_successes(env, range(seeds)) == seeds)
+                                        "env.max_steps=400", *overrides]))  # fmt: skip
+                reached += int(_successes(env, range(seeds), max_aim_deg) == seeds)
                 total += 1
                 env.close()
     return {"anatomy sets: (anatomy, target) pairs reached in every episode": f"{reached}/{total}"}
 
 
-def blow_ups(actions: int = 2000) -> dict[str, int]:
+def blow_ups(
+    actions: int = 2000, overrides: tuple[str, ...] = (), substeps: tuple[int, ...] = (8, 12)
+) -> dict[str, int]:
     out = {}
-    for substeps in (8, 12):
-        env = make_env(compose(["phantom=fig8", "obs=state", "env.max_steps=300",
-                                f"backend.wire.substeps={substeps}"]))  # fmt: skip
+    for n_sub in substeps:
+        env = make_env(compose(["phantom=fig8", "obs=state", "env.max_steps=300", *overrides,
+                                f"backend.wire.substeps={n_sub}"]))  # fmt: skip
         rng = np.random.default_rng(0)
         env.reset(seed=3)
         n = 0
@@ -107,7 +111,7 @@ def blow_ups(actions: int = 2000) -> dict[str, int]:
             if res.terminated or res.truncated:
                 env.reset(seed=int(rng.integers(1000)))
         env.close()
-        out[f"fig8 blow-ups per {actions} random actions, {substeps} substeps"] = n
+        out[f"fig8 blow-ups per {actions} random actions, {n_sub} substeps"] = n
     return out
 
 
@@ -161,5 +165,18 @@ def wall_crossing(
     }
 
 
+ANGLED = ("backend/wire=angled",)
+
+
 def run() -> dict:
-    return {**forks(), **phantoms(), **anatomy_sets(), **blow_ups(), **wall_crossing()}
+    angled = {**forks(overrides=ANGLED), **phantoms(overrides=ANGLED)}
+    angled.update(anatomy_sets(overrides=ANGLED))
+    angled.update(blow_ups(overrides=ANGLED, substeps=(24,)))
+    return {
+        **forks(),
+        **phantoms(),
+        **anatomy_sets(),
+        **blow_ups(),
+        **wall_crossing(),
+        **{f"angled wire: {k}": v for k, v in angled.items()},
+    }

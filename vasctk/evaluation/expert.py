@@ -34,7 +34,7 @@ class ExpertPolicy:
         max_aim_deg: float = 40.0,
         search_steps: int = 24,
         off_path_steps: int = 1,
-        fork_lookahead_mm: float | None = None,
+        fork_lookahead_mm: float | None = 12.0,
     ) -> None:
         # None: steer at every turn of the path. A distance: steer only with a fork of the
         # path this close ahead and push straight on elsewhere, for a tip whose heading in a

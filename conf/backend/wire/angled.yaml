@@ -1,0 +1,16 @@
+# An angled tip ("hockey stick") that reaches across the lumen: the 55° bend sits at the first
+# tip joint and 9 mm of straight links follow (3 mm roll segment + 3 × 3 mm), longer than the
+# vessels are wide, so the wall holds the tip pressed flat and it springs into an ostium it
+# passes. The bend lies in the plate (tip_model=planar): the robot's roll sets it to
+# 55° × cos(roll), so one roll points it left, right or straight ahead. Side branches off a
+# vessel that goes on are entered at 30° to 90° (docs/physics.md, "An angled tip").
+# 24 substeps: at 12 the long tip wedged across fig8's winding trunk made the solver fling the
+# wire in 5 of 8 expert episodes.
+# Select with `backend/wire=angled`.
+tip_model: planar
+tip_shape: angled
+tip_links: 4
+tip_link_length: 3.0
+tip_angle_deg: 55.0
+tip_max_torque: 3000.0
+substeps: 24
