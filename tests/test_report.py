@@ -150,3 +150,16 @@ def test_a_command_line_sweep_narrows_the_presets_sweep(tmp_path):
     }}))  # fmt: skip
     jobs = expected_jobs(multirun)
     assert sorted((j["reward"], j["seed"]) for j in jobs) == [("sparse", "0"), ("sparse", "1")]
+
+
+def test_a_job_is_found_whatever_way_hydra_wrote_its_values():
+    """Typed `algo.lr_critic=3e-4 train.progress=false`, the job's overrides.yaml says 0.0003
+    and False: the job is there, not missing (session 10: all 3 runs of a report were listed
+    as missing)."""
+    from vasctk.report.runs import _same_job
+
+    typed = {"algo.lr_critic": "3e-4", "train.progress": "false", "seed": "1"}
+    written = ["seed=1", "algo.lr_critic=0.0003", "train.progress=False"]
+    assert _same_job(typed, written)
+    assert not _same_job({**typed, "seed": "2"}, written)
+    assert not _same_job({"algo": "sac"}, ["algo=sac_discrete"])

@@ -87,8 +87,17 @@ def expected_jobs(multirun_yaml: Path) -> list[dict[str, str]]:
 
 
 def _same_job(expected: dict[str, str], overrides: list[str]) -> bool:
-    got = {k: v.lower() for k, _, v in (o.partition("=") for o in overrides)}
-    return all(got.get(k) == v.lower() for k, v in expected.items())
+    got = {k: _value(v) for k, _, v in (o.partition("=") for o in overrides)}
+    return all(got.get(k) == _value(v) for k, v in expected.items())
+
+
+def _value(text: str) -> str | float:
+    """An override's value as the job saw it: Hydra writes `3e-4` typed on the command line as
+    0.0003 and `false` as False in the job's overrides.yaml."""
+    try:
+        return float(text)
+    except ValueError:
+        return text.lower()
 
 
 def _total_steps(run_dir: Path) -> int | None:

@@ -1,0 +1,6 @@
+- seed=0
+- experiment=fig1_continuous
+- algo.lr_critic=0.0003
+- algo.lr_alpha=0.0003
+- train.progress=False
+- train.learner_threads=1
