@@ -97,4 +97,29 @@ def fork() -> VesselTree:
     )
 
 
-BUILTIN = {"fig1": fig1, "fig8": fig8, "straight": straight, "fork": fork}
+def side_branch() -> VesselTree:
+    """A side branch leaving a vessel that goes on past it, on a 60 × 80 mm plate: the shape
+    of an artery's branch off the aorta, which a Y fork is not. The trunk runs straight up and
+    out through the top edge (always pushing forward passes the opening and leaves the
+    model); the target sits 20 mm into a narrower branch leaving 50° to the left. Entering it
+    takes a tip that reaches across the trunk (``backend/wire=angled``; docs/physics.md)."""
+    angle = np.radians(50.0)
+    ostium = np.array([30.0, 30.0])
+    d = np.array([-np.sin(angle), np.cos(angle)])
+    branches = [
+        _branch([(30, 0), (30, 15), tuple(ostium), (30, 55), (30, 80)], 2.2, 2.1, None),
+        _branch([tuple(ostium + d * s) for s in (0, 10, 20, 28)], 1.9, 1.8, 0),  # closed end
+    ]
+    target = ostium + 20.0 * d
+    return VesselTree.from_branches(
+        "side_branch", branches, targets_mm=[tuple(target)], plate_size=(60.0, 80.0)
+    )
+
+
+BUILTIN = {
+    "fig1": fig1,
+    "fig8": fig8,
+    "straight": straight,
+    "fork": fork,
+    "side_branch": side_branch,
+}
