@@ -338,5 +338,5 @@ def test_the_wire_presets_compose_and_a_bad_tip_shape_names_the_fix():
     standard = compose([]).backend.wire
     assert (standard.tip_shape, standard.tip_model, standard.substeps) == ("arc", "rolled", 12)
     bad = compose(["backend.wire.tip_shape=hooked"]).backend.wire
-    with pytest.raises(ValueError, match="tip_shape='hooked'.*arc.*angled"):
+    with pytest.raises(ValueError, match=r"tip_shape='hooked'.*arc.*angled"):
         PyBulletBackend(straight_vessel(), bad)

@@ -1,11 +1,11 @@
 """A scripted expert that steers with privileged knowledge of the correct path.
 
-It does what an interventionalist does with a bent-tip wire: advance while the tip points
-along the vessel ahead; near a turn, stop and rotate until the tip points into it; if the tip
-enters a wrong branch, pull back onto the correct path, turn the tip the other way and try
-again. It reads the env's telemetry and path tracker (not the observation), so it is an upper
-reference for learners, a check that every target of a phantom can be reached, and a source
-of demonstrations (``vasctk record policy=expert``).
+It does what an interventionalist does with a bent-tip wire: push on through the vessel;
+near a fork, stop and rotate until the tip points into the wanted branch (or as close as any
+roll gets it); if the tip enters a wrong branch, pull back onto the correct path, turn the
+tip the other way and try again. It reads the env's telemetry and path tracker (not the
+observation), so it is an upper reference for learners, a check that every target of a
+phantom can be reached, and a source of demonstrations (``vasctk record policy=expert``).
 """
 
 from __future__ import annotations
