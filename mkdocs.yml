@@ -39,14 +39,17 @@ nav:
       - Learning that works: results/learning.md
       - paper_fig5: results/paper_fig5/report.md
       - paper_fig7a: results/paper_fig7a/report.md
-      - paper_fig8 pilot: results/paper_fig8_pilot/report.md
+      - paper_fig7b: results/paper_fig7b/report.md
+      - paper_fig8: results/paper_fig8/report.md
       - fig1_image: results/fig1_image/report.md
       - fig1_state: results/fig1_state/report.md
       - fig1_continuous: results/fig1_continuous/report.md
+      - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md
       - fork_state: results/fork_state/report.md
       - quickstart: results/quickstart/report.md
       - Superseded (paper_fig5, sessions 2-3): results/superseded/paper_fig5_cpu/report.md
       - Superseded (paper_fig7b, sessions 2-3): results/superseded/paper_fig7b_cpu/report.md
+      - Superseded (paper_fig8 pilot, session 8): results/superseded/paper_fig8_pilot/report.md
   - API:
       - vasctk.api: api/api.md
       - Environment: api/env.md
