@@ -326,7 +326,7 @@ def test_the_expert_enters_a_60_degree_side_branch_with_the_angled_wire():
     from vasctk.bench.reach import _fork, _on, _successes
 
     env = _on(_fork(0, 60, +1, trunk_goes_on=True), 150, ("backend/wire=angled",))
-    assert _successes(env, range(2)) >= 1  # make bench: 4 of 4 (standard wire: 0 of 4)
+    assert _successes(env, range(2)) >= 1  # reach.forks: 4 of 4 (standard wire: 0 of 4)
     env.close()
 
 

@@ -169,9 +169,12 @@ ANGLED = ("backend/wire=angled",)
 
 
 def run() -> dict:
-    angled = {**forks(overrides=ANGLED), **phantoms(overrides=ANGLED)}
-    angled.update(anatomy_sets(overrides=ANGLED))
-    angled.update(blow_ups(overrides=ANGLED, substeps=(24,)))
+    angled = {
+        **forks(overrides=ANGLED),
+        **phantoms(overrides=ANGLED),
+        **anatomy_sets(overrides=ANGLED),
+        **blow_ups(overrides=ANGLED, substeps=(24,)),
+    }
     return {
         **forks(),
         **phantoms(),

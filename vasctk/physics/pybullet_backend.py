@@ -90,8 +90,9 @@ class WireParams:
     # angled: all of it at the first bent joint and straight links beyond (an angled tip,
     # "hockey stick"), whose reach across the lumen grows with the length of the straight part.
     tip_shape: str = "arc"
-    # angled: the gain that keeps the straight links straight; below the bend's, they give
-    # in winding vessels while the bend still presses the tip against the wall
+    # angled: the gain that keeps the straight links straight. At 0.1-0.2 (below the bend's
+    # 0.5) they give under the wall's load and the tip no longer springs into an ostium
+    # (docs/physics.md); softer only for experiments.
     tip_straight_gain: float = 0.5
     walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
     wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
