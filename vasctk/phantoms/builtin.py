@@ -116,10 +116,42 @@ def side_branch() -> VesselTree:
     )
 
 
+def arch() -> VesselTree:
+    """An aortic-arch-like plate: the wire comes up a descending trunk, which curves over an
+    arch and down into an ascending limb that ends closed (the aortic root); three branches
+    leave the outer curve of the arch, like the left subclavian, left common carotid and
+    brachiocephalic arteries, each 45-55° off the trunk's course where it leaves and each
+    narrower than the trunk. The trunk goes on past every opening, so always pushing forward
+    runs round the arch into the root. Targets 0, 1, 2 sit 22 mm into the first, second and
+    third branch (``phantom.target``). Needs a tip that reaches across the trunk
+    (``backend/wire=angled``; docs/physics.md)."""
+    centre, r_arch = np.array([75.0, 78.0]), 28.0
+
+    def on_arch(theta_deg: float) -> np.ndarray:
+        t = np.radians(theta_deg)
+        return centre + r_arch * np.array([np.cos(t), np.sin(t)])
+
+    arc = [tuple(on_arch(a)) for a in (0, 30, 60, 90, 120, 150, 180)]
+    trunk = [(103, 0), (103, 25), (103, 55), *arc, (47, 55), (47, 40)]
+    branches = [_branch(trunk, 2.8, 2.6, None)]
+    targets = []
+    # (where on the arch, degrees off the trunk's course, radius, length to a closed end)
+    for theta, off, radius in ((50.0, 45.0, 1.9), (80.0, 50.0, 1.8), (110.0, 55.0, 1.7)):
+        ostium = on_arch(theta)
+        heading = np.radians(theta + 90.0 - off)  # the trunk runs anticlockwise round the arch
+        d = np.array([np.cos(heading), np.sin(heading)])
+        branches.append(
+            _branch([tuple(ostium + d * s) for s in (0, 12, 24, 34)], radius, radius - 0.2, 0)
+        )
+        targets.append(tuple(ostium + 22.0 * d))
+    return VesselTree.from_branches("arch", branches, targets_mm=targets)
+
+
 BUILTIN = {
     "fig1": fig1,
     "fig8": fig8,
     "straight": straight,
     "fork": fork,
     "side_branch": side_branch,
+    "arch": arch,
 }
