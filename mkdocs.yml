@@ -45,6 +45,7 @@ nav:
       - fig1_state: results/fig1_state/report.md
       - fig1_continuous: results/fig1_continuous/report.md
       - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md
+      - fig1_continuous with the unsafe-end penalty: results/fig1_continuous_safe/report.md
       - fork_state: results/fork_state/report.md
       - quickstart: results/quickstart/report.md
       - Superseded (paper_fig5, sessions 2-3): results/superseded/paper_fig5_cpu/report.md

@@ -1,11 +1,15 @@
 # @package _global_
 # Continuous SAC (the thesis's algorithm and reward, Sec. 2.2 and Algorithm 3) on
 # path-following features (obs=state) on fig1, 3 seeds, then a report:
-# `vasctk train experiment=fig1_continuous`. Measured (session 7, docs/results/
-# fig1_continuous/): best checkpoints 80, 100 and 100 % on 20 held-out episodes (seeds 0, 1,
-# 2; 90, 100, 90 % at their best evaluation during training), last evaluations 50, 100,
-# 80 %: seed 0 falls off after 17.5k steps (not yet stable). Always-forward and random 0 %,
-# the expert 100 %. 20 min a run with 3 side by side on 2 cores (one thread each).
+# `vasctk train experiment=fig1_continuous`. Measured (session 11, docs/results/
+# fig1_continuous_safe/): best checkpoints 100, 100 and 100 % on 20 held-out episodes
+# (seeds 0, 1, 2), every seed >= 80 % at each of its last three evaluations (95-100 % at
+# the last); at 25k steps 95, 85, 100 %. Without the unsafe-end penalty (session 7, 25k,
+# docs/results/fig1_continuous/): 80, 100, 100 %, last evaluations 50, 100, 80 %: a policy
+# that pushed into a wrong branch until the force limit ended the episode lost nothing but
+# the reward it would have earned, and the critic did not learn to avoid it. Always-forward
+# and random 0 %, the expert 100 %. 43 min a run with 3 side by side on 2 cores (25k steps
+# as a sweep, then resumed to 40k).
 # NOT the thesis's settings (Table 3.5); what differs, each from experiment=fig1_state's
 # recipe (see its header for the measurements behind them):
 # - action.max_rotation = 0.53 rad an action (thesis 0.3): at 0.5 s an action the discrete
@@ -16,7 +20,10 @@
 #   of every batch, with behaviour cloning on them (‖tanh μ(s) − a_demo‖², weight 1);
 # - the last 4 signed feature vectors as the observation (obs.frames=4), normalised;
 # - a jammed tip ends the episode; episodes of 400 steps (the expert needs 131, median);
-# - 3-step TD targets; 1k random steps (thesis 5k), updates from 1k transitions.
+# - 3-step TD targets; 1k random steps (thesis 5k), updates from 1k transitions;
+# - the paper's safe term beside the thesis's reward, scaled to it (reward.safe, −5 when the
+#   force passes the threshold, the step on which end_on_unsafe ends the episode: as large
+#   as the goal bonus, 50 × 0.1); 40k steps (seed 1 was at 85 % held out at 25k).
 defaults:
   - override /phantom: fig1
   - override /algo: sac
@@ -30,6 +37,9 @@ obs:
   frames: 4
 action:
   max_rotation: 0.53
+reward:
+  safe: true
+  safe_penalty: 5.0
 env:
   max_steps: 400
   end_on_unsafe: true
@@ -42,7 +52,7 @@ algo:
   bc_weight: 1.0
 train:
   mode: sync
-  total_steps: 25000
+  total_steps: 40000
   eval_every: 2500
   eval_episodes: 20
   checkpoint_every: 2500

@@ -1,0 +1,5 @@
+- seed=0
+- experiment=fig1_continuous
+- reward.safe=True
+- reward.safe_penalty=5.0
+- train.progress=False
