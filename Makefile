@@ -37,7 +37,7 @@ docs: setup
 
 # redraw docs/gallery/: every built-in phantom and a sample of the generated anatomies
 gallery: setup
-	for p in fig1 fig8 fork straight side_branch; do \
+	for p in fig1 fig8 fork straight side_branch arch; do \
 	  $(BIN)/vasctk phantom show phantom=$$p out=docs/gallery/phantom_$$p.png || exit 1; done
 	for s in 0 1 100 200; do \
 	  $(BIN)/vasctk phantom show phantom=procedural phantom.name=proc$$s \

@@ -248,6 +248,36 @@ def test_thick_wall_slabs_stay_out_of_every_lumen_and_close_every_corner(source)
                 assert any(_in_convex(pc, probe) for pc in pieces), (poly[k], probe)
 
 
+@pytest.mark.parametrize("source", ["fig1", "sharp0", "sharp2"])
+def test_the_solid_just_behind_every_wall_is_filled_by_slabs(source):
+    """A link pushed through a thin slab into hollow solid ran free there (16 mm beyond the
+    lumen on sharp0). Points of solid 0.3-1.2 mm behind the outline lie inside a slab or a
+    wedge's core: measured 99.6-100 % on fig1, fig8 and the three sharp masks (86-95 %
+    before slabs were cut where the solid behind them thins and wedges got cores)."""
+    from matplotlib.path import Path
+
+    from vasctk.phantoms import load
+    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
+    from vasctk.physics.walls import wall_outline, wall_slabs
+
+    if source.startswith("sharp"):
+        img, outset, target = sharp_corner_mask(int(source[-1]))
+        tree = from_mask(img, outset, [target])
+    else:
+        tree = load(compose([f"phantom={source}"]).phantom)
+    outline, inside = wall_outline(tree, 50.0, 0.75)
+    pieces = wall_slabs(outline, inside, 2.5)
+    w, h = tree.plate_size
+    pts = np.random.default_rng(0).uniform([2, 2], [w - 2, h - 2], size=(30000, 2))
+    pts = pts[[not inside(p) for p in pts]]
+    depth = np.array([_distance_to_outline(outline, p) for p in pts])
+    pts = pts[(depth > 0.3) & (depth < 1.2)]
+    covered = np.zeros(len(pts), bool)
+    for piece in pieces:
+        covered |= Path(piece).contains_points(pts)
+    assert len(pts) > 300 and covered.mean() > 0.99, (len(pts), covered.mean())
+
+
 def test_the_expert_makes_the_same_moves_through_continuous_actions():
     # with a rotation bound that holds the discrete robot's fastest turn (30° an action),
     # the continuous expert replays the discrete one's moves exactly: the same episode
@@ -340,3 +370,23 @@ def test_the_wire_presets_compose_and_a_bad_tip_shape_names_the_fix():
     bad = compose(["backend.wire.tip_shape=hooked"]).backend.wire
     with pytest.raises(ValueError, match=r"tip_shape='hooked'.*arc.*angled"):
         PyBulletBackend(straight_vessel(), bad)
+
+
+def test_the_expert_reaches_the_arch_branches_that_always_forward_misses():
+    """The arch's second and third branches leave the outer curve 50-55° off the trunk's
+    course; pushing on runs round the arch into the closed root (measured, 10 episodes, seeds
+    20000+: expert 90 / 100 %, always-forward 0 / 10 %; seed 20000 here: 111 / 77 steps)."""
+    from vasctk.evaluation.episodes import run_episode
+    from vasctk.evaluation.expert import ExpertPolicy
+
+    for target in (1, 2):
+        cfg = compose(
+            ["phantom=arch", f"phantom.target={target}", "obs=state", "env.max_steps=300"]
+        )
+        env = make_env(cfg)
+        threshold = cfg.reward.force_threshold
+        expert = run_episode(env, ExpertPolicy(), 20000, threshold)
+        forward = run_episode(env, lambda obs: 0, 20000, threshold)
+        env.close()
+        assert expert.success and not forward.success, (target, expert.steps, forward.progress)
+        assert expert.progress > forward.progress

@@ -7,6 +7,7 @@ open by extending them past the edge: a wire can leave the model there, as on th
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 import cv2
@@ -18,6 +19,8 @@ EXTENSION_MM = 15.0
 # Outline simplification (raster px of 0.2 mm): walls deviate < 0.2 mm from the lumen edge,
 # and a long straight wall is one segment, which keeps the slab count (and step cost) low.
 OUTLINE_TOLERANCE_PX = 1.0
+# Longest piece of a wall segment whose slab is limited by a lumen close behind it
+SPLIT_MM = 1.5
 
 
 def open_ends(tree: VesselTree, tolerance: float = 1.0) -> list[tuple[int, np.ndarray]]:
@@ -149,19 +152,10 @@ def wall_slabs(
     """
     pieces = []
     for poly in polylines:
+        pieces += _wedge_cores(poly, inside)
+        poly, n, depth = _split_where_thin(poly, inside, thickness)
         d = np.roll(poly, -1, axis=0) - poly  # segment i runs from poly[i] to poly[i + 1]
-        length = np.linalg.norm(d, axis=1)
-        keep = length > 1e-6
-        poly, d, length = poly[keep], d[keep], length[keep]
-        u = d / length[:, None]
-        n = np.stack([-u[:, 1], u[:, 0]], axis=1)
-        # point every normal out of the lumen (the polylines' orientation is not known)
-        for k in range(len(poly)):
-            if inside(poly[k] + 0.5 * d[k] + 0.3 * n[k]):
-                n[k] = -n[k]
-        depth = np.array(
-            [_solid_depth(poly[k], d[k], n[k], inside, thickness) for k in range(len(poly))]
-        )
+        u = d / np.linalg.norm(d, axis=1, keepdims=True)
         # mitre at vertex k, between segment k - 1 and segment k, as deep as the thinner one
         n_prev = np.roll(n, 1, axis=0)
         m = n + n_prev
@@ -169,10 +163,14 @@ def wall_slabs(
         cos_half = np.clip(np.sum(m * n, axis=1), 1.0 / 3.0, 1.0)
         at_vertex = np.minimum(depth, np.roll(depth, 1))
         m *= (at_vertex / cos_half)[:, None]
-        m_next = np.roll(m, -1, axis=0)
+        # between two pieces of one split segment each keeps its own depth (a step, no taper)
+        straight = np.sum(n * n_prev, axis=1) > 1.0 - 1e-9
+        own = depth[:, None] * n
+        start = np.where(straight[:, None], own, m)
+        end = np.where(np.roll(straight, -1)[:, None], own, np.roll(m, -1, axis=0))
         q = np.roll(poly, -1, axis=0)
         for k in range(len(poly)):
-            pieces.append(np.array([poly[k], q[k], q[k] + m_next[k], poly[k] + m[k]]))
+            pieces.append(np.array([poly[k], q[k], q[k] + end[k], poly[k] + start[k]]))
             # a convex lumen corner turns the normals apart; past ~110 degrees between them
             # the clipped mitre no longer closes the gap behind the vertex
             if np.dot(n[k], n_prev[k]) < -0.35 and _turns_outward(u[k - 1], u[k], n[k]):
@@ -181,6 +179,143 @@ def wall_slabs(
                     np.array([poly[k], poly[k] + t * n_prev[k], poly[k] + m[k], poly[k] + t * n[k]])
                 )
     return pieces
+
+
+def _wedge_cores(
+    poly: np.ndarray,
+    inside: Callable[[np.ndarray], bool],
+    reach: tuple = (12.0, 8.0, 5.0, 3.0, 2.0),
+) -> list[np.ndarray]:
+    """A solid triangle inside each wedge of wall that points into the lumen (the inside of a
+    sharp bend, a carina): apex at the wedge's tip, its other corners on the outline
+    ``reach`` mm before and after it, the longest reach whose triangle holds no lumen. The
+    slabs on the wedge's two faces thin out towards its tip, where the solid between the
+    lumens is thin, so the wedge's middle was hollow behind them, and a tip or shaft link
+    pressed round the bend got through the thin slabs into it and ran free (6-10 mm beyond
+    the lumen on sharp-cornered masks)."""
+    closed = np.vstack([poly, poly[:1]])
+    seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    total = arc[-1]
+
+    def at(s: float) -> np.ndarray:
+        s %= total
+        return np.array([np.interp(s, arc, closed[:, 0]), np.interp(s, arc, closed[:, 1])])
+
+    turn = np.zeros(len(poly))
+    for k in range(len(poly)):
+        a, v, b = at(arc[k] - 2.0), poly[k], at(arc[k] + 2.0)
+        u0, u1 = v - a, b - v
+        n0, n1 = np.linalg.norm(u0), np.linalg.norm(u1)
+        if n0 < 1e-6 or n1 < 1e-6:
+            continue
+        cos = float(np.dot(u0, u1) / (n0 * n1))
+        mid = 0.5 * (a + b)
+        # a wedge of wall: the chord between the neighbours runs through solid, not lumen
+        if cos < np.cos(np.radians(50.0)) and not inside(mid):
+            turn[k] = np.arccos(np.clip(cos, -1.0, 1.0))
+    cores = []
+    for k in np.flatnonzero(turn):
+        near = np.abs((arc[:-1] - arc[k] + total / 2) % total - total / 2) < 2.0
+        if turn[k] < turn[near].max():
+            continue  # one core per wedge: at its sharpest vertex
+        for r in reach:
+            tri = np.array([poly[k], at(arc[k] - r), at(arc[k] + r)])
+            if _holds_no_lumen(tri, inside):
+                cores.append(tri)
+                break
+    return cores
+
+
+def _holds_no_lumen(
+    tri: np.ndarray, inside: Callable[[np.ndarray], bool], margin: float = 0.3
+) -> bool:
+    """True if no lumen lies inside the triangle once its edges are moved ``margin`` mm in
+    (two of them run along the outline, which the raster places within a pixel)."""
+    a, b, c = tri
+    la, lb, lc = np.linalg.norm(b - c), np.linalg.norm(c - a), np.linalg.norm(a - b)
+    perimeter = la + lb + lc
+    incentre = (la * a + lb * b + lc * c) / perimeter
+    ab, ac = b - a, c - a
+    inradius = abs(ab[0] * ac[1] - ab[1] * ac[0]) / perimeter  # twice the area / perimeter
+    if inradius <= margin:
+        return False
+    shrunk = incentre + (tri - incentre) * (1.0 - margin / inradius)
+    for w0 in np.linspace(0.0, 1.0, 9):
+        for w1 in np.linspace(0.0, 1.0 - w0, max(2, int(9 * (1.0 - w0)))):
+            xy = w0 * shrunk[0] + w1 * shrunk[1] + (1.0 - w0 - w1) * shrunk[2]
+            if inside(xy):
+                return False
+    return True
+
+
+def _outward_normals(
+    poly: np.ndarray, inside: Callable[[np.ndarray], bool]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drop zero-length segments; each remaining segment's unit normal out of the lumen."""
+    d = np.roll(poly, -1, axis=0) - poly
+    length = np.linalg.norm(d, axis=1)
+    keep = length > 1e-6
+    poly, d, length = poly[keep], d[keep], length[keep]
+    u = d / length[:, None]
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    # point every normal out of the lumen (the polylines' orientation is not known)
+    for k in range(len(poly)):
+        if inside(poly[k] + 0.5 * d[k] + 0.3 * n[k]):
+            n[k] = -n[k]
+    return poly, n
+
+
+def _split_where_thin(
+    poly: np.ndarray, inside: Callable[[np.ndarray], bool], cap: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The outline with every segment whose solid behind it is thinner than ``cap`` somewhere
+    halved, and its halves again, down to SPLIT_MM, so that each piece's slab is as deep as
+    the solid behind that piece: one depth for a whole long segment (its thinnest point,
+    e.g. where it runs into the tip of the wedge between two legs of a zigzag) left the rest
+    of the wedge hollow, and a link pushed through the thin slab ran free inside it (16 mm
+    beyond the lumen on a sharp-cornered mask). Returns the vertices, outward normals and
+    slab depths of the pieces."""
+    poly, n = _outward_normals(poly, inside)
+    d = np.roll(poly, -1, axis=0) - poly
+    verts, normals, depths = [], [], []
+
+    def add(a: np.ndarray, seg: np.ndarray, normal: np.ndarray) -> None:
+        depth = _solid_depth(a, seg, normal, inside, cap)
+        if depth < cap and np.linalg.norm(seg) > 2 * SPLIT_MM:
+            add(a, seg / 2, normal)
+            add(a + seg / 2, seg / 2, normal)
+            return
+        verts.append(a)
+        normals.append(normal)
+        depths.append(depth)
+
+    for k in range(len(poly)):
+        add(poly[k], d[k], n[k])
+    # A corner's mitre is as deep as the thinner of its two slabs, so a deep slab beside a
+    # thin one tapered over its whole length: cut SPLIT_MM off that end, to taper alone.
+    v, nn, dep = np.array(verts), np.array(normals), np.array(depths)
+    out_v, out_n, out_d = [], [], []
+    for k in range(len(v)):
+        a, seg = v[k], v[(k + 1) % len(v)] - v[k]
+        length = float(np.linalg.norm(seg))
+        u = seg / length
+        thin_before = dep[k - 1] < dep[k] - 0.05 and nn[k - 1] @ nn[k] < 1.0 - 1e-9
+        nxt = (k + 1) % len(v)
+        thin_after = dep[nxt] < dep[k] - 0.05 and nn[nxt] @ nn[k] < 1.0 - 1e-9
+        cuts = [0.0]
+        if thin_before and length > 2 * SPLIT_MM:
+            cuts.append(SPLIT_MM)
+        if thin_after and length - cuts[-1] > 2 * SPLIT_MM:
+            cuts.append(length - SPLIT_MM)
+        cuts.append(length)
+        for t0, t1 in itertools.pairwise(cuts):
+            piece = (t1 - t0) * u
+            out_v.append(a + t0 * u)
+            out_n.append(nn[k])
+            own = len(cuts) == 2
+            out_d.append(dep[k] if own else _solid_depth(a + t0 * u, piece, nn[k], inside, cap))
+    return np.array(out_v), np.array(out_n), np.array(out_d)
 
 
 def _solid_depth(
