@@ -361,11 +361,27 @@ def test_the_expert_enters_a_60_degree_side_branch_with_the_angled_wire():
     env.close()
 
 
+def test_a_robot_that_stalls_lets_the_angled_tip_into_a_90_degree_side_branch():
+    """backend/wire=angled stalls the robot at 2e-3 N; pushing on at up to 0.5 N (the
+    standard robot), the expert entered a 90° side branch in 0 of 4 episodes (4 of 4 with
+    the stall; reach.forks, session 11)."""
+    from vasctk.bench.reach import _fork, _on, _successes
+
+    tree = _fork(0, 90, +1, trunk_goes_on=True)
+    stalls = _on(tree, 150, ("backend/wire=angled",))
+    assert _successes(stalls, range(2)) >= 1
+    stalls.close()
+    pushes = _on(tree, 150, ("backend/wire=angled", "backend.wire.robot_max_force=5e5"))
+    assert _successes(pushes, range(2)) == 0
+    pushes.close()
+
+
 def test_the_wire_presets_compose_and_a_bad_tip_shape_names_the_fix():
     from vasctk.bench.torsion import straight_vessel
 
     angled = compose(["backend/wire=angled"]).backend.wire
     assert (angled.tip_shape, angled.tip_model, angled.substeps) == ("angled", "planar", 24)
+    assert angled.robot_max_force == 2000.0
     standard = compose([]).backend.wire
     assert (standard.tip_shape, standard.tip_model, standard.substeps) == ("arc", "rolled", 12)
     bad = compose(["backend.wire.tip_shape=hooked"]).backend.wire
