@@ -76,6 +76,12 @@ def phantoms(
         env = make_env(cfg)
         out[name] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
         env.close()
+    for target in range(3):  # the arch's three side branches (docs/physics.md)
+        cfg = compose(["phantom=arch", f"phantom.target={target}", "obs=state",
+                       "env.max_steps=400", *overrides])  # fmt: skip
+        env, n = make_env(cfg), seeds // 2
+        out[f"arch, branch {target}"] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
+        env.close()
     return out
 
 
