@@ -1,5 +1,7 @@
 """The chained-link wire in real PyBullet, through the env (tip tracked on the phantom)."""
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -208,8 +210,9 @@ def _in_convex(piece: np.ndarray, xy: np.ndarray) -> bool:
     return bool(Delaunay(piece).find_simplex(xy) >= 0)
 
 
-@pytest.mark.parametrize("source", ["fig1", "fig8", "sharp0", "sharp2"])
-def test_thick_wall_slabs_stay_out_of_every_lumen_and_close_every_corner(source):
+def _walls_of(source: str) -> tuple[VesselTree, list[np.ndarray], Callable, list[np.ndarray]]:
+    """The phantom (a built-in, or sharp<seed>: a sharp-cornered mask), its wall outline,
+    the outline's inside(xy) look-up and its 2.5 mm wall pieces."""
     from vasctk.phantoms import load
     from vasctk.phantoms.mask import from_mask, sharp_corner_mask
     from vasctk.physics.walls import wall_outline, wall_slabs
@@ -220,7 +223,12 @@ def test_thick_wall_slabs_stay_out_of_every_lumen_and_close_every_corner(source)
     else:
         tree = load(compose([f"phantom={source}"]).phantom)
     outline, inside = wall_outline(tree, 50.0, 0.75)
-    pieces = wall_slabs(outline, inside, 2.5)
+    return tree, outline, inside, wall_slabs(outline, inside, 2.5)
+
+
+@pytest.mark.parametrize("source", ["fig1", "fig8", "sharp0", "sharp2"])
+def test_thick_wall_slabs_stay_out_of_every_lumen_and_close_every_corner(source):
+    tree, outline, inside, pieces = _walls_of(source)
     assert len(pieces) >= sum(len(p) for p in outline)
     rng = np.random.default_rng(0)
     for piece in pieces:
@@ -257,17 +265,7 @@ def test_the_solid_just_behind_every_wall_is_filled_by_slabs(source):
     before slabs were cut where the solid behind them thins and wedges got cores)."""
     from matplotlib.path import Path
 
-    from vasctk.phantoms import load
-    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
-    from vasctk.physics.walls import wall_outline, wall_slabs
-
-    if source.startswith("sharp"):
-        img, outset, target = sharp_corner_mask(int(source[-1]))
-        tree = from_mask(img, outset, [target])
-    else:
-        tree = load(compose([f"phantom={source}"]).phantom)
-    outline, inside = wall_outline(tree, 50.0, 0.75)
-    pieces = wall_slabs(outline, inside, 2.5)
+    tree, outline, inside, pieces = _walls_of(source)
     w, h = tree.plate_size
     pts = np.random.default_rng(0).uniform([2, 2], [w - 2, h - 2], size=(30000, 2))
     pts = pts[[not inside(p) for p in pts]]

@@ -70,17 +70,15 @@ def forks(
 def phantoms(
     seeds: int = 8, overrides: tuple[str, ...] = (), max_aim_deg: float = 40.0
 ) -> dict[str, str]:
+    cases = [(name, [f"phantom={name}"], seeds) for name in ("fig1", "fig8")]
+    cases.append(("straight", ["phantom=straight"], seeds // 2))
+    # the arch's three side branches (docs/physics.md)
+    cases += [(f"arch, branch {t}", ["phantom=arch", f"phantom.target={t}"], seeds // 2)
+              for t in range(3)]  # fmt: skip
     out = {}
-    for name, n in (("fig1", seeds), ("fig8", seeds), ("straight", seeds // 2)):
-        cfg = compose([f"phantom={name}", "obs=state", "env.max_steps=400", *overrides])
-        env = make_env(cfg)
-        out[name] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
-        env.close()
-    for target in range(3):  # the arch's three side branches (docs/physics.md)
-        cfg = compose(["phantom=arch", f"phantom.target={target}", "obs=state",
-                       "env.max_steps=400", *overrides])  # fmt: skip
-        env, n = make_env(cfg), seeds // 2
-        out[f"arch, branch {target}"] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
+    for label, phantom, n in cases:
+        env = make_env(compose([*phantom, "obs=state", "env.max_steps=400", *overrides]))
+        out[label] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
         env.close()
     return out
 

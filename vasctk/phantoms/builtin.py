@@ -123,8 +123,8 @@ def arch() -> VesselTree:
     brachiocephalic arteries, each 45-55° off the trunk's course where it leaves and each
     narrower than the trunk. The trunk goes on past every opening, so always pushing forward
     runs round the arch into the root. Targets 0, 1, 2 sit 22 mm into the first, second and
-    third branch (``phantom.target``). Needs a tip that reaches across the trunk
-    (``backend/wire=angled``; docs/physics.md)."""
+    third branch (``phantom.target``). The standard wire reaches all three (scripted expert
+    100 / 90 / 100 % of 10 episodes; always-forward 50 / 0 / 10 %; docs/physics.md)."""
     centre, r_arch = np.array([75.0, 78.0]), 28.0
 
     def on_arch(theta_deg: float) -> np.ndarray:

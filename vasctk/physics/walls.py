@@ -184,7 +184,7 @@ def wall_slabs(
 def _wedge_cores(
     poly: np.ndarray,
     inside: Callable[[np.ndarray], bool],
-    reach: tuple = (12.0, 8.0, 5.0, 3.0, 2.0),
+    reach: tuple[float, ...] = (12.0, 8.0, 5.0, 3.0, 2.0),
 ) -> list[np.ndarray]:
     """A solid triangle inside each wedge of wall that points into the lumen (the inside of a
     sharp bend, a carina): apex at the wedge's tip, its other corners on the outline
@@ -309,12 +309,14 @@ def _split_where_thin(
         if thin_after and length - cuts[-1] > 2 * SPLIT_MM:
             cuts.append(length - SPLIT_MM)
         cuts.append(length)
+        uncut = len(cuts) == 2
         for t0, t1 in itertools.pairwise(cuts):
-            piece = (t1 - t0) * u
-            out_v.append(a + t0 * u)
+            start = a + t0 * u
+            out_v.append(start)
             out_n.append(nn[k])
-            own = len(cuts) == 2
-            out_d.append(dep[k] if own else _solid_depth(a + t0 * u, piece, nn[k], inside, cap))
+            out_d.append(
+                dep[k] if uncut else _solid_depth(start, (t1 - t0) * u, nn[k], inside, cap)
+            )
     return np.array(out_v), np.array(out_n), np.array(out_d)
 
 
