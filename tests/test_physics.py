@@ -277,6 +277,42 @@ def test_the_solid_just_behind_every_wall_is_filled_by_slabs(source):
     assert len(pts) > 300 and covered.mean() > 0.99, (len(pts), covered.mean())
 
 
+def _furthest_beyond_the_lumen(*overrides: str, actions: int = 300) -> float:
+    """mm of the wire point furthest outside the lumen (the model's radius) over random
+    actions on sharp-cornered mask 1, as ``make bench`` measures it (section ``reach``)."""
+    from scipy.spatial import cKDTree
+
+    from vasctk.bench.reach import _on
+    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
+
+    img, outset, target = sharp_corner_mask(1)
+    tree = from_mask(img, outset, [target])
+    kd, (w, h) = cKDTree(tree.nodes), tree.plate_size
+    env, rng, worst = _on(tree, 400, overrides), np.random.default_rng(1), 0.0
+    env.reset(seed=0)
+    for _ in range(actions):
+        res = env.step(int(rng.integers(10)))
+        pts = env.telemetry.wire_points
+        pts = pts[(pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1) & (pts[:, 1] < h - 1)]
+        if "diverged" not in res.info and len(pts):
+            d, i = kd.query(pts, k=8)
+            worst = max(worst, float(np.max(np.min(d - tree.radius[i], axis=1))))
+        if res.terminated or res.truncated:
+            env.reset(seed=int(rng.integers(1000)))
+    env.close()
+    return worst
+
+
+def test_random_pushes_into_sharp_corners_stay_near_the_lumen_and_stiffer_contacts_halve_it():
+    """Measured 0.55 mm (Bullet's contact error reduction) and 0.02 mm (contact_erp=0.5)
+    over 300 random actions; the rest of the way to the lumen is the contact's softness
+    under the tip's bend motors (docs/physics.md, "Contact softness")."""
+    default = _furthest_beyond_the_lumen()
+    stiffer = _furthest_beyond_the_lumen("backend.wire.contact_erp=0.5")
+    assert default < 1.0
+    assert stiffer < 0.8 * default and stiffer < 0.35, (default, stiffer)
+
+
 def test_the_expert_makes_the_same_moves_through_continuous_actions():
     # with a rotation bound that holds the discrete robot's fastest turn (30° an action),
     # the continuous expert replays the discrete one's moves exactly: the same episode

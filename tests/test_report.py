@@ -114,10 +114,17 @@ TINY = [
 
 def test_paper_preset_is_one_command_ending_in_a_report(tmp_path):
     sweep = tmp_path / "fig7a"
-    res = vasctk("train", "experiment=paper_fig7a", *TINY, f"hydra.sweep.dir={sweep}")
+    # short episodes: the two jobs' evaluations were most of this test's minute
+    res = vasctk(
+        "train", "experiment=paper_fig7a", *TINY, "env.max_steps=60", f"hydra.sweep.dir={sweep}"
+    )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     runs = pd.read_csv(sweep / "report" / "runs.csv")
     assert sorted(runs.aux_loss) == ["ce", "focal"]  # the sweep the preset names
+    assert (
+        not (sweep / "report" / "missing.csv").is_file()
+        or pd.read_csv(sweep / "report" / "missing.csv").empty
+    )
     assert "Budget: CPU" in (sweep / "report" / "report.md").read_text()
 
 

@@ -289,6 +289,33 @@ def test_the_watchdog_stops_the_motors_when_the_driver_is_killed(tmp_path):
         _stop(proc)
 
 
+def test_a_move_ends_within_the_watchdog_period_when_the_robot_stops_answering(tmp_path):
+    """The robot still hears the host (retries, keep-alives hold its watchdog off) but its
+    replies stop: a 3 s move must still end within one watchdog period (0.5 s) of the last
+    MOVE, because no MOVE is sent for longer than that."""
+    from vasctk.robot.driver import RobotLinkError, SerialRobot
+
+    proc, ep = spawn(tmp_path, "emulator.faults.mute_after_moves=2")
+    robot = SerialRobot(ep["port"], timeout_s=0.2, retries=1)
+    try:
+        assert robot.hello()["watchdog_ms"] == "500" and robot.max_move_s == 0.5
+        assert robot.move(2.0, 0.0, 0.1) == 0.1  # motion 1: runs out by itself
+        time.sleep(0.3)
+        assert robot.move(2.0, 0.0, 3.0) == 0.5  # motion 2: its reply is the last one
+        with pytest.raises(RobotLinkError, match="no valid reply"):
+            while True:
+                robot.status()  # as SerialBackend polls during a move
+        time.sleep(1.0)
+    finally:
+        robot.close()
+        _stop(proc)
+    events = _events(tmp_path)
+    muted = next(e["t"] for e in events if e["event"] == "fault_mute")
+    ends = [e["until"] for e in events if e["event"] == "motion_end"]
+    assert len(ends) == 2 and ends[1] - muted < 0.5 + 0.05, (ends, muted)
+    assert not any(e["event"] == "watchdog_stop" for e in events)  # the move's own bound
+
+
 def test_speeds_beyond_the_limits_are_never_sent(robot):
     from vasctk.robot.driver import Limits, SerialRobot
 

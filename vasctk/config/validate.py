@@ -116,6 +116,7 @@ RULES: dict[str, Range] = {
     "backend.wire.distal_position_gain": Range(0.0, 1.0, low_open=True),
     "backend.wire.bend_position_gain": Range(0.0, 1.0, low_open=True),
     "backend.wire.wall_thickness": POSITIVE,
+    "backend.wire.contact_erp": Range(0.0, 1.0, low_open=True),
     "eval.video_episodes": NON_NEGATIVE,
     "backend.wire.torsional_rigidity": POSITIVE,
     "backend.wire.torsion_friction": NON_NEGATIVE,

@@ -66,6 +66,11 @@ class WireParams:
     )
     substeps: int = 12  # 8 (62 ms steps) made a jammed wire explode in tortuous vessels
     solver_iterations: int = 10
+    # Bullet's contact error reduction per step (its contactERP); None keeps Bullet's own.
+    # 0.5 cut the standard wire's wall penetration under random actions 3x on sharp-cornered
+    # masks but cost fig8 expert episodes and the angled wire's side branches, so it is not
+    # the default (docs/physics.md, "Contact softness").
+    contact_erp: float | None = None
     # The plate lies flat and the wire floats in the fluid-filled channel; gravity on the
     # light tip links, against the planar shaft, made the tip whip when rolled.
     gravity: float = 0.0
@@ -140,6 +145,8 @@ class PyBulletBackend(Backend):
         c.setPhysicsEngineParameter(
             numSolverIterations=prm.solver_iterations, deterministicOverlappingPairs=1
         )
+        if prm.contact_erp is not None:
+            c.setPhysicsEngineParameter(contactERP=prm.contact_erp)
         self._time = 0.0
         self._build_phantom()
         self._build_wire()

@@ -179,9 +179,13 @@ class SerialBackend(Backend):
         """One bounded move; polls the current and stops at once above the limit.
         Returns the peak current and whether a safety stop was made."""
         t_end = time.monotonic() + duration
-        self.robot.move(v, w, duration)
+        move_end = time.monotonic() + self.robot.move(v, w, duration)
         peak = 0.0
         while True:
+            # a MOVE lasts at most the watchdog period: send the rest before it runs out
+            now = time.monotonic()
+            if t_end - now > 0 and move_end - now < 1.5 * self.cfg.poll_s:
+                move_end = now + self.robot.move(v, w, t_end - now)
             st = self.robot.status()
             self._last_flags = set(st.flags)
             peak = max(peak, st.current_ma)

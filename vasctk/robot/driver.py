@@ -70,6 +70,8 @@ class SerialRobot:
         self._last_tx = time.monotonic()
         self._closed = False
         self._lost: Exception | None = None
+        # the longest MOVE sent: the robot's watchdog period once HELLO has told it
+        self.max_move_s = 0.5
         self._keepalive = threading.Thread(target=self._keep_alive, daemon=True)
         self._keepalive.start()
         atexit.register(self.close)
@@ -162,6 +164,11 @@ class SerialRobot:
                 f"robot on {self.port} speaks protocol {info.get('proto')}, this driver "
                 f"{P.PROTOCOL_VERSION}: update the firmware or vasctk"
             )
+        try:
+            self.max_move_s = max(int(info.get("watchdog_ms", "")) / 1000.0, 0.05)
+        except ValueError:
+            log.warning("robot on %s did not say its watchdog period; moves are cut at %.1f s",
+                        self.port, self.max_move_s)  # fmt: skip
         return info
 
     def clamp(self, mm_s: float, deg_s: float) -> tuple[float, float]:
@@ -171,10 +178,16 @@ class SerialRobot:
             log.debug("speed (%.2f mm/s, %.1f deg/s) clamped to the limits", mm_s, deg_s)
         return v, w
 
-    def move(self, mm_s: float, deg_s: float, duration_s: float) -> None:
-        """Move at these speeds for ``duration_s``, after which the robot stops by itself."""
+    def move(self, mm_s: float, deg_s: float, duration_s: float) -> float:
+        """Move at these speeds for ``duration_s`` but at most the robot's watchdog period,
+        after which the robot stops by itself; returns the seconds sent. A longer move is
+        sent again before it ends (``SerialBackend``): if the link fails, the wire stops
+        within one watchdog period of the last command even while the robot still hears the
+        host's keep-alives (a broken robot-to-host line)."""
         v, w = self.clamp(mm_s, deg_s)
-        self.transact(P.MOVE, float(v), float(w), int(round(duration_s * 1000)))
+        granted = min(duration_s, self.max_move_s)
+        self.transact(P.MOVE, float(v), float(w), int(round(granted * 1000)))
+        return granted
 
     def speed(self, mm_s: float, deg_s: float) -> None:
         """Move until the next command (the watchdog stops it if the host goes silent)."""

@@ -50,6 +50,9 @@ class FaultConfig:
     disconnect_after: int = 0  # the link goes dead after this many commands
     overcurrent_after: int = 0  # from this motion command on, the current reads high
     overcurrent_ma: float = 2500.0
+    # after this motion command's reply no reply goes out, but commands still run: the
+    # robot-to-host line is broken while the robot hears the host (and its keep-alives)
+    mute_after_moves: int = 0
 
 
 @dataclass
@@ -114,6 +117,7 @@ class RobotEmulator:
         self.running = True
         self._jpeg: bytes = b""
         self._cache: tuple[int, bytes] | None = None
+        self._mute_next = self._muted = False
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)  # bytes pass through untouched (no echo, no line editing)
         self.port = os.ttyname(self.slave)
@@ -180,6 +184,8 @@ class RobotEmulator:
                 force = max(force, self.tel.force)
                 self._pending -= tick
         if now >= m.until:
+            if m.v or m.w:
+                self.event("motion_end", until=m.until)  # a MOVE ran its duration out
             self._halt()
         return force
 
@@ -299,6 +305,8 @@ class RobotEmulator:
                 if abs(v) > cfg.max_translation_mm_s or abs(w) > cfg.max_rotation_deg_s:
                     return P.encode(f.seq, P.ERR, "E06", "speed_outside_limits")
                 self.motion_commands += 1
+                if self.motion_commands == cfg.faults.mute_after_moves:
+                    self._mute_next = True
                 now = time.monotonic()
                 self._advance(now)  # the running motion up to now, then the new one
                 self.motion.v, self.motion.w, self.motion.start = v, w, now
@@ -309,6 +317,11 @@ class RobotEmulator:
 
     def _send(self, reply: bytes) -> None:
         faults = self.cfg.faults
+        if self._muted:
+            return
+        if self._mute_next:
+            self._muted = True
+            self.event("fault_mute", after_moves=self.motion_commands)
         if faults.drop and self.rng.random() < faults.drop:
             self.event("fault_drop")
             return
