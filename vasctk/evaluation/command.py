@@ -18,6 +18,7 @@ log = logging.getLogger(__name__)
 
 # what an eval command may change in the run's own config
 EVAL_OVERRIDES = ("eval", "device=", "backend", "+backend")
+COMMAND_ARGS = ("run=", "video=", "hydra.", "hydra/")  # the command's own, not the run's
 
 
 def resolve_run(run: str) -> tuple[Path, str | None]:
@@ -63,6 +64,7 @@ def evaluate_run(
     run_dir, chosen = resolve_run(run)
     given = [o for o in overrides if o.startswith(EVAL_OVERRIDES)]
     cfg = load_run_config(run_dir, given)
+    _refuse_changes_to_the_run(run, run_dir, given, cfg, overrides)
     ev = cfg.eval
     discrete = cfg.action.kind == "discrete"
 
@@ -85,6 +87,22 @@ def evaluate_run(
         selection.to_csv(out_dir / "selection.csv", index=False)
     _log_summary(summary, out_dir)
     return episodes
+
+
+def _refuse_changes_to_the_run(
+    run: str, run_dir: Path, given: list[str], cfg: object, overrides: list[str]
+) -> None:
+    """Any other override (``phantom=fig8``, ``obs.image_size=96``) would have been dropped,
+    and the evaluation silently made under the run's own settings. One that agrees with the
+    run (the same serial settings as at training) is harmless; one that changes it stops."""
+    foreign = [o for o in overrides if not o.startswith(EVAL_OVERRIDES + COMMAND_ARGS)]
+    changed = [o for o in foreign if load_run_config(run_dir, [*given, o]) != cfg]
+    if changed:
+        raise ValueError(
+            f"vasctk eval run={run}: {' '.join(changed)} would change the run's own settings, "
+            "which an evaluation keeps (it reloads the run's config.yaml); it takes eval.*, "
+            "device=, backend=... and video= only. Drop the override, or train a run with it"
+        )
 
 
 def evaluate_scripted(cfg, out_dir: Path, progress: bool = True) -> pd.DataFrame:
