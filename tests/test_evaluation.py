@@ -107,6 +107,19 @@ def test_eval_of_a_run_refuses_an_override_that_would_change_the_run(dsac_run):
     assert len(evaluate(dsac_run, ["eval.episodes=1", "phantom=straight"])) == 1
 
 
+def test_eval_of_a_checkpoint_outside_a_run_names_the_checkpoint(tmp_path, dsac_run):
+    import shutil
+
+    stray = tmp_path / "best.pt"
+    shutil.copy(dsac_run / "checkpoints" / "best.pt", stray)
+    for run, says in ((stray, "not in a run's checkpoints/ folder"),
+                      (tmp_path / "gone.pt", "no such checkpoint file")):  # fmt: skip
+        res = vasctk("eval", f"run={run}")
+        out = res.stdout + res.stderr
+        assert res.returncode == 2 and f"run={run}: " in out and says in out, out[-2000:]
+        assert str(tmp_path.parent) + " has no" not in out  # not the grandparent's fault
+
+
 def test_eval_without_a_policy_says_what_to_give():
     res = vasctk("eval")
     assert res.returncode == 2 and "run=<run dir" in res.stdout + res.stderr

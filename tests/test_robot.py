@@ -316,6 +316,28 @@ def test_a_move_ends_within_the_watchdog_period_when_the_robot_stops_answering(t
     assert not any(e["event"] == "watchdog_stop" for e in events)  # the move's own bound
 
 
+def test_a_stop_whose_reply_is_lost_is_reported_as_done_by_the_robots_status(tmp_path):
+    """STOP runs on the robot but no reply to it arrives: the host must not log "could not
+    stop" when the robot did stop; it asks the robot's status and says which it was."""
+    from vasctk.robot.driver import RobotLinkError, SerialRobot
+
+    proc, ep = spawn(tmp_path, "emulator.faults.drop_replies_to=STOP")
+    robot = SerialRobot(ep["port"], timeout_s=0.2, retries=1)
+    try:
+        robot.hello()
+        robot.speed(2.0, 0.0)  # open-ended: only the STOP (or the watchdog) ends it
+        assert robot.status().moving
+        with pytest.raises(RobotLinkError) as lost:
+            robot.stop()
+        said = robot.stop_outcome(lost.value)
+        assert "was lost" in said and "the robot is stopped" in said, said
+        assert not robot.status().moving
+    finally:
+        robot.close()
+        _stop(proc)
+    assert any(e["event"] == "fault_drop_reply" for e in _events(tmp_path))
+
+
 def test_speeds_beyond_the_limits_are_never_sent(robot):
     from vasctk.robot.driver import Limits, SerialRobot
 

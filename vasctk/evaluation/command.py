@@ -25,7 +25,16 @@ def resolve_run(run: str) -> tuple[Path, str | None]:
     """``run=<run dir>`` or ``run=<run dir>/checkpoints/<name>.pt``."""
     path = Path(run)
     if path.suffix == ".pt":
-        return path.parent.parent, path.stem
+        run_dir = path.parent.parent
+        if not path.is_file():
+            raise ckpt.CheckpointError(f"run={run}: no such checkpoint file")
+        if path.parent.name != "checkpoints" or not (run_dir / "config.yaml").is_file():
+            raise ckpt.CheckpointError(
+                f"run={run}: this checkpoint is not in a run's checkpoints/ folder (a run "
+                "directory holds config.yaml and checkpoints/<name>.pt), so the settings it "
+                "was trained with are unknown; give <run dir>/checkpoints/<name>.pt"
+            )
+        return run_dir, path.stem
     if not path.is_dir():
         raise ckpt.CheckpointError(f"run={run}: no such run directory")
     return path, None

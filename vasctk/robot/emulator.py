@@ -53,6 +53,7 @@ class FaultConfig:
     # after this motion command's reply no reply goes out, but commands still run: the
     # robot-to-host line is broken while the robot hears the host (and its keep-alives)
     mute_after_moves: int = 0
+    drop_replies_to: str = ""  # a command (e.g. STOP) that runs but whose replies are lost
 
 
 @dataclass
@@ -267,6 +268,9 @@ class RobotEmulator:
             return self._cache[1]  # a retry: answer again, do not execute twice
         self.commands += 1
         reply = self._execute(frame)
+        if frame.verb == self.cfg.faults.drop_replies_to:
+            self.event("fault_drop_reply", verb=frame.verb)
+            reply = b""  # executed; its reply (and a retry's) never leaves
         self._cache = (frame.seq, reply)
         return reply
 
@@ -317,7 +321,7 @@ class RobotEmulator:
 
     def _send(self, reply: bytes) -> None:
         faults = self.cfg.faults
-        if self._muted:
+        if self._muted or not reply:
             return
         if self._mute_next:
             self._muted = True
