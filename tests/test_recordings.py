@@ -316,3 +316,21 @@ def test_eval_on_an_unreadable_recording_is_an_error_line_not_a_traceback(record
     out = res.stdout + res.stderr
     assert res.returncode == 2 and "no readable episode left" in out
     assert "Traceback" not in out
+
+
+def test_eval_on_replay_evaluates_each_recorded_episode_once_and_reports_agreement(
+    recording, tmp_path
+):
+    import pandas as pd
+
+    res = vasctk("eval", "policy=forward", *BASE, "backend=replay", f"backend.path={recording}",
+                 "eval.episodes=5", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-3000:]
+    assert "holds 3 episodes, so eval.episodes=5 evaluates those 3" in out  # said, not hidden
+    episodes = pd.read_parquet(tmp_path / "ev" / "episodes.parquet")
+    assert len(episodes) == 3
+    summary = pd.read_csv(tmp_path / "ev" / "summary.csv").set_index("metric")
+    agreement = summary.loc["action_agreement", "mean"]
+    assert 0.0 <= agreement < 1.0 and summary.loc["action_agreement", "n"] == 3
+    assert f"agreement with the recorded actions {100 * agreement:.0f}%" in out

@@ -130,7 +130,9 @@ def _log_summary(summary: pd.DataFrame, out_dir: Path) -> None:
     wide = summary.pivot(index="split", columns="metric", values="mean")
     for split, row in wide.iterrows():
         log.info(
-            "%s: success %.0f%%, progress %.2f, steps %.0f, reward/step %.2f",
+            "%s: success %.0f%%, progress %.2f, steps %.0f, reward/step %.2f%s",
             split, 100 * row["success"], row["progress"], row["steps"], row["reward_per_step"],
+            "" if pd.isna(row.get("action_agreement")) else
+            f", agreement with the recorded actions {100 * row['action_agreement']:.0f}%",
         )  # fmt: skip
     log.info("-> %s", out_dir)

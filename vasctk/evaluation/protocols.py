@@ -38,7 +38,7 @@ class Case:
 def cases(cfg, splits: list[str] | None = None) -> list[Case]:
     ev = cfg.eval
     if ev.name == "paper":
-        seeds = tuple(ev.seed + i for i in range(ev.episodes))
+        seeds = tuple(ev.seed + i for i in range(_replayable(cfg, ev.episodes)))
         return [Case("paper", cfg.phantom.name, cfg.phantom.target, seeds)]
     if ev.name != "split":
         raise ValueError(f"eval.name='{ev.name}' is unknown: use eval=paper or eval=split")
@@ -51,6 +51,23 @@ def cases(cfg, splits: list[str] | None = None) -> list[Case]:
                 seeds = tuple(base + i for i in range(ev.episodes))
                 out.append(Case(split, name, target, seeds))
     return out
+
+
+def _replayable(cfg, episodes: int) -> int:
+    """On ``backend=replay``, no more episodes than the recording holds: the replay would
+    serve the same ones again, and count repeats as new evidence."""
+    if getattr(cfg.backend, "name", "") != "replay" or not cfg.backend.path:
+        return episodes
+    from ..recordings import Recording
+
+    held = len(Recording(cfg.backend.path))
+    if episodes > held:
+        log.warning(
+            "backend=replay: %s holds %d episodes, so eval.episodes=%d evaluates those %d "
+            "(each once)", cfg.backend.path, held, episodes, held,
+        )  # fmt: skip
+        return max(held, 1)
+    return episodes
 
 
 def _case_config(cfg, case: Case):
