@@ -125,6 +125,13 @@ def test_bad_training_input_fails_at_start_with_the_fix(args, message):
     assert message in res.stderr + res.stdout
 
 
+def test_resume_of_a_directory_that_is_no_run_creates_nothing(tmp_path):
+    typo = tmp_path / "outputs" / "2026-12-12" / "10-00-0O"
+    res = vasctk("train", f"resume={typo}")
+    assert res.returncode == 2 and "no checkpoints/last.pt" in res.stderr + res.stdout
+    assert not typo.exists() and not typo.parent.exists()
+
+
 def test_existing_run_directory_is_refused(dsac_run):
     res = vasctk("train", *SMOKE, f"hydra.run.dir={dsac_run}")
     assert res.returncode == 2

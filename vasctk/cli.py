@@ -405,6 +405,13 @@ def main(argv: list[str] | None = None) -> int:
     if cmd == "train":
         resume = [a.split("=", 1)[1] for a in rest if a.startswith("resume=")]
         if resume and resume[0]:
+            if not (Path(resume[0]) / "checkpoints" / "last.pt").is_file():
+                # before Hydra creates its run directory: a typo must not leave a folder
+                sys.stderr.write(
+                    f"vasctk train: resume={resume[0]}: no checkpoints/last.pt there; give the "
+                    "directory of a run that was started with `vasctk train`\n"
+                )
+                return 2
             # log into the resumed run's directory, keeping its own .hydra/ untouched
             rest = [*rest, f"hydra.run.dir={resume[0]}", "hydra.output_subdir=.hydra_resume"]
         return _hydra(_train, "vasctk-train", rest)
