@@ -116,3 +116,50 @@ def test_a_signalled_joblib_sweep_stops_its_workers_each_saving_its_run(tmp_path
         blob = torch.load(sweep / job / "checkpoints" / "last.pt", weights_only=False)
         assert 0 < blob["progress"]["env_steps"] < 100000
         assert "vasctk train resume=" in (sweep / job / "cli.log").read_text()
+
+
+def test_a_killed_trainers_actor_process_ends_with_it(tmp_path):
+    # SIGKILL leaves the learner no time to stop its actor: the kernel's parent-death signal
+    # does (before, the actor ran on stepping its simulator for 1-4 s)
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    run_dir = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=async",
+            "train.total_steps=100000", "algo.random_steps=100000",
+            "algo.learning_starts=100000", "train.progress=false", f"hydra.run.dir={run_dir}",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    deadline = time.time() + slow(120)
+    while not (run_dir / "metrics.parquet").exists() and time.time() < deadline:
+        time.sleep(0.2)  # the first rows: the actor is collecting
+    actors = [
+        c for c in psutil.Process(proc.pid).children() if "spawn_main" in " ".join(c.cmdline())
+    ]
+    assert actors and (run_dir / "metrics.parquet").exists()
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=slow(10))
+    deadline = time.time() + slow(0.5)
+    while time.time() < deadline:
+        running = [a for a in actors if _running(a)]
+        if not running:
+            break
+        time.sleep(0.05)
+    assert not [a for a in actors if _running(a)], "an actor outlived its trainer"
+
+
+def _running(p) -> bool:
+    import psutil
+
+    try:
+        return p.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False

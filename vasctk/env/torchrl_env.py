@@ -94,6 +94,26 @@ class GuidewireTorchEnv(EnvBase):
         self.core.seed(seed)
 
 
+def _die_with(parent_pid: int) -> None:
+    """End this worker the moment the learner's process ends, even by SIGKILL: without it a
+    killed trainer's actor process ran on for several seconds, stepping a simulator (or a
+    robot) nobody reads (Linux only: prctl's parent-death signal)."""
+    import os
+    import signal
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGKILL))
+    try:  # the parent may have died before the call above
+        os.kill(parent_pid, 0)
+    except ProcessLookupError:
+        os._exit(1)
+
+
 class EnvFactory:
     """A picklable ``create_env_fn`` for TorchRL collectors, in this process or in workers.
 
@@ -118,6 +138,7 @@ class EnvFactory:
         if self.main_pid is not None and os.getpid() != self.main_pid:
             torch.set_num_threads(1)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+            _die_with(self.main_pid)
         env = GuidewireTorchEnv(self.env if self.env is not None else make_env(self.cfg))
         env.set_seed(self.seed)
         return TransformedEnv(env, Compose(StepCounter(), RewardSum()))
