@@ -249,8 +249,9 @@ def test_a_fault_free_expert_episode_over_the_serial_link_reaches_the_target(tmp
 def test_the_travel_limit_is_reported_once_not_ignored(tmp_path):
     # a target the tip never reaches: forward insertion runs into the end of the travel
     # (an emulator of its own: the shared one's wire would be left at the limit)
-    res = _record_under_faults(tmp_path, [], "episodes=1", "env.max_steps=60",
-                               "reward.target_radius_px=0.01")  # fmt: skip
+    # a short travel (20 mm) is reached in fewer steps than the wire's own length
+    res = _record_under_faults(tmp_path, ["emulator.travel_mm=20"], "episodes=1",
+                               "env.max_steps=25", "reward.target_radius_px=0.01")  # fmt: skip
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
     assert out.count("at its travel limit") == 1
