@@ -42,6 +42,7 @@ nav:
       - paper_fig7b: results/paper_fig7b/report.md
       - paper_fig8: results/paper_fig8/report.md
       - fig1_image: results/fig1_image/report.md
+      - fig1_image on the session-11 walls: results/fig1_image_walls11/report.md
       - fig1_state: results/fig1_state/report.md
       - fig1_continuous: results/fig1_continuous/report.md
       - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md
