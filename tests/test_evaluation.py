@@ -167,3 +167,7 @@ def test_exported_actor_matches_the_original(dsac_run, fmt):
     result = json.loads((dsac_run / "export" / f"actor_best.{suffix}.json").read_text())
     assert result["format"] == fmt and result["action_agreement"] == 1.0
     assert result["observations_checked"] == 64 and result["latency_ms_exported"] > 0
+    out = res.stdout + res.stderr
+    # the exporter's own chatter (graph passes, skipped torchvision ops) stays out of the log
+    for noise in ("onnx_ir", "onnxscript", "[torch.onnx]", "torchvision", "FutureWarning"):
+        assert noise not in out, out[-2000:]

@@ -8,9 +8,12 @@ original on observations from real episodes (actions must agree) and timed.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import time
+import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +36,24 @@ class DeployedActor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         out = self.actor(obs)
         return out.argmax(-1) if self.discrete else out
+
+
+@contextlib.contextmanager
+def _exporter_quiet() -> Iterator[None]:
+    """The ONNX exporter's own INFO lines (graph passes), its notice that torchvision's ops
+    are skipped and a deprecation warning from inside it say nothing about the user's model;
+    vasctk's one line after the export does."""
+    names = ("onnxscript", "onnx_ir", "torch.onnx")
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)
+            yield
+    finally:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
 
 
 def _median_ms(fn, x, calls: int = 200) -> float:
@@ -79,14 +100,16 @@ def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None =
             import onnxruntime as ort
         except ImportError as e:
             raise RuntimeError("format=onnx needs ONNX: pip install 'vasctk[export]'") from e
-        torch.onnx.export(
-            model,
-            (one,),
-            str(out),
-            input_names=["observation"],
-            output_names=["action"],
-            dynamic_shapes={"obs": {0: torch.export.Dim("batch")}},
-        )
+        with _exporter_quiet():
+            torch.onnx.export(
+                model,
+                (one,),
+                str(out),
+                input_names=["observation"],
+                output_names=["action"],
+                dynamic_shapes={"obs": {0: torch.export.Dim("batch")}},
+                verbose=False,
+            )
         session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
 
         def run_exported(x: torch.Tensor) -> np.ndarray:
