@@ -282,21 +282,18 @@ def _furthest_beyond_the_lumen(*overrides: str, actions: int = 300) -> float:
     actions on sharp-cornered mask 1, as ``make bench`` measures it (section ``reach``)."""
     from scipy.spatial import cKDTree
 
-    from vasctk.bench.reach import _on
+    from vasctk.bench.reach import _on, beyond_the_lumen
     from vasctk.phantoms.mask import from_mask, sharp_corner_mask
 
     img, outset, target = sharp_corner_mask(1)
     tree = from_mask(img, outset, [target])
-    kd, (w, h) = cKDTree(tree.nodes), tree.plate_size
+    kd = cKDTree(tree.nodes)
     env, rng, worst = _on(tree, 400, overrides), np.random.default_rng(1), 0.0
     env.reset(seed=0)
     for _ in range(actions):
         res = env.step(int(rng.integers(10)))
-        pts = env.telemetry.wire_points
-        pts = pts[(pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1) & (pts[:, 1] < h - 1)]
-        if "diverged" not in res.info and len(pts):
-            d, i = kd.query(pts, k=8)
-            worst = max(worst, float(np.max(np.min(d - tree.radius[i], axis=1))))
+        if "diverged" not in res.info:
+            worst = max(worst, beyond_the_lumen(tree, kd, env.telemetry.wire_points))
         if res.terminated or res.truncated:
             env.reset(seed=int(rng.integers(1000)))
     env.close()

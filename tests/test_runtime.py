@@ -148,12 +148,9 @@ def test_a_killed_trainers_actor_process_ends_with_it(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=slow(10))
     deadline = time.time() + slow(0.5)
-    while time.time() < deadline:
-        running = [a for a in actors if _running(a)]
-        if not running:
-            break
+    while any(_running(a) for a in actors) and time.time() < deadline:
         time.sleep(0.05)
-    assert not [a for a in actors if _running(a)], "an actor outlived its trainer"
+    assert not any(_running(a) for a in actors), "an actor outlived its trainer"
 
 
 def _running(p) -> bool:

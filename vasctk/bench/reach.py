@@ -119,6 +119,18 @@ def blow_ups(
     return out
 
 
+def beyond_the_lumen(tree: VesselTree, kd, pts: np.ndarray) -> float:
+    """mm by which the wire point furthest outside the lumen (the model's radius, ``kd`` a
+    cKDTree of ``tree.nodes``) lies beyond it; negative when all are inside. Points off the
+    plate do not count: the shaft behind the outset lies in the introducer."""
+    w, h = tree.plate_size
+    on_plate = (pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1) & (pts[:, 1] < h - 1)
+    if not on_plate.any():
+        return 0.0
+    d, i = kd.query(pts[on_plate], k=8)
+    return float(np.max(np.min(d - tree.radius[i], axis=1)))
+
+
 def wall_crossing(
     masks: int = 3,
     random_actions: int = 1000,
@@ -135,8 +147,7 @@ def wall_crossing(
     for m in range(masks):
         img, outset, target = sharp_corner_mask(m)
         tree = from_mask(img, outset, [target])
-        kd, (w, h) = cKDTree(tree.nodes), tree.plate_size
-        # wire points on the plate: the shaft behind the outset lies in the introducer
+        kd = cKDTree(tree.nodes)
         env = _on(tree, 400, overrides)
         for kind, budget in (("random", random_actions), ("expert", expert_steps)):
             rng, n, ep = np.random.default_rng(m), 0, 0
@@ -149,14 +160,10 @@ def wall_crossing(
                     action = expert(obs) if kind == "expert" else int(rng.integers(10))
                     res = env.step(action)
                     obs, n = res.observation, n + 1
-                    pts = env.telemetry.wire_points
-                    on_plate = (pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1)
-                    on_plate &= pts[:, 1] < h - 1
                     if "diverged" in res.info:
                         diverged += 1
-                    elif on_plate.any():
-                        d, i = kd.query(pts[on_plate], k=8)
-                        beyond = float(np.max(np.min(d - tree.radius[i], axis=1)))
+                    else:
+                        beyond = beyond_the_lumen(tree, kd, env.telemetry.wire_points)
                         worst[kind] = max(worst[kind], beyond)
                     if res.terminated or res.truncated:
                         break
