@@ -26,8 +26,34 @@ def slow(seconds: float) -> float:
     return seconds * slowdown()
 
 
+def pytest_configure(config) -> None:
+    """Under `make test`'s workers (pytest-xdist) each worker, and every process it starts,
+    computes on one thread, so two workers on 2 cores do not run torch's default of a
+    thread per core each (with it, the SAC-Discrete learning test took 91 s beside another
+    worker, 30 s alone)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        os.environ["OMP_NUM_THREADS"] = "1"
+        import torch
+
+        torch.set_num_threads(1)
+
+
+# fixtures that train or record once for many tests: under `make test`'s workers
+# (pytest-xdist, --dist loadgroup) the tests that share one run on one worker, so it is
+# made once, not once per worker
+SHARED_FIXTURES = {"dsac_run", "sweep", "logged_run", "recording", "robot"}
+
+
 def pytest_collection_modifyitems(config, items) -> None:
-    """pytest-timeout's limit (pyproject: 300 s idle) scaled by the load at collection."""
+    """pytest-timeout's limit (pyproject: 300 s idle) scaled by the load at collection, and
+    the tests of one shared fixture grouped onto one worker."""
+    for item in items:
+        shared = sorted(SHARED_FIXTURES.intersection(getattr(item, "fixturenames", ())))
+        if shared:
+            name = shared[0]
+            scope = item._fixtureinfo.name2fixturedefs[name][-1].scope
+            group = name if scope == "session" else f"{item.module.__name__}:{name}"
+            item.add_marker(pytest.mark.xdist_group(group))
     limit = config.getini("timeout")
     factor = slowdown()
     if not limit or factor <= 1.0:

@@ -179,8 +179,10 @@ def test_rotation_steers_the_tip_into_either_daughter_of_a_fork(y_fork, daughter
 
 
 def test_a_simulator_blow_up_truncates_the_episode_without_reward():
-    # 6 substeps (83 ms) is too coarse for a jammed wire in fig8's bends: it blows up
-    env = make_env(compose(["phantom=fig8", "obs=state", "backend.wire.substeps=6"]))
+    # 6 substeps (83 ms) is too coarse for a jammed wire in fig8's bends: it blows up, and
+    # with no reruns at finer substeps the episode ends there
+    env = make_env(compose(["phantom=fig8", "obs=state", "backend.wire.substeps=6",
+                            "backend.wire.max_refinements=0"]))  # fmt: skip
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     for _ in range(3000):
@@ -277,23 +279,57 @@ def test_the_solid_just_behind_every_wall_is_filled_by_slabs(source):
     assert len(pts) > 300 and covered.mean() > 0.99, (len(pts), covered.mean())
 
 
+def _blow_ups_in_fig8(*overrides: str, actions: int = 400) -> tuple[int, int]:
+    """Blow-ups and steps rerun finer over random actions in fig8's bends."""
+    env = make_env(compose(["phantom=fig8", "obs=state", *overrides]))
+    rng, blow_ups = np.random.default_rng(0), 0
+    env.reset(seed=0)
+    for i in range(actions):
+        res = env.step(int(rng.integers(10)))
+        blow_ups += "diverged" in res.info
+        if res.terminated or res.truncated:
+            env.reset(seed=100 + i)
+    refined = env.backend.refined_steps
+    env.close()
+    return blow_ups, refined
+
+
+def test_a_step_that_blows_up_is_rerun_from_its_start_at_finer_substeps():
+    # 4 substeps (125 ms) is far too coarse for fig8's bends. Measured over these 400
+    # actions: 31 blow-ups without reruns; 5 with up to two reruns (8, then 16 substeps)
+    coarse, _ = _blow_ups_in_fig8("backend.wire.substeps=4", "backend.wire.max_refinements=0")
+    rerun, refined = _blow_ups_in_fig8("backend.wire.substeps=4")
+    assert coarse >= 10, "no blow-ups provoked: the reruns are untested"
+    assert rerun <= coarse / 3 and refined > rerun, (coarse, rerun, refined)
+
+
+def test_reruns_change_nothing_where_nothing_blows_up():
+    tips = []
+    for refinements in (0, 2):
+        e = make_env(compose(["obs=state", f"backend.wire.max_refinements={refinements}"]))
+        e.reset(seed=7)
+        rng = np.random.default_rng(7)
+        tips.append(np.array([e.step(int(rng.integers(10))) and e.telemetry.tip
+                              for _ in range(40)]))  # fmt: skip
+        assert e.backend.refined_steps == 0
+        e.close()
+    np.testing.assert_array_equal(tips[0], tips[1])
+
+
 def _furthest_beyond_the_lumen(*overrides: str, actions: int = 300) -> float:
     """mm of the wire point furthest outside the lumen (the model's radius) over random
     actions on sharp-cornered mask 1, as ``make bench`` measures it (section ``reach``)."""
-    from scipy.spatial import cKDTree
-
-    from vasctk.bench.reach import _on, beyond_the_lumen
+    from vasctk.bench.reach import _on
     from vasctk.phantoms.mask import from_mask, sharp_corner_mask
 
     img, outset, target = sharp_corner_mask(1)
     tree = from_mask(img, outset, [target])
-    kd = cKDTree(tree.nodes)
     env, rng, worst = _on(tree, 400, overrides), np.random.default_rng(1), 0.0
     env.reset(seed=0)
     for _ in range(actions):
         res = env.step(int(rng.integers(10)))
         if "diverged" not in res.info:
-            worst = max(worst, beyond_the_lumen(tree, kd, env.telemetry.wire_points))
+            worst = max(worst, tree.beyond_the_lumen(env.telemetry.wire_points))
         if res.terminated or res.truncated:
             env.reset(seed=int(rng.integers(1000)))
     env.close()

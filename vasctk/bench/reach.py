@@ -119,18 +119,6 @@ def blow_ups(
     return out
 
 
-def beyond_the_lumen(tree: VesselTree, kd, pts: np.ndarray) -> float:
-    """mm by which the wire point furthest outside the lumen (the model's radius, ``kd`` a
-    cKDTree of ``tree.nodes``) lies beyond it; negative when all are inside. Points off the
-    plate do not count: the shaft behind the outset lies in the introducer."""
-    w, h = tree.plate_size
-    on_plate = (pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1) & (pts[:, 1] < h - 1)
-    if not on_plate.any():
-        return 0.0
-    d, i = kd.query(pts[on_plate], k=8)
-    return float(np.max(np.min(d - tree.radius[i], axis=1)))
-
-
 def wall_crossing(
     masks: int = 3,
     random_actions: int = 1000,
@@ -139,15 +127,12 @@ def wall_crossing(
 ) -> dict:
     """On hand-traced masks with sharp corners: how far (mm) any wire point got beyond the
     lumen (the model's radius), and the blow-ups, under random actions and the expert."""
-    from scipy.spatial import cKDTree
-
     from ..phantoms.mask import from_mask, sharp_corner_mask
 
     worst, diverged, steps = {"random": 0.0, "expert": 0.0}, 0, 0
     for m in range(masks):
         img, outset, target = sharp_corner_mask(m)
         tree = from_mask(img, outset, [target])
-        kd = cKDTree(tree.nodes)
         env = _on(tree, 400, overrides)
         for kind, budget in (("random", random_actions), ("expert", expert_steps)):
             rng, n, ep = np.random.default_rng(m), 0, 0
@@ -163,7 +148,7 @@ def wall_crossing(
                     if "diverged" in res.info:
                         diverged += 1
                     else:
-                        beyond = beyond_the_lumen(tree, kd, env.telemetry.wire_points)
+                        beyond = tree.beyond_the_lumen(env.telemetry.wire_points)
                         worst[kind] = max(worst[kind], beyond)
                     if res.terminated or res.truncated:
                         break

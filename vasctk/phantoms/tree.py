@@ -192,6 +192,18 @@ class VesselTree:
             )
         return int(i)
 
+    def beyond_the_lumen(self, pts: np.ndarray) -> float:
+        """mm by which the point of ``pts`` furthest outside the lumen (the model's radius)
+        lies beyond it; negative when all are inside. Points off the plate do not count: a
+        wire's shaft behind the outset lies in the introducer."""
+        w, h = self.plate_size
+        on_plate = (pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1) & (pts[:, 1] < h - 1)
+        if not on_plate.any():
+            return 0.0
+        d, i = self.kdtree.query(pts[on_plate], k=min(8, len(self.nodes)))
+        d, i = d.reshape(len(d), -1), i.reshape(len(i), -1)
+        return float(np.max(np.min(d - self.radius[i], axis=1)))
+
     # ------------------------------------------------------------------ graph queries
     @cached_property
     def kdtree(self) -> cKDTree:

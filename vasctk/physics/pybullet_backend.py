@@ -18,6 +18,7 @@ Units inside the simulation: mm, g, s. Forces are reported in newtons.
 
 from __future__ import annotations
 
+import copy
 import logging
 from dataclasses import dataclass
 
@@ -78,6 +79,14 @@ class WireParams:
     angular_damping: float = 0.5
     channel_clearance: float = 0.3  # introducer: half-width = wire radius + clearance
     divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
+    # A step that blows up is rerun from its start with twice the substeps, up to this many
+    # times (0: the episode ends at the first blow-up). The solver flings a wire pressed
+    # hard into a wall when its time step is too coarse for that moment; finer steps only
+    # there cost nothing while the wire moves freely (docs/physics.md, "Steps rerun finer").
+    max_refinements: int = 2
+    # > 0: a step that takes a wire point from within this many mm of the lumen (the model's
+    # radius) to beyond it is rerun finer too, within the same max_refinements. 0: off.
+    refine_beyond_mm: float = 0.0
     # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
     # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
     # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved
@@ -154,6 +163,7 @@ class PyBulletBackend(Backend):
         self._rotation_target = 0.0
         self._torsion = self._build_torsion() if prm.torsion == "elastic" else None
         self.tip_roll = 0.0  # the distal roll joint's angle (unwrapped), rad
+        self.refined_steps = 0  # steps rerun at finer substeps (WireParams.max_refinements)
 
     # ------------------------------------------------------------------ construction
     def _build_phantom(self) -> None:
@@ -250,6 +260,8 @@ class PyBulletBackend(Backend):
         self.shaft_joints = list(range(2, 1 + n_shaft))
         self.roll_joint = 1 + n_shaft
         self.tip_joints = list(range(2 + n_shaft, 2 + n_shaft + k))
+        # every joint that moves (joint 1 is the fixed one between carriage and shaft)
+        self._all_joints = [self.insert_joint, *range(2, 2 + n_shaft + k)]
         c.changeDynamics(self.wire, 0, localInertiaDiagonal=[1e-3, 1e-3, 1e-3])
         for j in self.wire_links:
             c.changeDynamics(
@@ -346,7 +358,7 @@ class PyBulletBackend(Backend):
         for _ in range(10):  # let the tip take its rest shape against floor, ceiling and walls
             c.stepSimulation()
         tel = self._telemetry(0.0)
-        self._last_tip = tel.tip
+        self._last_tip, self._beyond = tel.tip, self.phantom.beyond_the_lumen(tel.wire_points)
         return tel
 
     def _set_roll(self) -> None:
@@ -375,41 +387,86 @@ class PyBulletBackend(Backend):
         )
 
     def step(self, command: RobotCommand, duration: float) -> Telemetry:
-        c, prm = self.client, self.params
-        dt = duration / prm.substeps
+        prm = self.params
+        start = self._save_state() if prm.max_refinements > 0 else None
+        substeps = prm.substeps
+        # only a step that crosses the limit is rerun, not every step of a wire already past it
+        watch_walls = prm.refine_beyond_mm > 0.0 and self._beyond <= prm.refine_beyond_mm
+        reach = abs(command.translation_speed) * duration + prm.divergence_mm
+        for refinement in range(prm.max_refinements + 1):
+            tel = self._advance(command, duration, substeps)
+            jump = float(np.linalg.norm(tel.tip - self._last_tip))
+            # A solver blow-up flings links metres away in one step; nothing after it is
+            # physics. Rerun the step finer; if that fails too, report it (the env truncates
+            # the episode) rather than let a learner train on it.
+            blew_up = not np.all(np.isfinite(tel.wire_points)) or jump > reach
+            beyond = np.inf if blew_up else 0.0
+            if prm.refine_beyond_mm > 0 and not blew_up:
+                beyond = self.phantom.beyond_the_lumen(tel.wire_points)
+            crossed = watch_walls and beyond > prm.refine_beyond_mm
+            if not (blew_up or crossed) or refinement == prm.max_refinements:
+                break
+            log.debug(
+                "step at t=%.1f s %s at %d substeps: rerun at %d",
+                self._time,
+                "diverged" if blew_up else f"put the wire {beyond:.2f} mm into a wall",
+                substeps,
+                2 * substeps,
+            )
+            self._restore_state(start)
+            substeps *= 2
+        if blew_up:
+            log.warning(
+                "simulation diverged at t=%.1f s (tip jumped %.0f mm at %d substeps): "
+                "episode ends here",
+                self._time,
+                jump,
+                substeps,
+            )
+            tel.diverged = True
+        self.refined_steps += substeps > prm.substeps
+        self._last_tip, self._beyond = tel.tip, beyond
+        return tel
+
+    def _advance(self, command: RobotCommand, duration: float, substeps: int) -> Telemetry:
+        c = self.client
+        dt = duration / substeps
         c.setTimeStep(dt)
         self._apply_motors(command.translation_speed)
-        forces = np.empty(prm.substeps)
+        forces = np.empty(substeps)
         roll_from, roll_to = self.tip_roll, None
         if self._torsion is not None:
             # where the tip ends up this step, from the contacts at its start
             drive = self._rotation + command.rotation_speed * duration
             roll_to = self._torsion.step(drive, self._friction_torques())
-        for i in range(prm.substeps):
+        for i in range(substeps):
             self._rotation += command.rotation_speed * dt
             if roll_to is None:
                 self.tip_roll = self._rotation
             else:
-                self.tip_roll = roll_from + (roll_to - roll_from) * (i + 1) / prm.substeps
+                self.tip_roll = roll_from + (roll_to - roll_from) * (i + 1) / substeps
             self._set_roll()
             c.stepSimulation()
             forces[i] = c.getJointState(self.wire, self.insert_joint)[3]
         self._time += duration
-        tel = self._telemetry(float(np.mean(np.abs(forces))) * N_PER_UNIT)
-        # A solver blow-up flings links metres away in one step; nothing after it is physics.
-        # Report it (the env truncates the episode) rather than let a learner train on it.
-        reach = abs(command.translation_speed) * duration + self.params.divergence_mm
-        if not np.all(np.isfinite(tel.wire_points)) or (
-            np.linalg.norm(tel.tip - self._last_tip) > reach
-        ):
-            log.warning(
-                "simulation diverged at t=%.1f s (tip jumped %.0f mm): episode ends here",
-                self._time,
-                float(np.linalg.norm(tel.tip - self._last_tip)),
-            )
-            tel.diverged = True
-        self._last_tip = tel.tip
-        return tel
+        return self._telemetry(float(np.mean(np.abs(forces))) * N_PER_UNIT)
+
+    def _save_state(self) -> tuple:
+        """What a step changes: every joint's angle and speed (the walls are static, the
+        wire's base fixed) and the robot's and the torsion model's own state."""
+        joints = self.client.getJointStates(self.wire, self._all_joints)
+        return (
+            [(j[0], j[1]) for j in joints],
+            (self._rotation, self.tip_roll, self._time, list(self._bend_rest)),
+            copy.deepcopy(self._torsion),
+        )
+
+    def _restore_state(self, state: tuple) -> None:
+        joints, (self._rotation, self.tip_roll, self._time, bend_rest), torsion = state
+        for j, (q, qd) in zip(self._all_joints, joints, strict=True):
+            self.client.resetJointState(self.wire, j, q, qd)
+        self._bend_rest = bend_rest
+        self._torsion = copy.deepcopy(torsion)
 
     def _telemetry(self, force: float) -> Telemetry:
         c, prm = self.client, self.params
