@@ -102,6 +102,8 @@ def anatomy_sets(
 def blow_ups(
     actions: int = 2000, overrides: tuple[str, ...] = (), substeps: tuple[int, ...] = (8, 12)
 ) -> dict[str, int]:
+    """Blow-ups left after the reruns at finer substeps (``backend.wire.max_refinements``;
+    pass ``backend.wire.max_refinements=0`` in ``overrides`` for the solver alone)."""
     out = {}
     for n_sub in substeps:
         env = make_env(compose(["phantom=fig8", "obs=state", "env.max_steps=300", *overrides,
@@ -176,6 +178,10 @@ def run() -> dict:
         **phantoms(),
         **anatomy_sets(),
         **blow_ups(),
+        **{
+            f"{k}, no reruns": v
+            for k, v in blow_ups(overrides=("backend.wire.max_refinements=0",)).items()
+        },
         **wall_crossing(),
         **{f"angled wire: {k}": v for k, v in angled.items()},
     }

@@ -84,9 +84,6 @@ class WireParams:
     # hard into a wall when its time step is too coarse for that moment; finer steps only
     # there cost nothing while the wire moves freely (docs/physics.md, "Steps rerun finer").
     max_refinements: int = 2
-    # > 0: a step that takes a wire point from within this many mm of the lumen (the model's
-    # radius) to beyond it is rerun finer too, within the same max_refinements. 0: off.
-    refine_beyond_mm: float = 0.0
     # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
     # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
     # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved
@@ -358,7 +355,7 @@ class PyBulletBackend(Backend):
         for _ in range(10):  # let the tip take its rest shape against floor, ceiling and walls
             c.stepSimulation()
         tel = self._telemetry(0.0)
-        self._last_tip, self._beyond = tel.tip, self.phantom.beyond_the_lumen(tel.wire_points)
+        self._last_tip = tel.tip
         return tel
 
     def _set_roll(self) -> None:
@@ -390,8 +387,6 @@ class PyBulletBackend(Backend):
         prm = self.params
         start = self._save_state() if prm.max_refinements > 0 else None
         substeps = prm.substeps
-        # only a step that crosses the limit is rerun, not every step of a wire already past it
-        watch_walls = prm.refine_beyond_mm > 0.0 and self._beyond <= prm.refine_beyond_mm
         reach = abs(command.translation_speed) * duration + prm.divergence_mm
         for refinement in range(prm.max_refinements + 1):
             tel = self._advance(command, duration, substeps)
@@ -400,16 +395,11 @@ class PyBulletBackend(Backend):
             # physics. Rerun the step finer; if that fails too, report it (the env truncates
             # the episode) rather than let a learner train on it.
             blew_up = not np.all(np.isfinite(tel.wire_points)) or jump > reach
-            beyond = np.inf if blew_up else 0.0
-            if prm.refine_beyond_mm > 0 and not blew_up:
-                beyond = self.phantom.beyond_the_lumen(tel.wire_points)
-            crossed = watch_walls and beyond > prm.refine_beyond_mm
-            if not (blew_up or crossed) or refinement == prm.max_refinements:
+            if not blew_up or refinement == prm.max_refinements:
                 break
             log.debug(
-                "step at t=%.1f s %s at %d substeps: rerun at %d",
+                "simulation diverged at t=%.1f s at %d substeps: rerun at %d",
                 self._time,
-                "diverged" if blew_up else f"put the wire {beyond:.2f} mm into a wall",
                 substeps,
                 2 * substeps,
             )
@@ -425,7 +415,7 @@ class PyBulletBackend(Backend):
             )
             tel.diverged = True
         self.refined_steps += substeps > prm.substeps
-        self._last_tip, self._beyond = tel.tip, beyond
+        self._last_tip = tel.tip
         return tel
 
     def _advance(self, command: RobotCommand, duration: float, substeps: int) -> Telemetry:
