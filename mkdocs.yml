@@ -44,6 +44,7 @@ nav:
       - fig1_image: results/fig1_image/report.md
       - fig1_image on the session-11 walls: results/fig1_image_walls11/report.md
       - fig1_state: results/fig1_state/report.md
+      - fig1_state on the session-11 walls: results/fig1_state_walls11/report.md
       - fig1_continuous: results/fig1_continuous/report.md
       - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md
       - fig1_continuous with the unsafe-end penalty: results/fig1_continuous_safe/report.md
