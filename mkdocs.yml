@@ -46,10 +46,12 @@ nav:
       - fig1_state: results/fig1_state/report.md
       - fig1_state on the session-11 walls: results/fig1_state_walls11/report.md
       - fig1_continuous: results/fig1_continuous/report.md
+      - fig1_continuous on the session-11 walls: results/fig1_continuous_walls11/report.md
       - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md
       - fig1_continuous with the unsafe-end penalty: results/fig1_continuous_safe/report.md
       - fork_state: results/fork_state/report.md
       - quickstart: results/quickstart/report.md
+      - quickstart on the session-11 walls: results/quickstart_walls11/report.md
       - Superseded (paper_fig5, sessions 2-3): results/superseded/paper_fig5_cpu/report.md
       - Superseded (paper_fig7b, sessions 2-3): results/superseded/paper_fig7b_cpu/report.md
       - Superseded (paper_fig8 pilot, session 8): results/superseded/paper_fig8_pilot/report.md

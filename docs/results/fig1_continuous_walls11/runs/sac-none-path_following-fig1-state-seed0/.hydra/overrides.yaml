@@ -1,0 +1,3 @@
+- seed=0
+- experiment=fig1_continuous
+- train.progress=False

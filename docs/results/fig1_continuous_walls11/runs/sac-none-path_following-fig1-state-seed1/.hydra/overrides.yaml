@@ -1,0 +1,3 @@
+- seed=1
+- experiment=fig1_continuous
+- train.progress=False
