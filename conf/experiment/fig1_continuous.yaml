@@ -10,6 +10,9 @@
 # the reward it would have earned, and the critic did not learn to avoid it. Always-forward
 # and random 0 %, the expert 100 %. 43 min a run with 3 side by side on 2 cores (25k steps
 # as a sweep, then resumed to 40k).
+# On the session-11 walls, one fresh 40k run per seed (session 13, docs/results/
+# fig1_continuous_walls11/): 100, 95 and 95 % held out, >= 90 % at each of the last three
+# evaluations of every seed; 75 min a run with 3 side by side beside other work.
 # NOT the thesis's settings (Table 3.5); what differs, each from experiment=fig1_state's
 # recipe (see its header for the measurements behind them):
 # - action.max_rotation = 0.53 rad an action (thesis 0.3): at 0.5 s an action the discrete

@@ -4,6 +4,8 @@
 # learning.md and fig1_state/report.md): best checkpoints 100, 100 and 90 % on 20 held-out
 # episodes (seeds 0, 1, 2), >= 85 % at each of the last three evaluations of every seed;
 # always-forward 0 %, the expert 100 %. About an hour a run with 3 side by side on 2 cores.
+# On the session-11 walls (session 13, docs/results/fig1_state_walls11/): 100, 100 and 90 %
+# held out; seed 2's last three evaluations 70, 80, 80 % (seeds 0, 1: 90-100 %).
 # The recipe of experiment=fork_state (see its header for what differs from Table I) with:
 # the paper's 512-unit heads; episodes of 400 steps (the expert needs 131, median); rewards
 # scaled by 0.1 and an initial temperature of 0.1 (at 0.01 and 0.05 the entropy bonus

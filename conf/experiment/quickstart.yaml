@@ -4,6 +4,8 @@
 # checkpoint reaches the target in the side daughter in 100, 100 and 80 % of 20 held-out
 # episodes (seeds 0, 1, 2; make run uses seed 0), against 40 % for always-forward and 7 %
 # for random.
+# On the session-11 walls (session 13, docs/results/quickstart_walls11/): 80, 100 and 80 %
+# held out (always-forward 45 %, random 5 %, the expert 90 % on the same episodes).
 # NOT the paper's settings (Table I on the 15 cm Fig. 1 plate); what differs (README
 # "Learning that works", docs/results/learning.md):
 # - phantom=fork: one fork on a 60 mm plate, the target in the daughter that is not
