@@ -24,11 +24,11 @@ run: setup
 	$(BIN)/vasctk train experiment=quickstart hydra.run.dir=$$run && \
 	$(BIN)/vasctk eval run=$$run eval.seed=20000 eval.episodes=20
 
-# two workers: a 2-core machine runs the suite in 11 min instead of 15 (tests spend much of
-# their time in single-threaded subprocesses); TEST_JOBS=0 runs it in one process
+# two workers, one thread each (tests/conftest.py), each file's tests on one worker in their
+# order (their shared fixtures are built once per file); TEST_JOBS=0 runs it in one process
 TEST_JOBS ?= 2
 test: setup
-	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadgroup
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile
 
 bench: setup
 	$(BIN)/python -m vasctk.bench

@@ -38,22 +38,8 @@ def pytest_configure(config) -> None:
         torch.set_num_threads(1)
 
 
-# fixtures that train or record once for many tests: under `make test`'s workers
-# (pytest-xdist, --dist loadgroup) the tests that share one run on one worker, so it is
-# made once, not once per worker
-SHARED_FIXTURES = {"dsac_run", "sweep", "logged_run", "recording", "robot"}
-
-
 def pytest_collection_modifyitems(config, items) -> None:
-    """pytest-timeout's limit (pyproject: 300 s idle) scaled by the load at collection, and
-    the tests of one shared fixture grouped onto one worker."""
-    for item in items:
-        shared = sorted(SHARED_FIXTURES.intersection(getattr(item, "fixturenames", ())))
-        if shared:
-            name = shared[0]
-            scope = item._fixtureinfo.name2fixturedefs[name][-1].scope
-            group = name if scope == "session" else f"{item.module.__name__}:{name}"
-            item.add_marker(pytest.mark.xdist_group(group))
+    """pytest-timeout's limit (pyproject: 300 s idle) scaled by the load at collection."""
     limit = config.getini("timeout")
     factor = slowdown()
     if not limit or factor <= 1.0:

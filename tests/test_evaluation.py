@@ -93,13 +93,18 @@ def test_eval_cli_split_protocol_with_checkpoint_selection(dsac_run):
     assert set(episodes.split) == {"val", "test"} and len(episodes) == 7
 
 
+def _evaluations(run_dir) -> list[str]:
+    folder = run_dir / "eval"
+    return sorted(p.name for p in folder.iterdir()) if folder.is_dir() else []
+
+
 def test_eval_of_a_run_refuses_an_override_that_would_change_the_run(dsac_run):
-    before = sorted(p.name for p in (dsac_run / "eval").iterdir())
+    before = _evaluations(dsac_run)
     res = vasctk("eval", f"run={dsac_run}", "eval.episodes=1", "phantom=fig8")
     out = res.stdout + res.stderr
     assert res.returncode == 2 and "phantom=fig8 would change the run" in out, out[-2000:]
     assert "Traceback" not in out
-    assert sorted(p.name for p in (dsac_run / "eval").iterdir()) == before  # nothing written
+    assert _evaluations(dsac_run) == before  # nothing written
     # an override that agrees with the run's own config (as the robot path passes its
     # serial settings to train and eval alike) is no change: the evaluation runs
     from vasctk.api import evaluate
