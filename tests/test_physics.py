@@ -77,18 +77,21 @@ def test_tip_never_leaves_the_lumen_through_a_wall(phantom):
     assert blow_ups <= 1
 
 
+def _random_tips(overrides: list[str], steps: int) -> tuple[np.ndarray, int]:
+    """Tip positions over seeded random actions on the default phantom, and the steps the
+    backend reran finer."""
+    e = make_env(compose(["obs=state", *overrides]))
+    e.reset(seed=7)
+    rng = np.random.default_rng(7)
+    tips = np.array([e.step(int(rng.integers(10))) and e.telemetry.tip for _ in range(steps)])
+    refined = e.backend.refined_steps
+    e.close()
+    return tips, refined
+
+
 def test_same_seed_same_trajectory():
-    cfg = compose(["obs=state"])
-    tips = []
-    for _ in range(2):
-        e = make_env(cfg)
-        e.reset(seed=7)
-        rng = np.random.default_rng(7)
-        tips.append(
-            np.array([e.step(int(rng.integers(10))) and e.telemetry.tip for _ in range(30)])
-        )
-        e.close()
-    np.testing.assert_array_equal(tips[0], tips[1])
+    (first, _), (second, _) = _random_tips([], 30), _random_tips([], 30)
+    np.testing.assert_array_equal(first, second)
 
 
 def test_force_is_measured_and_grows_against_a_closed_end():
@@ -304,16 +307,10 @@ def test_a_step_that_blows_up_is_rerun_from_its_start_at_finer_substeps():
 
 
 def test_reruns_change_nothing_where_nothing_blows_up():
-    tips = []
-    for refinements in (0, 2):
-        e = make_env(compose(["obs=state", f"backend.wire.max_refinements={refinements}"]))
-        e.reset(seed=7)
-        rng = np.random.default_rng(7)
-        tips.append(np.array([e.step(int(rng.integers(10))) and e.telemetry.tip
-                              for _ in range(40)]))  # fmt: skip
-        assert e.backend.refined_steps == 0
-        e.close()
-    np.testing.assert_array_equal(tips[0], tips[1])
+    without, _ = _random_tips(["backend.wire.max_refinements=0"], 40)
+    with_reruns, refined = _random_tips(["backend.wire.max_refinements=2"], 40)
+    assert refined == 0
+    np.testing.assert_array_equal(without, with_reruns)
 
 
 def _furthest_beyond_the_lumen(*overrides: str, actions: int = 300) -> float:

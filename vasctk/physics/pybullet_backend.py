@@ -257,8 +257,13 @@ class PyBulletBackend(Backend):
         self.shaft_joints = list(range(2, 1 + n_shaft))
         self.roll_joint = 1 + n_shaft
         self.tip_joints = list(range(2 + n_shaft, 2 + n_shaft + k))
-        # every joint that moves (joint 1 is the fixed one between carriage and shaft)
-        self._all_joints = [self.insert_joint, *range(2, 2 + n_shaft + k)]
+        # every joint that moves (joint 1 fixes the shaft to the carriage)
+        self._all_joints = [
+            self.insert_joint,
+            *self.shaft_joints,
+            self.roll_joint,
+            *self.tip_joints,
+        ]
         c.changeDynamics(self.wire, 0, localInertiaDiagonal=[1e-3, 1e-3, 1e-3])
         for j in self.wire_links:
             c.changeDynamics(
