@@ -45,6 +45,7 @@ nav:
       - fig1_image on the session-11 walls: results/fig1_image_walls11/report.md
       - fig1_state: results/fig1_state/report.md
       - fig1_state on the session-11 walls: results/fig1_state_walls11/report.md
+      - fig1_state at target entropy 0.25 ln 10 (session 14): results/fig1_state_entropy025/report.md
       - fig1_continuous: results/fig1_continuous/report.md
       - fig1_continuous on the session-11 walls: results/fig1_continuous_walls11/report.md
       - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md

@@ -3,9 +3,15 @@
 # `vasctk train experiment=fig1_state`. Measured (session 6, graded wire, docs/results/
 # learning.md and fig1_state/report.md): best checkpoints 100, 100 and 90 % on 20 held-out
 # episodes (seeds 0, 1, 2), >= 85 % at each of the last three evaluations of every seed;
-# always-forward 0 %, the expert 100 %. About an hour a run with 3 side by side on 2 cores.
+# always-forward 0 %, the expert 100 %. About an hour a run then (3 side by side with other work on 2 cores).
 # On the session-11 walls (session 13, docs/results/fig1_state_walls11/): 100, 100 and 90 %
-# held out; seed 2's last three evaluations 70, 80, 80 % (seeds 0, 1: 90-100 %).
+# held out; seed 2's last three evaluations 70, 80, 80 % (seeds 0, 1: 90-100 %), with the
+# target entropy at 0.5 ln 10. Session 14 (docs/results/fig1_state_entropy025/): at
+# 0.25 ln 10 the best checkpoints score 100, 100 and 95 % held out, every seed >= 95 % at
+# each of its last three evaluations, 22-23 min a run (3 side by side, machine otherwise
+# idle). Alpha settles at 0.4-0.5 either way; at 0.5 ln 10 the entropy bonus (~0.5 a
+# step) outweighed the scaled reward of a successful episode (~0.4 a step), and seed 2's
+# argmax policy stalled at the first fork with a near-uniform pi (2.07 nats, Q gaps 0.26).
 # The recipe of experiment=fork_state (see its header for what differs from Table I) with:
 # the paper's 512-unit heads; episodes of 400 steps (the expert needs 131, median); rewards
 # scaled by 0.1 and an initial temperature of 0.1 (at 0.01 and 0.05 the entropy bonus
@@ -40,7 +46,7 @@ algo:
   reward_scale: 0.1
   init_alpha: 0.1
   lr_alpha: 3.0e-4
-  target_entropy_ratio: 0.5
+  target_entropy_ratio: 0.25  # H-bar = 0.25 ln 10 = 0.58 nats (fork_state: 0.5)
   normalize_obs: true
   demo_fraction: 0.25
   bc_weight: 1.0

@@ -1,0 +1,4 @@
+- seed=1
+- experiment=fig1_state
+- algo.target_entropy_ratio=0.25
+- train.progress=False
