@@ -1,0 +1,5 @@
+- algo=sac_discrete
+- seed=0
+- experiment=paper_fig5
+- budget=cpu
+- train.progress=False
