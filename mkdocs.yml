@@ -40,6 +40,7 @@ nav:
       - paper_fig5: results/paper_fig5/report.md
       - paper_fig5 on the session-11 walls (session 14): results/paper_fig5_walls11/report.md
       - paper_fig7a: results/paper_fig7a/report.md
+      - paper_fig7a on the session-11 walls (session 14): results/paper_fig7a_walls11/report.md
       - paper_fig7b: results/paper_fig7b/report.md
       - paper_fig8: results/paper_fig8/report.md
       - fig1_image: results/fig1_image/report.md

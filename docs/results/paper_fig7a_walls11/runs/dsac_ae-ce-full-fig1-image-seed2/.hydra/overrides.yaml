@@ -1,0 +1,6 @@
+- algo=dsac_ae
+- algo.aux_loss=ce
+- seed=2
+- experiment=paper_fig7a
+- budget=cpu
+- train.progress=False

@@ -1,0 +1,5 @@
+- algo=dsac_ae
+- seed=1
+- experiment=paper_fig5
+- budget=cpu
+- train.progress=False
