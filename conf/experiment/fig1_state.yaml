@@ -8,8 +8,8 @@
 # held out; seed 2's last three evaluations 70, 80, 80 % (seeds 0, 1: 90-100 %), with the
 # target entropy at 0.5 ln 10. Session 14 (docs/results/fig1_state_entropy025/): at
 # 0.25 ln 10 the best checkpoints score 100, 100 and 95 % held out, every seed >= 95 % at
-# each of its last three evaluations, 22-23 min a run (3 side by side, machine otherwise
-# idle). Alpha settles at 0.4-0.5 either way; at 0.5 ln 10 the entropy bonus (~0.5 a
+# each of its last three evaluations, 22-23 min a run (3 side by side, no other training
+# beside them). Alpha settles at 0.4-0.5 either way; at 0.5 ln 10 the entropy bonus (~0.5 a
 # step) outweighed the scaled reward of a successful episode (~0.4 a step), and seed 2's
 # argmax policy stalled at the first fork with a near-uniform pi (2.07 nats, Q gaps 0.26).
 # The recipe of experiment=fork_state (see its header for what differs from Table I) with:
