@@ -83,10 +83,13 @@ def _random_tips(overrides: list[str], steps: int) -> tuple[np.ndarray, int]:
     e = make_env(compose(["obs=state", *overrides]))
     e.reset(seed=7)
     rng = np.random.default_rng(7)
-    tips = np.array([e.step(int(rng.integers(10))) and e.telemetry.tip for _ in range(steps)])
+    tips = []
+    for _ in range(steps):
+        e.step(int(rng.integers(10)))
+        tips.append(e.telemetry.tip)
     refined = e.backend.refined_steps
     e.close()
-    return tips, refined
+    return np.array(tips), refined
 
 
 def test_same_seed_same_trajectory():

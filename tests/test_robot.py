@@ -390,11 +390,13 @@ def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
         assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read()[-2000:]
         time.sleep(0.05)
     time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
+    # the clock before the signal: on a loaded machine this process can lose its core between
+    # the two calls while the recorder stops the robot on the other one
     interrupted = time.monotonic()
+    proc.send_signal(signal.SIGINT)
     proc.wait(timeout=slow(30))
     stops = [e for e in _events(folder) if e["event"] == "stop" and e["t"] >= interrupted]
     output = proc.stdout.read()
     assert proc.returncode == 130, output[-2000:]  # a clean exit, as a shell expects
     assert "Traceback" not in output and "KeyboardInterrupt" not in output
-    assert stops and stops[0]["t"] - interrupted < 1.0
+    assert stops and stops[0]["t"] - interrupted < 1.0, (_events(folder)[-5:], output[-2000:])

@@ -64,6 +64,38 @@ def render_ms(n: int = 2000) -> float:
     return float(np.median(times) * 1e3)
 
 
+def rerun_state_cost(steps: int = 200) -> dict[str, float]:
+    """What saving each step's start for the reruns (``backend.wire.max_refinements``) costs
+    against a step, and what Bullet's own ``saveState`` would cost instead (medians, image
+    env on the default phantom, seeded random actions)."""
+    env = make_env(compose(["obs=image"]))
+    backend, client = env.backend, env.backend.client
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    save, step, bullet = [], [], []
+    for i in range(steps):
+        t0 = time.perf_counter()
+        backend._save_state()
+        save.append(time.perf_counter() - t0)
+        if i % 20 == 0:  # slow, and each state it keeps holds memory until removed
+            t0 = time.perf_counter()
+            state = client.saveState()
+            bullet.append(time.perf_counter() - t0)
+            client.removeState(state)
+        t0 = time.perf_counter()
+        res = env.step(int(rng.integers(10)))
+        step.append(time.perf_counter() - t0)
+        if res.terminated or res.truncated:
+            env.reset()
+    env.close()
+    return {
+        "rerun_save_state_us_median": float(np.median(save) * 1e6),
+        "rerun_env_step_ms_median": float(np.median(step) * 1e3),
+        "rerun_save_share_of_step_median": float(np.median(save) / np.median(step)),
+        "bullet_save_state_ms_median": float(np.median(bullet) * 1e3),
+    }
+
+
 def recording_overhead(episodes: int = 5) -> dict[str, float]:
     """What recording adds to a step: median per step and the cost at an episode's end."""
     import tempfile
@@ -115,5 +147,6 @@ def run() -> dict[str, float]:
         ),
         "render_observation_ms": render_ms(),
         **heading_visibility_px(),
+        **rerun_state_cost(),
         **recording_overhead(),
     }
