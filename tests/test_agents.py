@@ -248,3 +248,42 @@ def test_behaviour_cloning_reaches_the_encoder_only_when_asked():
     assert any(not torch.equal(encoders[True][k], v) for k, v in encoders[False].items())
     # the policy head's own step is J(π) + J_BC on the detached embedding in both
     assert outs[True]["bc"].item() == pytest.approx(outs[False]["bc"].item(), rel=1e-5)
+
+
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_fused_encoder_gives_the_unfused_numbers(precision):
+    """conv + ReLU as one oneDNN call (PixelEncoder.fused) is a faster way to the same
+    embedding and the same gradients, in either precision."""
+    agent, _ = dsac([f"algo.precision={precision}"])
+    fused, plain = agent.encoder, copy.deepcopy(agent.encoder)
+    plain.fused = False
+    obs = make_batch((2, 48, 48), 10).obs
+    out = []
+    for enc in (fused, plain):
+        h = enc(obs)
+        h.square().sum().backward()
+        out.append((h.detach(), [p.grad.clone() for p in enc.parameters()]))
+    assert torch.allclose(out[0][0], out[1][0], rtol=1e-5, atol=1e-6)
+    for g_fused, g_plain in zip(out[0][1], out[1][1], strict=True):
+        assert torch.allclose(g_fused, g_plain, rtol=1e-4, atol=1e-5)
+
+
+def test_up_conv_is_conv_transpose_with_a_faster_backward():
+    """The decoder's UpConv: ConvTranspose2d's outputs and gradients (input, weight, bias),
+    with the backward computed through the convolution it transposes."""
+    from vasctk.algos.networks import UpConv
+
+    torch.manual_seed(0)
+    up = UpConv(8, 4, 3, stride=2, output_padding=1)
+    ref = torch.nn.ConvTranspose2d(8, 4, 3, stride=2, output_padding=1)
+    ref.load_state_dict(up.state_dict())
+    x = torch.randn(3, 8, 11, 11)
+    results = []
+    for layer in (up, ref):
+        xi = x.clone().requires_grad_()
+        y = layer(xi)
+        (y * torch.linspace(-1, 1, y.numel()).view_as(y)).sum().backward()
+        results.append((y.detach(), xi.grad, layer.weight.grad, layer.bias.grad))
+    assert results[0][0].shape == (3, 4, 24, 24)
+    for a, b in zip(*results, strict=True):
+        assert torch.allclose(a, b, rtol=1e-5, atol=1e-5)

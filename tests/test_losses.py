@@ -118,17 +118,25 @@ def test_ema_update_arithmetic():
     assert F.mse_loss(src.weight, torch.ones_like(src.weight)) == 0  # the source is untouched
 
 
-def test_focal_loss_matches_eq8_written_out_on_binary_images_values_and_gradients():
+@pytest.mark.parametrize("chunk", [1 << 18, 3 * 16 * 16])  # one chunk; one image a chunk
+def test_focal_loss_matches_eq8_written_out_on_binary_images_values_and_gradients(
+    chunk, monkeypatch
+):
+    monkeypatch.setattr(ds._FocalLoss, "CHUNK", chunk)
     g = torch.Generator().manual_seed(1)
     logits = (3 * torch.randn(4, 3, 16, 16, generator=g)).requires_grad_(True)
     target = (torch.rand(4, 3, 16, 16, generator=g) > 0.9).float()
-    for tau in (0.5, 2.0, 3.0):
+    # the uint8 observation itself, laid out as the decoder's channels-last logits, serves
+    # as the target as well as a float one
+    observation = target.to(torch.uint8).contiguous(memory_format=torch.channels_last)
+    for tau in (0.0, 0.5, 2.0, 3.0):
         p = torch.sigmoid(logits)
         eq8 = (
             -target * (1 - p).pow(tau) * torch.log(p) - (1 - target) * p.pow(tau) * torch.log(1 - p)
         ).mean()
         (g_eq8,) = torch.autograd.grad(eq8, logits)
-        fast = ds.focal_loss(logits, target, tau)
-        (g_fast,) = torch.autograd.grad(fast, logits)
-        assert fast.item() == pytest.approx(eq8.item(), rel=1e-5)
-        assert torch.allclose(g_fast, g_eq8, rtol=1e-4, atol=1e-9)
+        for t in (target, observation):
+            fast = ds.focal_loss(logits, t, tau)
+            (g_fast,) = torch.autograd.grad(fast, logits)
+            assert fast.item() == pytest.approx(eq8.item(), rel=1e-5)
+            assert torch.allclose(g_fast, g_eq8, rtol=1e-4, atol=1e-9)

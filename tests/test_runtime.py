@@ -1,6 +1,11 @@
-"""The distributed parts of the runtime: actor weight sync, Ray actors, Hydra sweeps."""
+"""The distributed parts of the runtime: actor weight sync, Ray actors, Hydra sweeps, and
+the learner's host memory."""
+
+import subprocess
+import sys
 
 import pandas as pd
+import pytest
 import torch
 from tensordict import TensorDict
 
@@ -160,3 +165,38 @@ def _running(p) -> bool:
         return p.status() != psutil.STATUS_ZOMBIE
     except psutil.NoSuchProcess:
         return False
+
+
+HOLD_AND_FREE = """
+import sys, torch
+from vasctk.train.host_memory import set_host_memory
+
+def rss_mb():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4096 / 2**20
+
+changed = set_host_memory(sys.argv[1])
+before = rss_mb()
+x = torch.ones(200 * 2**20 // 4)  # 200 MB, written
+held = rss_mb() - before
+del x
+print(changed, held, rss_mb() - before)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt")
+@pytest.mark.parametrize("mode", ["reuse", "release"])
+def test_host_memory_reuse_keeps_a_freed_tensors_pages_for_the_next(mode):
+    """train.host_memory=reuse: a freed 200 MB tensor's pages stay with the process (the next
+    activation reuses them instead of faulting in fresh zeroed pages); release gives them
+    back to the system at once. Each mode in its own process: the setting is global."""
+    out = subprocess.run(
+        [sys.executable, "-c", HOLD_AND_FREE, mode], capture_output=True, text=True, check=True
+    ).stdout.split()
+    changed, held, after_free = out[0] == "True", float(out[1]), float(out[2])
+    assert held > 150
+    assert changed == (mode == "reuse")
+    if mode == "reuse":
+        assert after_free > 150
+    else:
+        assert after_free < 50

@@ -115,6 +115,7 @@ def test_sac_continuous_learns_on_state_features(tmp_path):
         (["algo=dsac_ae", "obs=state"], "use obs=image"),
         (["resume=/nonexistent/run"], "no checkpoints/last.pt"),
         (["train.mode=warp"], "train.mode='warp'"),
+        (["train.host_memory=keep"], "train.host_memory='keep' is unknown: use reuse"),
         (["algo.bc_weight=1"], "prefill=<recording>"),
         (["algo.demo_fraction=1.0", "prefill=somewhere"], "algo.demo_fraction=1.0 is out of range"),
     ],

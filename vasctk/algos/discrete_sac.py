@@ -19,7 +19,7 @@ import torch
 import torch.nn.functional as F
 
 from .base import Agent, Batch, adam
-from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder
+from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder, prepare
 
 # ----------------------------------------------------------------------------- the equations
 
@@ -83,17 +83,65 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.
     """Eq. 8, per pixel: −o (1 − ô)^τ log ô − (1 − o) ô^τ log(1 − ô), with ô = σ(logits).
 
     The images are binary, so one of the two terms is zero at every pixel: with
-    z = ±logits (+ where o = 1), p_t = σ(z) is the probability given to the observed value
-    and the loss is −(1 − p_t)^τ log p_t. Written so it takes 5 passes over the pixels
-    instead of 12 (a third of an update's time went to element-wise work). Averaged over
-    pixels (the paper writes a sum), so its scale matches the paper's Fig. 6a and does not
-    change with the image size. τ = 0 gives binary cross-entropy.
+    z = ±logits (+ where o = 1), p_t = σ(z) is the probability given to the observed value,
+    q = 1 − p_t, and the loss is −q^τ log p_t. Averaged over pixels (the paper writes a sum),
+    so its scale matches the paper's Fig. 6a and does not change with the image size.
+    τ = 0 gives binary cross-entropy. ``target`` may be the uint8 observation itself.
+
+    Its gradient is written out (:class:`_FocalLoss`): autograd's version kept eleven
+    tensors of the image's size and took a quarter of an update at Table I.
     """
-    z = torch.where(target > 0.5, logits, -logits)
-    log_pt = F.logsigmoid(z)
-    if tau == 0:
-        return -log_pt.mean()
-    return -((-torch.expm1(log_pt)).pow(tau) * log_pt).mean()
+    return _FocalLoss.apply(logits, target, float(tau))
+
+
+class _FocalLoss(torch.autograd.Function):
+    """−mean(q^τ log p_t) and its gradient in closed form. Written in u = −z = (1 − 2o) x
+    (x the logits), so that q = σ(u) and −log p_t = softplus(u) are one pass each; with
+    dq/du = q (1 − q):
+
+        d/du [q^τ softplus(u)] = τ q^(τ−1) q (1 − q) softplus(u) + q^τ q
+                               = q^τ (τ (1 − q) softplus(u) + q),
+
+    and d/dx = (1 − 2o) d/du. The loss is a scalar, so the forward pass computes the
+    gradient too and keeps only it; the backward pass scales it. Both run over chunks of
+    about a megabyte, so each chunk's temporaries stay in the cache between the element-wise
+    passes: 15 % off an fp32 update at Table I, 3 % in bf16 (one-off timing, session 16),
+    and the same numbers as one pass over the whole batch."""
+
+    CHUNK = 1 << 18  # elements a chunk
+
+    @staticmethod
+    def forward(ctx, logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.Tensor:
+        layout = (
+            torch.channels_last
+            if logits.dim() == 4 and logits.is_contiguous(memory_format=torch.channels_last)
+            else torch.contiguous_format
+        )  # the decoder's: element-wise ops over mixed layouts ran 3x slower
+        grad = torch.empty_like(logits)
+        total = torch.zeros((), dtype=torch.float32, device=logits.device)
+        per = max(1, _FocalLoss.CHUNK // max(1, logits[0].numel()))
+        for s in range(0, logits.shape[0], per):
+            x, o = logits[s : s + per], target[s : s + per]
+            o = (o > 0.5) if o.is_floating_point() else o
+            o = o.to(dtype=x.dtype, memory_format=layout)
+            u = torch.addcmul(x, o, x, value=-2.0)
+            q, neg_log_pt = torch.sigmoid(u), F.softplus(u)
+            if tau == 0:  # d/du softplus(u) = q
+                total += neg_log_pt.sum(dtype=torch.float32)
+                du = q
+            else:
+                q_tau = q.pow(tau)
+                total += torch.mul(q_tau, neg_log_pt).sum(dtype=torch.float32)
+                du = torch.rsub(q, 1.0).mul_(neg_log_pt).mul_(tau).add_(q).mul_(q_tau)
+            torch.addcmul(du, o, du, value=-2.0, out=grad[s : s + per])
+        ctx.save_for_backward(grad)
+        return (total / logits.numel()).to(logits.dtype)
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, grad: torch.Tensor) -> tuple[torch.Tensor, None, None]:
+        (grad_logits,) = ctx.saved_tensors
+        return grad_logits.mul(grad / grad_logits.numel()), None, None
 
 
 def cross_entropy_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -146,9 +194,10 @@ class DiscreteSAC(Agent):
         alpha = self.alpha.detach()
         h = self.encoder(b.obs)  # critic path: gradients reach the encoder
         with torch.no_grad():
-            logits_next = self.actor.policy(self.encoder(b.next_obs))
+            next_obs = prepare(self.encoder, b.next_obs)  # cast once for both encoders
+            logits_next = self.actor.policy(self.encoder(next_obs))
             pi_next, log_pi_next = logits_next.softmax(-1), logits_next.log_softmax(-1)
-            q1_t, q2_t = self.target_critic(self.target_encoder(b.next_obs))
+            q1_t, q2_t = self.target_critic(self.target_encoder(next_obs))
             v_next = soft_value(pi_next, log_pi_next, torch.min(q1_t, q2_t), alpha)
         a = b.action.argmax(-1, keepdim=True)
         q1, q2 = self.critic(h)
@@ -186,10 +235,10 @@ class DiscreteSAC(Agent):
 
     def reconstruction_loss(self, h: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """Eq. 8 (``aux_loss=focal``) or binary cross-entropy of the decoded embedding."""
-        logits, target = self.decoder(h), obs.float()
+        logits = self.decoder(h)
         if self.cfg.aux_loss == "focal":
-            return focal_loss(logits, target, self.cfg.focal_tau)
-        return cross_entropy_loss(logits, target)
+            return focal_loss(logits, obs, self.cfg.focal_tau)
+        return cross_entropy_loss(logits, obs.float())
 
     def update(self, b: Batch) -> dict[str, torch.Tensor]:
         losses, h = self.critic_losses(b)

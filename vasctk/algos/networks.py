@@ -12,6 +12,7 @@ import math
 from itertools import pairwise
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 PRECISIONS = ("fp32", "bf16")
@@ -80,13 +81,75 @@ class PixelEncoder(nn.Module):
         self.memory_format = torch.channels_last
         self.to(memory_format=self.memory_format)
 
+        self.fused = True  # conv + ReLU in one oneDNN call where it can (CPU)
+
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        """{0, 1} uint8 images cast (exactly, in either precision) and laid out channels-last
+        in one pass, on the device. ``forward`` does it too; an update that encodes o_{t+1}
+        twice (online and target encoder) prepares it once."""
+        dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        return obs.to(dtype=dtype, memory_format=self.memory_format)
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        # observations are {0, 1} uint8 images; the float cast happens here, on the device
-        x = obs.float().contiguous(memory_format=self.memory_format)
+        x = self.prepare(obs)  # a no-op on a prepared batch
         linear, norm, squash = self.head
         with mixed_precision(x.device.type, self.precision):
-            h = linear(self.convs(x).flatten(1))
+            for conv in self.convs[::2]:  # (conv, ReLU) pairs; the modules keep their names
+                x = conv_relu(conv, x) if self.fused else torch.relu(conv(x))
+            h = linear(x.flatten(1))
         return squash(norm(h.float()))
+
+
+def _compute_dtype(x: torch.Tensor) -> torch.dtype:
+    device = x.device.type
+    return torch.get_autocast_dtype(device) if torch.is_autocast_enabled(device) else x.dtype
+
+
+def conv_relu(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
+    """relu(conv(x)); on CPU with oneDNN in one pass (:class:`_ConvReLU`), elsewhere the two
+    ops. Casts as autocast would: the weights to the compute dtype, fp32 masters kept."""
+    dtype = _compute_dtype(x)
+    fusable = (
+        x.device.type == "cpu"
+        and torch.backends.mkldnn.is_available()
+        and dtype in (torch.float32, torch.bfloat16)
+        and conv.padding == (0, 0)
+        and conv.dilation == (1, 1)
+        and conv.groups == 1
+        and conv.bias is not None
+    )
+    if not fusable:
+        return torch.relu(conv(x))
+    return _ConvReLU.apply(
+        x.to(dtype), conv.weight.to(dtype), conv.bias.to(dtype), list(conv.stride)
+    )
+
+
+class _ConvReLU(torch.autograd.Function):
+    """y = relu(W ⋆ x + b) with the ReLU as oneDNN's post-op of the convolution (the kernel
+    writes y once instead of writing W ⋆ x + b and reading it back: 1.3-1.6x faster per
+    layer at Table I), backward ∂L/∂(W ⋆ x + b) = ∂L/∂y · [y > 0] into the convolution's
+    own backward. The same numbers as nn.Conv2d followed by nn.ReLU."""
+
+    @staticmethod
+    def forward(ctx, x, weight, bias, stride):
+        y = torch.ops.mkldnn._convolution_pointwise(
+            x, weight, bias, [0, 0], stride, [1, 1], 1, "relu", [None], ""
+        )
+        ctx.save_for_backward(x, weight, y)
+        ctx.stride = stride
+        return y
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, grad_y):
+        x, weight, y = ctx.saved_tensors
+        grad_pre = torch.ops.aten.threshold_backward(grad_y.to(y.dtype), y, 0)
+        grad_x, grad_w, grad_b = torch.ops.aten.convolution_backward(
+            grad_pre, x, weight, [weight.shape[0]], ctx.stride, [0, 0], [1, 1], False, [0, 0],
+            1, list(ctx.needs_input_grad[:3]),
+        )  # fmt: skip
+        return grad_x, grad_w, grad_b, None
 
 
 def for_export(module: nn.Module) -> nn.Module:
@@ -95,8 +158,56 @@ def for_export(module: nn.Module) -> nn.Module:
     module = copy.deepcopy(module).to(memory_format=torch.contiguous_format)
     for m in module.modules():
         if isinstance(m, PixelEncoder):
-            m.memory_format, m.precision = torch.contiguous_format, "fp32"
+            m.memory_format, m.precision, m.fused = torch.contiguous_format, "fp32", False
     return module
+
+
+class _TransposedConv(torch.autograd.Function):
+    """y = conv_transpose2d(x, W): the adjoint of the strided convolution c(·; W), computed
+    the usual way forward, and backward through that convolution itself:
+
+        ∂L/∂x = c(∂L/∂y; W),    ∂L/∂W = ∂/∂W ⟨c(∂L/∂y; W), x⟩ (c's weight gradient with
+        ∂L/∂y as its input and x as its output gradient),    ∂L/∂b = Σ ∂L/∂y.
+
+    The same numbers as ConvTranspose2d's own backward; oneDNN's weight gradient of a
+    transposed convolution ran 5-10x slower than that of the convolution it transposes
+    (131 against 14 ms for the 32→16 layer at Table I, bf16, AMX)."""
+
+    @staticmethod
+    def forward(ctx, x, weight, bias, stride, output_padding):
+        ctx.save_for_backward(x, weight)
+        ctx.stride, ctx.has_bias = stride, bias is not None
+        with torch.autocast(x.device.type, enabled=False):  # the caller chose the dtype
+            return F.conv_transpose2d(x, weight, bias, stride, output_padding=output_padding)
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, grad_y):
+        x, weight = ctx.saved_tensors
+        grad_y = grad_y.to(x.dtype)
+        grad_x = grad_w = grad_b = None
+        if ctx.needs_input_grad[0]:
+            grad_x = F.conv2d(grad_y, weight, stride=ctx.stride)
+        if ctx.needs_input_grad[1]:
+            grad_w = torch.ops.aten.convolution_backward(
+                x, grad_y, weight, None, list(ctx.stride), [0, 0], [1, 1], False, [0, 0], 1,
+                [False, True, False],
+            )[1]  # fmt: skip
+        if ctx.has_bias and ctx.needs_input_grad[2]:
+            grad_b = grad_y.sum((0, 2, 3))
+        return grad_x, grad_w, grad_b, None, None
+
+
+class UpConv(nn.ConvTranspose2d):
+    """ConvTranspose2d (no padding, no dilation, one group) with :class:`_TransposedConv`'s
+    backward; the same parameters, so checkpoints load either way."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        dtype = _compute_dtype(x)
+        bias = self.bias.to(dtype) if self.bias is not None else None
+        return _TransposedConv.apply(
+            x.to(dtype), self.weight.to(dtype), bias, self.stride, self.output_padding
+        )
 
 
 class PixelDecoder(nn.Module):
@@ -122,7 +233,7 @@ class PixelDecoder(nn.Module):
         for i, (c_in, c_out) in enumerate(pairwise(channels)):
             src, dst = sizes[i], sizes[i + 1]
             pad = dst - ((src - 1) * 2 + 3)
-            layers.append(nn.ConvTranspose2d(c_in, c_out, 3, stride=2, output_padding=pad))
+            layers.append(UpConv(c_in, c_out, 3, stride=2, output_padding=pad))
             if i < n - 1:
                 layers.append(nn.ReLU())
         self.deconvs = nn.Sequential(*layers)
@@ -186,6 +297,12 @@ class FlatEncoder(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         x = obs.float()
         return self.normalizer(x) if self.normalizer is not None else x
+
+
+def prepare(encoder: nn.Module, obs: torch.Tensor) -> torch.Tensor:
+    """``obs`` as ``encoder`` reads it (:meth:`PixelEncoder.prepare`); feature vectors as
+    they are."""
+    return encoder.prepare(obs) if isinstance(encoder, PixelEncoder) else obs
 
 
 def make_encoder(

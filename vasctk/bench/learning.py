@@ -8,6 +8,10 @@
   one update (counted by ``torch.utils.flop_counter``) divided by the rate of a 2048² matrix
   product of the same dtype and thread count, measured in the same run. ``floor_ratio`` =
   floor time ÷ update time: 1.0 would be an update as fast as the matrix units allow.
+- Host memory (``train.host_memory``): the Table I update with the allocator's default
+  (``release``: every large tensor a fresh ``mmap``) and with freed pages kept (``reuse``, the
+  default), in both precisions, and the learner's peak resident size after each. Measured
+  first, ``release`` before ``reuse``: the setting is process-wide, and the peak only grows.
 - Actor action selection on the CPU with one thread, as in the paper's actor process: the
   collector's TensorDict policy (sampling π), p50 and p99.
 - Async vs sync: the same env steps and updates through ``Trainer`` in both modes. The update
@@ -30,7 +34,9 @@ from tensordict import TensorDict
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
 from ..algos import Batch, make_agent
+from ..algos.networks import PixelEncoder
 from ..config.compose import compose
+from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy
 from ..train.trainer import Trainer
 
@@ -56,6 +62,7 @@ def _random_transitions(n: int, size: int, seed: int = 0, channels: int = 2) -> 
 
 def learner_updates(overrides: list[str], updates: int, buffer_n: int = 2048) -> dict[str, float]:
     cfg = compose(overrides)
+    set_host_memory(cfg.train.host_memory)  # as Trainer does
     size, batch, channels = cfg.obs.image_size, cfg.algo.batch_size, 1 + cfg.obs.frames
     agent = make_agent(cfg.algo, (channels, size, size), 10, CPU)
     data = _random_transitions(buffer_n, size, channels=channels)
@@ -104,6 +111,15 @@ def matmul_gflops(dtype: torch.dtype, n: int = 2048, reps: int = 10) -> float:
     return 2 * n**3 / float(np.median(times)) / 1e9
 
 
+def _unfuse(modules) -> None:
+    """The fused conv + ReLU is a oneDNN call the FLOP counter does not see: count the same
+    math through the plain layers."""
+    for module in modules:
+        for m in module.modules():
+            if isinstance(m, PixelEncoder):
+                m.fused = False
+
+
 def update_flops(overrides: list[str]) -> float:
     """FLOPs of one ``agent.update`` at these settings (forward, backward, all networks)."""
     from torch.utils.flop_counter import FlopCounterMode
@@ -111,6 +127,7 @@ def update_flops(overrides: list[str]) -> float:
     cfg = compose([*overrides, "algo.precision=fp32"])
     size, batch, channels = cfg.obs.image_size, cfg.algo.batch_size, 1 + cfg.obs.frames
     agent = make_agent(cfg.algo, (channels, size, size), 10, CPU)
+    _unfuse(agent.modules.values())
     td = _random_transitions(batch, size, channels=channels)
     counter = FlopCounterMode(display=False)
     with counter:
@@ -141,7 +158,32 @@ def precision_floor(
     return out
 
 
+def _peak_rss_gb() -> float:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB on Linux
+
+
+def host_memory(updates: int) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for precision in ("fp32", "bf16"):
+        for mode in ("release", "reuse"):
+            rate = learner_updates(
+                [f"algo.precision={precision}", f"train.host_memory={mode}"], updates
+            )
+            out[f"{precision}_{mode}_updates_per_s"] = rate["bare_updates_per_s"]
+            out[f"{precision}_{mode}_peak_rss_gb"] = _peak_rss_gb()
+        out[f"{precision}_reuse_speedup"] = (
+            out[f"{precision}_reuse_updates_per_s"] / out[f"{precision}_release_updates_per_s"]
+        )
+    return out
+
+
 def actor_latency(calls: int = 2000) -> dict[str, float]:
+    """p50/p99 of the collector's policy on one 140 px image, one thread, and p50 against
+    the actor's FLOP floor (its counted FLOPs at the 1-thread fp32 matrix rate)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
     torch.set_num_threads(1)
     cfg = compose([])
     size = cfg.obs.image_size
@@ -156,7 +198,20 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
         if i >= 50:
             times.append(time.perf_counter() - t0)
     ms = np.asarray(times) * 1e3
-    return {"p50_ms": float(np.percentile(ms, 50)), "p99_ms": float(np.percentile(ms, 99))}
+    actor = policy.module.actor
+    _unfuse([actor])
+    counter = FlopCounterMode(display=False)
+    with torch.inference_mode(), counter:
+        actor(obs.unsqueeze(0).float())
+    floor_ms = counter.get_total_flops() / (matmul_gflops(torch.float32) * 1e9) * 1e3
+    p50 = float(np.percentile(ms, 50))
+    return {
+        "p50_ms": p50,
+        "p99_ms": float(np.percentile(ms, 99)),
+        "mflop": counter.get_total_flops() / 1e6,
+        "floor_ms": floor_ms,
+        "p50_over_floor": p50 / floor_ms,
+    }
 
 
 def async_vs_sync(steps: int = 3000) -> dict[str, float]:
@@ -192,6 +247,8 @@ def run() -> dict[str, float]:
     results: dict[str, float] = {}
     rates: dict[str, dict[str, float]] = {}
     torch.set_num_threads(2)
+    for k, v in host_memory(3).items():
+        results[f"host_memory_table1_140px_b512_{k}"] = v
     for name, overrides, n in (
         ("table1_140px_b512", [], 3),
         ("quickstart_48px_b64", ["experiment=quickstart"], 15),

@@ -218,6 +218,9 @@ class TrainConfig:
     num_collectors: int = 1
     sync_every: int = 50  # env steps between weight copies learner → actor
     learner_threads: int = 0  # torch CPU threads of the learner; 0: cores − local actors
+    # reuse: freed tensors' memory serves the next ones instead of going back to the OS
+    # (about 2x faster updates on CPU, more resident memory; train/host_memory.py) | release
+    host_memory: str = "reuse"
     eval_every: int = 5000  # env steps; 0 = never
     eval_episodes: int = 10
     checkpoint_every: int = 10_000  # env steps; 0 = only last and best

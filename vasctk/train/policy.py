@@ -10,6 +10,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from ..algos import Agent, DiscreteSAC
+from ..algos.networks import PixelEncoder
 
 
 class ExplorationPolicy(nn.Module):
@@ -75,6 +76,11 @@ def make_collector_policy(
     # tensors, and a channels-last input already takes oneDNN's faster path
     actor = copy.deepcopy(agent.actor).to("cpu").eval().requires_grad_(False)
     actor.to(memory_format=torch.contiguous_format)  # the learner's copy is channels-last
+    for m in actor.modules():
+        if isinstance(m, PixelEncoder):
+            # one image at a time the oneDNN post-op path is the slower one (0.98 against
+            # 0.86 ms at 140 px, one thread); it pays on the learner's batches
+            m.fused = False
     if isinstance(agent, DiscreteSAC):
         module = ExplorationPolicy(actor, obs_ndim, agent.n_actions, 1, random_steps)
     else:

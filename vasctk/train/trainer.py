@@ -40,6 +40,7 @@ from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy
 from . import checkpoint as ckpt
+from .host_memory import set_host_memory
 from .loggers import make_trackers
 from .metrics import MetricsWriter, run_tags
 from .policy import make_collector_policy
@@ -227,6 +228,7 @@ class Trainer:
             raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
         validate(cfg)  # ranges (a config built by hand has not been through compose)
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+        set_host_memory(cfg.train.host_memory)  # before the first large tensor
         a = cfg.algo
         if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.prefill:
             raise TrainingError(
