@@ -229,8 +229,14 @@ def test_bf16_keeps_the_gradient_routing():
 
 
 def test_unknown_precision_is_refused_with_the_choices():
-    with pytest.raises(ValueError, match=r"algo.precision=.fp8.*fp32 or bf16"):
+    with pytest.raises(ValueError, match=r"algo.precision=.fp8.*fp32, bf16, or auto"):
         dsac(["algo.precision=fp8"])
+
+
+def test_auto_precision_takes_bf16_where_the_cpu_has_amx():
+    agent, _ = dsac(["algo.precision=auto"])
+    expected = "bf16" if torch.cpu._is_amx_tile_supported() else "fp32"
+    assert agent.encoder.precision == agent.decoder.precision == expected
 
 
 def test_behaviour_cloning_reaches_the_encoder_only_when_asked():

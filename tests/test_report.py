@@ -83,6 +83,27 @@ def test_an_archived_report_rebuilds_after_the_runs_are_gone(sweep, tmp_path):
     )
 
 
+def test_runs_that_differ_in_a_setting_the_tags_miss_are_reported_apart(sweep, tmp_path):
+    """Two seeds of one algorithm, one run at each algo.precision: two groups (their curves
+    are not averaged together), labelled and archived by the setting."""
+    runs_dir = tmp_path / "sweep"
+    shutil.copytree(sweep, runs_dir)
+    for job in runs_dir.glob("*/.hydra/overrides.yaml"):
+        text = job.read_text()
+        if "algo=dsac_ae" in text:
+            precision = "bf16" if "seed=0" in text else "fp32"
+            job.write_text(text + f"- algo.precision={precision}\n")
+    out = tmp_path / "report"
+    res = vasctk("report", str(runs_dir), f"out={out}", "archive=true")
+    assert res.returncode == 0, res.stderr[-3000:]
+    reward = pd.read_csv(out / "curves.csv").query("metric == 'episode_reward'")
+    assert reward.group.nunique() == 3 and set(reward.seeds) == {1, 2}
+    assert "DSAC-AE (focal), algo.precision=bf16" in (out / "report.md").read_text()
+    archived = {p.name for p in (out / "runs").iterdir()}
+    assert "dsac_ae-focal-full-straight-image-precision_bf16-seed0" in archived
+    assert "sac_discrete-none-full-straight-image-seed1" in archived  # it set no precision
+
+
 def test_report_refuses_an_archive_option_it_does_not_know(sweep, tmp_path):
     res = vasctk("report", str(sweep), f"out={tmp_path}", "archive=yes")
     assert res.returncode == 2 and "archive=yes: use true or false" in res.stderr

@@ -12,7 +12,7 @@ import torch
 
 from .base import Agent, Batch, adam
 from .discrete_sac import td_error_loss
-from .networks import GaussianActor, TwinQ, make_encoder
+from .networks import GaussianActor, TwinQ, make_encoder, resolve_precision
 
 # ----------------------------------------------------------------------------- the equations
 
@@ -67,7 +67,11 @@ class ContinuousSAC(Agent):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.action_dim = action_dim
         self.encoder = encoder = make_encoder(
-            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs, cfg.precision
+            obs_shape,
+            cfg.encoder_channels,
+            cfg.feature_dim,
+            cfg.normalize_obs,
+            resolve_precision(cfg.precision, device),
         )
         self.actor = GaussianActor(encoder, action_dim, cfg.hidden_units, cfg.hidden_layers)
         n_in = encoder.feature_dim + action_dim

@@ -19,7 +19,7 @@ import torch
 import torch.nn.functional as F
 
 from .base import Agent, Batch, adam
-from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder, prepare
+from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder, prepare, resolve_precision
 
 # ----------------------------------------------------------------------------- the equations
 
@@ -159,7 +159,11 @@ class DiscreteSAC(Agent):
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.n_actions = n_actions
         self.encoder = encoder = make_encoder(
-            obs_shape, cfg.encoder_channels, cfg.feature_dim, cfg.normalize_obs, cfg.precision
+            obs_shape,
+            cfg.encoder_channels,
+            cfg.feature_dim,
+            cfg.normalize_obs,
+            resolve_precision(cfg.precision, device),
         )
         self.actor = DiscreteActor(encoder, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)

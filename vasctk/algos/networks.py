@@ -15,13 +15,30 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-PRECISIONS = ("fp32", "bf16")
+PRECISIONS = ("fp32", "bf16", "auto")
 
 
 def check_precision(precision: str) -> str:
     if precision not in PRECISIONS:
-        raise ValueError(f"algo.precision='{precision}' is unknown: use fp32 or bf16")
+        raise ValueError(
+            f"algo.precision='{precision}' is unknown: use fp32, bf16, or auto (bf16 where "
+            "the device has bfloat16 matrix units, else fp32)"
+        )
     return precision
+
+
+def resolve_precision(precision: str, device: torch.device) -> str:
+    """``auto``: bf16 on a GPU that supports it and on a CPU with AMX tiles (measured there:
+    2.1x the fp32 update at Table I, `make bench`), fp32 elsewhere. On CPUs with AVX-512 BF16
+    but no AMX bf16 was not measured, so ``auto`` keeps fp32 there."""
+    if check_precision(precision) != "auto":
+        return precision
+    if device.type == "cuda":
+        return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+    if device.type == "cpu":
+        has_amx = getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)()
+        return "bf16" if has_amx and torch.backends.mkldnn.is_available() else "fp32"
+    return "fp32"
 
 
 def mixed_precision(device_type: str, precision: str) -> contextlib.AbstractContextManager:

@@ -1,23 +1,24 @@
 """Learner benchmarks: updates/s and framework overhead, actor latency, async vs sync.
 
 - Learner updates/s for DSAC-AE at Table I settings (140 px, batch 512) and at the CPU preset,
-  through the TorchRL replay buffer (memory-mapped storage) vs a bare loop that indexes plain
-  tensors and runs the same ``update`` (the same network math). Their ratio is the cost of the
-  framework's data path.
+  at the default precision (``auto``), through the TorchRL replay buffer (memory-mapped
+  storage) vs a bare loop that indexes plain tensors and runs the same ``update`` (the same
+  network math). Their ratio is the cost of the framework's data path.
 - The same updates in fp32 and bf16 (``algo.precision``) against the FLOP floor: the FLOPs of
   one update (counted by ``torch.utils.flop_counter``) divided by the rate of a 2048² matrix
   product of the same dtype and thread count, measured in the same run. ``floor_ratio`` =
   floor time ÷ update time: 1.0 would be an update as fast as the matrix units allow.
 - Host memory (``train.host_memory``): the Table I update with the allocator's default
   (``release``: every large tensor a fresh ``mmap``) and with freed pages kept (``reuse``, the
-  default), in both precisions, and the learner's peak resident size after each. Measured
-  first, ``release`` before ``reuse``: the setting is process-wide, and the peak only grows.
+  default), in both precisions, and the process's peak resident size after each mode.
+  Measured first, ``release`` before ``reuse``: the setting is process-wide, and the peak
+  only grows.
 - Actor action selection on the CPU with one thread, as in the paper's actor process: the
   collector's TensorDict policy (sampling π), p50 and p99.
 - Async vs sync: the same env steps and updates through ``Trainer`` in both modes. The update
-  rate is set so collection and learning cost about the same, as on the real robot, where one
-  0.5 s action and one GPU update are comparable; the speed-up is what running them side by
-  side buys.
+  rate is set, from the collection and update rates measured in the same run, so collection
+  and learning cost the same, as on the real robot, where one 0.5 s action and one GPU update
+  are comparable; the speed-up is what running them side by side buys (at most 2).
 """
 
 from __future__ import annotations
@@ -135,19 +136,12 @@ def update_flops(overrides: list[str]) -> float:
     return float(counter.get_total_flops())
 
 
-def precision_floor(
-    overrides: list[str], updates: int, fp32_rate: dict[str, float] | None = None
-) -> dict[str, float]:
-    """Updates/s in fp32 and bf16, each against the matrix-product floor of its dtype;
-    ``fp32_rate``: :func:`learner_updates` already measured at these settings (fp32 is the
-    default), not measured again."""
+def precision_floor(overrides: list[str], updates: int) -> dict[str, float]:
+    """Updates/s in fp32 and bf16, each against the matrix-product floor of its dtype."""
     flops = update_flops(overrides)
     out = {"gflop_per_update": flops / 1e9}
     for precision, dtype in (("fp32", torch.float32), ("bf16", torch.bfloat16)):
-        if precision == "fp32" and fp32_rate is not None:
-            rate = fp32_rate
-        else:
-            rate = learner_updates([*overrides, f"algo.precision={precision}"], updates)
+        rate = learner_updates([*overrides, f"algo.precision={precision}"], updates)
         out[f"{precision}_updates_per_s"] = rate["bare_updates_per_s"]
         out[f"{precision}_matmul_gflops"] = gflops = matmul_gflops(dtype)
         floor_s = flops / (gflops * 1e9)
@@ -165,14 +159,16 @@ def _peak_rss_gb() -> float:
 
 
 def host_memory(updates: int) -> dict[str, float]:
+    """Table I updates/s under each ``train.host_memory``, both precisions, and the peak
+    resident size after each mode (the process's peak: release is measured first)."""
     out: dict[str, float] = {}
-    for precision in ("fp32", "bf16"):
-        for mode in ("release", "reuse"):
-            rate = learner_updates(
-                [f"algo.precision={precision}", f"train.host_memory={mode}"], updates
-            )
+    for mode in ("release", "reuse"):
+        for precision in ("fp32", "bf16"):
+            overrides = [f"algo.precision={precision}", f"train.host_memory={mode}"]
+            rate = learner_updates(overrides, updates)
             out[f"{precision}_{mode}_updates_per_s"] = rate["bare_updates_per_s"]
-            out[f"{precision}_{mode}_peak_rss_gb"] = _peak_rss_gb()
+        out[f"{mode}_peak_rss_gb"] = _peak_rss_gb()
+    for precision in ("fp32", "bf16"):
         out[f"{precision}_reuse_speedup"] = (
             out[f"{precision}_reuse_updates_per_s"] / out[f"{precision}_release_updates_per_s"]
         )
@@ -214,7 +210,22 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     }
 
 
+def _train(overrides: list[str]) -> tuple[float, float, float]:
+    """(wall s, steady env steps/s, updates) of one ``Trainer`` run."""
+    with tempfile.TemporaryDirectory() as d:
+        trainer = Trainer(compose(overrides), Path(d) / "run")
+        t0 = time.perf_counter()
+        p = trainer.run()
+        end = time.perf_counter()
+    return end - t0, (p.env_steps - 50) / (end - trainer.first_batch_at), float(p.updates)
+
+
 def async_vs_sync(steps: int = 3000) -> dict[str, float]:
+    """The same env steps and updates in both modes, at an update rate that makes learning
+    cost what collecting costs (the paper's setting: one robot action and one GPU update are
+    comparable), so side by side could at best halve the time. Calibrated in this run: the
+    collector's env steps/s alone (sync, no updates), and the learner's updates/s on the
+    one thread it has in async mode on 2 cores (``learner_threads_for``)."""
     base = [
         "experiment=quickstart",
         f"train.total_steps={steps}",
@@ -224,20 +235,29 @@ def async_vs_sync(steps: int = 3000) -> dict[str, float]:
         "train.progress=false",
         "train.sync_every=50",
         "algo.random_steps=0",
-        "algo.learning_starts=64",
-        "algo.updates_per_step=0.0625",
     ]
-    out: dict[str, float] = {}
+    torch.set_num_threads(2)
+    _, collect_rate, _ = _train([*base, "train.mode=sync", f"algo.learning_starts={steps + 1}"])
+    torch.set_num_threads(1)
+    update_rate = learner_updates(["experiment=quickstart"], 15)["bare_updates_per_s"]
+    ratio = update_rate / collect_rate  # updates per env step that cost what the step costs
+    out: dict[str, float] = {
+        "collect_steps_per_s": collect_rate,
+        "learner_1thread_updates_per_s": update_rate,
+        "updates_per_step": ratio,
+    }
     for mode in ("sync", "async"):
         torch.set_num_threads(2)
-        with tempfile.TemporaryDirectory() as d:
-            trainer = Trainer(compose([*base, f"train.mode={mode}"]), Path(d) / "run")
-            t0 = time.perf_counter()
-            p = trainer.run()
-            end = time.perf_counter()
-        out[f"{mode}_wall_s"] = end - t0
-        out[f"{mode}_steady_steps_per_s"] = (p.env_steps - 50) / (end - trainer.first_batch_at)
-        out[f"{mode}_updates"] = float(p.updates)
+        wall, steady, updates = _train(
+            [
+                *base,
+                f"train.mode={mode}",
+                "algo.learning_starts=64",
+                f"algo.updates_per_step={ratio}",
+            ]
+        )
+        out[f"{mode}_wall_s"], out[f"{mode}_steady_steps_per_s"] = wall, steady
+        out[f"{mode}_updates"] = updates
     out["speedup_wall"] = out["sync_wall_s"] / out["async_wall_s"]
     out["speedup_steady"] = out["async_steady_steps_per_s"] / out["sync_steady_steps_per_s"]
     return out
@@ -245,7 +265,6 @@ def async_vs_sync(steps: int = 3000) -> dict[str, float]:
 
 def run() -> dict[str, float]:
     results: dict[str, float] = {}
-    rates: dict[str, dict[str, float]] = {}
     torch.set_num_threads(2)
     for k, v in host_memory(3).items():
         results[f"host_memory_table1_140px_b512_{k}"] = v
@@ -254,14 +273,13 @@ def run() -> dict[str, float]:
         ("quickstart_48px_b64", ["experiment=quickstart"], 15),
         ("budget_cpu_64px_b64", ["experiment=paper_fig5", "budget=cpu"], 15),
     ):
-        rates[name] = learner_updates(overrides, n)
-        for k, v in rates[name].items():
+        for k, v in learner_updates(overrides, n).items():
             results[f"learner_{name}_{k}"] = v
     for name, overrides, n in (
         ("table1_140px_b512", [], 3),
         ("fig1_image_64px_b64", ["experiment=fig1_image"], 15),
     ):
-        for k, v in precision_floor(overrides, n, rates.get(name)).items():
+        for k, v in precision_floor(overrides, n).items():
             results[f"precision_{name}_{k}"] = v
     for k, v in actor_latency().items():
         results[f"actor_latency_{k}"] = v

@@ -145,8 +145,10 @@ class LearnerOptions(StabilityOptions):
     """How the learner computes, not what: results agree with fp32 within bf16 rounding."""
 
     # bf16: the pixel encoder and decoder run in bfloat16 under autocast (fp32 weights and
-    # losses); several times faster on CPUs with AMX / AVX-512 BF16 and on GPUs
-    precision: str = "fp32"
+    # losses); 2.1x the fp32 update at Table I on a CPU with AMX. auto: bf16 where the
+    # device has bfloat16 matrix units (AMX, a bf16 GPU), else fp32. fp32 for results that
+    # must match bit for bit across machines.
+    precision: str = "auto"
 
 
 @dataclass

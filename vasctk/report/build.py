@@ -118,6 +118,9 @@ def group_labels(runs: list[Run]) -> dict[str, str]:
             aux = str(tags.get("aux_loss", "?"))
             label += f" ({AUX_LOSSES.get(aux, aux)})"
         labels[group] = ", ".join([label, *(f"{k}={tags.get(k)}" for k in varying)])
+    swept = {r.group: r.swept for r in runs}  # the settings that set a group apart
+    for group, settings in swept.items():
+        labels[group] = ", ".join([labels[group], *(f"{k}={v}" for k, v in settings.items())])
     return labels
 
 
@@ -165,7 +168,8 @@ def plot_curves(
 def run_table(runs: list[Run]) -> pd.DataFrame:
     rows = []
     for r in runs:
-        row = {"run": str(r.path), "status": r.status, **r.tags, "last_step": r.last_step}
+        row = {"run": str(r.path), "status": r.status, **r.tags, **r.swept}
+        row["last_step"] = r.last_step
         if r.metrics is not None and not r.metrics.empty:
             m = r.metrics
             row["wall_time_s"] = float(m.wall_time.max())
@@ -278,6 +282,8 @@ ARCHIVED_GLOBS = (
 def archive_name(run: Run) -> str:
     """``dsac_ae-focal-dense-fig1-image-seed0``: the group and seed, readable in a listing."""
     parts = [str(run.tags.get(k, "unknown")) for k in GROUP_KEYS]
+    # a swept setting by its last name: algo.precision=bf16 → precision_bf16
+    parts += [re.sub(r"[^\w.+-]", "_", f"{k.split('.')[-1]}_{v}") for k, v in run.swept.items()]
     return "-".join([*parts, f"seed{run.tags.get('seed', 'unknown')}"])
 
 

@@ -30,10 +30,14 @@ class Run:
     status: str  # complete | partial | no metrics
     tags: dict = field(default_factory=dict)
     total_steps: int | None = None
+    # overrides (other than the seed) whose values differ between the runs of one report,
+    # e.g. algo.precision=fp32,bf16: each value its own group, not averaged together
+    swept: dict = field(default_factory=dict)
 
     @property
     def group(self) -> str:
-        return " / ".join(f"{k}={self.tags.get(k, '?')}" for k in GROUP_KEYS)
+        parts = [f"{k}={self.tags.get(k, '?')}" for k in GROUP_KEYS]
+        return " / ".join(parts + [f"{k}={v}" for k, v in sorted(self.swept.items())])
 
     @property
     def last_step(self) -> int:
@@ -154,4 +158,23 @@ def find_runs(paths: list[Path]) -> tuple[list[Run], list[Missing]]:
                     missing.append(Missing(mr.parent, overrides, "job directory missing"))
         if not run_dirs and not list(root.glob("**/multirun.yaml")):
             missing.append(Missing(root, [], "no vasctk run under this path"))
+    _mark_swept(runs)
     return runs, missing
+
+
+NOT_A_CONDITION = ("seed", "train.progress", "resume", "device")
+
+
+def _mark_swept(runs: list[Run]) -> None:
+    """Set each run's ``swept``: the override keys whose values differ between runs that
+    the tags (algorithm, loss, reward, phantom, observation) would put in one group."""
+    given = [{k: str(v) for k, _, v in (o.partition("=") for o in r.overrides)} for r in runs]
+    by_tags: dict[str, list[dict]] = {}
+    for run, g in zip(runs, given, strict=True):
+        by_tags.setdefault(str([run.tags.get(k) for k in GROUP_KEYS]), []).append(g)
+    keys = {k for g in given for k in g if k not in NOT_A_CONDITION and not k.startswith("hydra")}
+    varying = sorted(
+        k for k in keys if any(len({g.get(k) for g in same}) > 1 for same in by_tags.values())
+    )
+    for run, g in zip(runs, given, strict=True):
+        run.swept = {k: g[k] for k in varying if k in g}  # a run that left it: its default

@@ -10,7 +10,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from ..algos import Agent, DiscreteSAC
-from ..algos.networks import PixelEncoder
+from ..algos.networks import PixelEncoder, resolve_precision
 
 
 class ExplorationPolicy(nn.Module):
@@ -81,6 +81,8 @@ def make_collector_policy(
             # one image at a time the oneDNN post-op path is the slower one (0.98 against
             # 0.86 ms at 140 px, one thread); it pays on the learner's batches
             m.fused = False
+            # a learner on a GPU resolved `auto` for itself; the actor runs here
+            m.precision = resolve_precision(agent.cfg.precision, torch.device("cpu"))
     if isinstance(agent, DiscreteSAC):
         module = ExplorationPolicy(actor, obs_ndim, agent.n_actions, 1, random_steps)
     else:

@@ -263,6 +263,12 @@ class Trainer:
             self.eval_env = None
             env.close()
         self.agent: Agent = make_agent(cfg.algo, self.obs_shape, self.action_size, self.device)
+        precision = getattr(self.agent.encoder, "precision", None)  # pixel networks only
+        if precision is not None:
+            log.info(
+                "learner on %s, pixel networks in %s%s", self.device, precision,
+                " (algo.precision=auto)" if cfg.algo.precision == "auto" else "",
+            )  # fmt: skip
         self.meta = {
             "algo": cfg.algo.name,
             "obs_shape": list(self.obs_shape),
@@ -459,17 +465,25 @@ class Trainer:
     def _store(self, transitions: TensorDictBase) -> None:
         self.buffer.extend(self._transitions(transitions))
 
+    def _pinned(self, td: TensorDictBase) -> TensorDictBase:
+        """For a GPU learner the sample in page-locked memory: only from there is the
+        ``non_blocking`` copy in ``Batch.from_tensordict`` queued on the GPU's stream; from
+        pageable memory the host waits for it."""
+        return td.pin_memory() if self.device.type == "cuda" else td
+
     def _sample(self) -> Batch:
         """A minibatch; with a demonstration buffer, ``algo.demo_fraction`` of it comes from
         the demonstrations (marked, for the behaviour-cloning term)."""
         a = self.cfg.algo
         if self.demo_buffer is None:
-            return Batch.from_tensordict(self.buffer.sample(a.batch_size), self.device)
+            return Batch.from_tensordict(
+                self._pinned(self.buffer.sample(a.batch_size)), self.device
+            )
         n_demo = max(1, round(a.batch_size * a.demo_fraction))
         own = self.buffer.sample(a.batch_size - n_demo) if n_demo < a.batch_size else None
         demo = self.demo_buffer.sample(n_demo)
         td = torch.cat([own, demo]) if own is not None else demo
-        batch = Batch.from_tensordict(td, self.device)
+        batch = Batch.from_tensordict(self._pinned(td), self.device)
         batch.demo = torch.arange(td.shape[0], device=self.device) >= td.shape[0] - n_demo
         return batch
 

@@ -1,0 +1,4 @@
+- experiment=quickstart
+- seed=2
+- algo.precision=bf16
+- train.progress=False

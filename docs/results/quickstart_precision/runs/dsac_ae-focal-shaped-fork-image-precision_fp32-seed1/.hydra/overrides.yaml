@@ -1,0 +1,4 @@
+- experiment=quickstart
+- seed=1
+- algo.precision=fp32
+- train.progress=False

@@ -1,0 +1,4 @@
+- experiment=quickstart
+- seed=2
+- algo.precision=fp32
+- train.progress=False
