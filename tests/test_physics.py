@@ -474,29 +474,3 @@ def test_the_expert_reaches_the_arch_branches_that_always_forward_misses():
         env.close()
         assert expert.success and not forward.success, (target, expert.steps, forward.progress)
         assert expert.progress > forward.progress
-
-
-def _wire_points_under_random_actions(wire: str, floor_pairs_on: bool) -> np.ndarray:
-    env = make_env(compose(["obs=state", f"backend/wire={wire}"]))
-    b = env.backend
-    if floor_pairs_on:  # undo the filter: every link may touch floor and ceiling again
-        for link in b.wire_links:
-            for body in (b.floor, b.ceiling):
-                b.client.setCollisionFilterPair(b.wire, body, link, -1, 1)
-    rng, points = np.random.default_rng(0), []
-    env.reset(seed=0)
-    for _ in range(60):
-        res = env.step(int(rng.integers(10)))
-        points.append(env.telemetry.wire_points.copy())
-        if res.terminated or res.truncated:
-            env.reset(seed=1)
-    env.close()
-    return np.array(points)
-
-
-@pytest.mark.parametrize("wire", ["standard", "angled"])
-def test_links_that_stay_in_the_plate_skip_floor_and_ceiling_and_nothing_changes(wire):
-    np.testing.assert_array_equal(
-        _wire_points_under_random_actions(wire, False),
-        _wire_points_under_random_actions(wire, True),
-    )

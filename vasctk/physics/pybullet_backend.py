@@ -286,15 +286,6 @@ class PyBulletBackend(Backend):
             for b in self.wire_links:
                 if a < b:
                     c.setCollisionFilterPair(self.wire, self.wire, a, b, 0)
-        # The shaft bends about the plate normal and the roll segment turns about its own
-        # axis, so these links stay at mid-depth: their contacts with floor and ceiling could
-        # only push along the normal, which no joint of theirs can move. Bullet solved them
-        # anyway (2n pairs a substep); filtered, the same trajectories come out bit for bit,
-        # 4 % faster. A planar tip stays in the plate too.
-        in_plate = self.wire_links if prm.tip_model == "planar" else self.wire_links[: n_shaft + 1]
-        for link in in_plate:
-            for body in (self.floor, self.ceiling):
-                c.setCollisionFilterPair(self.wire, body, link, -1, 0)
         self._tip_rest = _tip_rest(prm)
         self._bend_joints = self.shaft_joints + self.tip_joints
         self._bend_rest = [0.0] * len(self.shaft_joints) + self._tip_rest.tolist()
