@@ -140,3 +140,21 @@ def test_focal_loss_matches_eq8_written_out_on_binary_images_values_and_gradient
             (g_fast,) = torch.autograd.grad(fast, logits)
             assert fast.item() == pytest.approx(eq8.item(), rel=1e-5)
             assert torch.allclose(g_fast, g_eq8, rtol=1e-4, atol=1e-9)
+
+
+def test_behaviour_cloning_on_the_marked_rows_of_a_batch_is_the_mean_over_those_rows():
+    """The mask weights rows instead of indexing them (no host sync on a GPU): the same J_BC
+    as on the selected rows alone, and zero, not NaN, for a batch without demonstrations."""
+    g = torch.Generator().manual_seed(0)
+    log_pi = torch.randn(8, 10, generator=g).log_softmax(-1)
+    action = F.one_hot(torch.randint(10, (8,), generator=g), 10).float()
+    mean_action, target = torch.randn(8, 2, generator=g), torch.randn(8, 2, generator=g)
+    demo = torch.tensor([1, 0, 1, 1, 0, 0, 1, 0], dtype=torch.bool)
+    assert ds.behaviour_cloning_loss(log_pi, action, demo).item() == pytest.approx(
+        ds.behaviour_cloning_loss(log_pi[demo], action[demo]).item(), rel=1e-6
+    )
+    assert cs.behaviour_cloning_loss(mean_action, target, demo).item() == pytest.approx(
+        cs.behaviour_cloning_loss(mean_action[demo], target[demo]).item(), rel=1e-6
+    )
+    none = torch.zeros(8, dtype=torch.bool)
+    assert ds.behaviour_cloning_loss(log_pi, action, none).item() == 0.0

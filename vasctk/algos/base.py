@@ -43,6 +43,13 @@ class Batch:
         )
 
 
+def masked_mean(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """The mean of ``x`` over the rows where ``mask`` is True (0 where there are none),
+    without indexing by the mask: on a GPU that would wait for the count, a host sync."""
+    w = mask.to(x.dtype)
+    return (x * w).sum() / w.sum().clamp_min(1.0)
+
+
 @torch.no_grad()
 def ema_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ)."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-from .base import Agent, Batch, adam
+from .base import Agent, Batch, adam, masked_mean
 from .discrete_sac import td_error_loss
 from .networks import GaussianActor, TwinQ, make_encoder, resolve_precision
 
@@ -43,10 +43,14 @@ def actor_loss(log_pi: torch.Tensor, q_min: torch.Tensor, alpha: torch.Tensor) -
     return (alpha * log_pi - q_min).mean()
 
 
-def behaviour_cloning_loss(mean_action: torch.Tensor, demo_action: torch.Tensor) -> torch.Tensor:
+def behaviour_cloning_loss(
+    mean_action: torch.Tensor, demo_action: torch.Tensor, demo: torch.Tensor | None = None
+) -> torch.Tensor:
     """J_BC = E_demo ||tanh μ(s) − a_demo||² (as in TD3+BC); added to J(π) with weight
-    ``algo.bc_weight``. Not in the thesis."""
-    return (mean_action - demo_action).pow(2).sum(-1).mean()
+    ``algo.bc_weight``. Not in the thesis. ``demo`` marks the demonstration rows of a mixed
+    batch (a weighted mean: no host sync on a GPU, unlike indexing by the mask)."""
+    per_row = (mean_action - demo_action).pow(2).sum(-1)
+    return per_row.mean() if demo is None else masked_mean(per_row, demo)
 
 
 def temperature_loss(
@@ -116,7 +120,7 @@ class ContinuousSAC(Agent):
             "entropy": -log_pi.detach().mean(),
         }
         return self._with_behaviour_cloning(
-            out, b, lambda demo: behaviour_cloning_loss(mean_action[demo], b.action[demo].float())
+            out, b, lambda demo: behaviour_cloning_loss(mean_action, b.action.float(), demo)
         )
 
     def update(self, b: Batch) -> dict[str, torch.Tensor]:

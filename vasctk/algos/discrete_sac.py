@@ -18,7 +18,7 @@ import math
 import torch
 import torch.nn.functional as F
 
-from .base import Agent, Batch, adam
+from .base import Agent, Batch, adam, masked_mean
 from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder, prepare, resolve_precision
 
 # ----------------------------------------------------------------------------- the equations
@@ -73,10 +73,15 @@ def alpha_loss(
     return (-alpha * (pi * log_pi).sum(-1) - alpha * target_entropy).mean()
 
 
-def behaviour_cloning_loss(log_pi: torch.Tensor, demo_action: torch.Tensor) -> torch.Tensor:
+def behaviour_cloning_loss(
+    log_pi: torch.Tensor, demo_action: torch.Tensor, demo: torch.Tensor | None = None
+) -> torch.Tensor:
     """J_BC = −E_demo[log π(a_demo | o)]: the demonstrator's actions made likely (one-hot
-    ``demo_action``). Added to J(π) with weight ``algo.bc_weight``; not in the paper."""
-    return -(demo_action * log_pi).sum(-1).mean()
+    ``demo_action``). Added to J(π) with weight ``algo.bc_weight``; not in the paper.
+    ``demo`` marks the demonstration rows of a mixed batch: a weighted mean rather than
+    indexing, which on a GPU would wait for the mask's count (a host sync per update)."""
+    per_row = -(demo_action * log_pi).sum(-1)
+    return per_row.mean() if demo is None else masked_mean(per_row, demo)
 
 
 def focal_loss(logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.Tensor:
@@ -234,7 +239,7 @@ class DiscreteSAC(Agent):
             "entropy": -(pi * log_pi).sum(-1).mean().detach(),
         }
         return self._with_behaviour_cloning(
-            out, b, lambda demo: behaviour_cloning_loss(log_pi[demo], b.action[demo].float())
+            out, b, lambda demo: behaviour_cloning_loss(log_pi, b.action.float(), demo)
         )
 
     def reconstruction_loss(self, h: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
@@ -249,12 +254,12 @@ class DiscreteSAC(Agent):
         total = losses["critic"]
         if "reconstruction" in losses:
             total = total + self.cfg.aux_weight * losses["reconstruction"]
-        if self.cfg.bc_trains_encoder and b.demo is not None and bool(b.demo.any()):
+        if self.cfg.bc_trains_encoder and b.demo is not None:
             # J_BC through the encoder: the demonstrator's choices shape the embedding, as the
             # images do through Eq. 8. The policy head's gradients from this pass are cleared
             # before its own step, which reads the detached embedding as always.
-            log_pi_demo = self.actor.policy(h[b.demo]).log_softmax(-1)
-            losses["bc_encoder"] = behaviour_cloning_loss(log_pi_demo, b.action[b.demo].float())
+            log_pi_all = self.actor.policy(h).log_softmax(-1)
+            losses["bc_encoder"] = behaviour_cloning_loss(log_pi_all, b.action.float(), b.demo)
             total = total + self.cfg.bc_weight * losses["bc_encoder"]
         self._descend("critic", total)
         a_losses = self.actor_losses(h, b)
