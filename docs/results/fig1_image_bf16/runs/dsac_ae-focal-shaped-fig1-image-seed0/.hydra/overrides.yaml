@@ -1,0 +1,4 @@
+- seed=0
+- experiment=fig1_image
+- train.total_steps=10000
+- train.progress=False

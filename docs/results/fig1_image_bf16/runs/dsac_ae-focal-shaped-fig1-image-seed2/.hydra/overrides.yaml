@@ -1,0 +1,4 @@
+- seed=2
+- experiment=fig1_image
+- train.total_steps=10000
+- train.progress=False
