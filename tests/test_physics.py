@@ -474,3 +474,23 @@ def test_the_expert_reaches_the_arch_branches_that_always_forward_misses():
         env.close()
         assert expert.success and not forward.success, (target, expert.steps, forward.progress)
         assert expert.progress > forward.progress
+
+
+def test_a_shaft_of_longer_proximal_links_is_as_long_with_fewer_links_and_still_steers():
+    """backend.wire.proximal_link_length: 4 mm links within distal_length (30 mm) of the tip,
+    6 mm behind it. Measured (docs/physics.md): 37 → 27 shaft links on fig1, 1.5x the env
+    steps/s, and the expert's reach on fig1, fig8, the arch and the Y forks unchanged."""
+    from vasctk.phantoms import load
+
+    tree = load(compose(["phantom=fig1"]).phantom)
+    cfg = compose(["backend.wire.proximal_link_length=6"]).backend.wire
+    uniform, graded = PyBulletBackend(tree), PyBulletBackend(tree, cfg)
+    assert graded.n_shaft < uniform.n_shaft - 8
+    assert graded.wire_length >= uniform.wire_length - 6.0 >= 100.0
+    lengths = graded._shaft_lengths
+    assert set(lengths) == {4.0, 6.0} and lengths[-8:].tolist() == [4.0] * 8  # distal 30 mm
+    uniform.close()
+    graded.close()
+    assert _expert_successes(["phantom=fig1", "backend.wire.proximal_link_length=6"], range(2)) == 2
+    with pytest.raises(ValueError, match=r"proximal_link_length=-1\.0: use 0"):
+        PyBulletBackend(tree, compose(["backend.wire.proximal_link_length=-1"]).backend.wire)

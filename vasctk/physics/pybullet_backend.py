@@ -46,6 +46,11 @@ class WireParams:
     """Guidewire and solver parameters (mm, g, s; torques in g·mm²/s²)."""
 
     link_length: float = 4.0  # shaft links
+    # Shaft links further than distal_length behind the tip: this long (0: link_length).
+    # Bullet's joint motors cost O(n²) in the links, so a shaft of fewer, longer links
+    # behind the floppy distal segment steps faster (docs/physics.md, "Where a step's time
+    # goes"); it also follows a tight bend less closely.
+    proximal_link_length: float = 0.0
     tip_link_length: float = 1.5  # the rolling segment and the pre-bent links
     wire_radius: float = 0.45  # 0.035 inch wire
     n_links: int = 0  # 0: long enough for every target of the phantom
@@ -117,6 +122,11 @@ class PyBulletBackend(Backend):
         self.params = prm = params or WireParams()
         if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
             raise ValueError("backend: need tip_links >= 1, link_length > 0 and substeps >= 1")
+        if prm.proximal_link_length < 0:
+            raise ValueError(
+                f"backend.wire.proximal_link_length={prm.proximal_link_length}: use 0 (the "
+                "same as link_length) or a length in mm"
+            )
         if prm.tip_model not in ("rolled", "planar"):
             raise ValueError(
                 f"backend.wire.tip_model={prm.tip_model!r}: use rolled (a 3-D bent tip) or "
@@ -135,7 +145,8 @@ class PyBulletBackend(Backend):
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         needed = longest + 10.0 - tip_len
-        self.n_shaft = prm.n_links or int(np.ceil(needed / prm.link_length))
+        self._shaft_lengths = _shaft_lengths(prm, needed)
+        self.n_shaft = len(self._shaft_lengths)
         if self.n_shaft + prm.tip_links + 2 > MAX_DOF:
             raise ValueError(
                 f"backend: a wire of {self.n_shaft} shaft links of {prm.link_length} mm exceeds "
@@ -143,7 +154,7 @@ class PyBulletBackend(Backend):
                 f"least {needed / (MAX_DOF - prm.tip_links - 2):.2f} mm"
             )
         self.n_links = self.n_shaft + prm.tip_links + 1
-        self.wire_length = self.n_shaft * prm.link_length + tip_len
+        self.wire_length = float(self._shaft_lengths.sum()) + tip_len
         with c_output_silenced():
             self.client = BulletClient(connection_mode=p.DIRECT)
         c = self.client
@@ -216,9 +227,15 @@ class PyBulletBackend(Backend):
         # With the prismatic joint at q, the tip of the straight wire lies q mm past the outset.
         self._base_pos = outset - self.wire_length * u
         L, Lt, r = prm.link_length, prm.tip_link_length, prm.wire_radius
-        shaft_capsule = c.createCollisionShape(
-            p.GEOM_CAPSULE, radius=r, height=L - 2 * r, collisionFramePosition=[0, 0, L / 2]
-        )
+        capsules = {
+            length: c.createCollisionShape(
+                p.GEOM_CAPSULE,
+                radius=r,
+                height=length - 2 * r,
+                collisionFramePosition=[0, 0, length / 2],
+            )
+            for length in map(float, set(self._shaft_lengths))
+        }
         tip_capsule = c.createCollisionShape(
             p.GEOM_CAPSULE,
             radius=r,
@@ -233,9 +250,9 @@ class PyBulletBackend(Backend):
         # the roll segment turns about the wire's axis; with tip_model=planar it stays at 0
         # and the roll sets the in-plane rest angles of the bent joints instead
         axes += [[0, 0, 1]] + [[1, 0, 0]] * k
-        masses = [1e-3] + [prm.link_mass] * n_shaft + [prm.link_mass * Lt / L] * (k + 1)
-        shapes = [-1] + [shaft_capsule] * n_shaft + [tip_capsule] * (k + 1)
-        self._lengths = np.array([L] * n_shaft + [Lt] * (k + 1))
+        self._lengths = np.append(self._shaft_lengths, [Lt] * (k + 1))
+        masses = [1e-3, *(prm.link_mass * self._lengths / L).tolist()]  # the same mass a mm
+        shapes = [-1] + [capsules[float(x)] for x in self._shaft_lengths] + [tip_capsule] * (k + 1)
         positions = [[0, 0, 0], [0, 0, 0]] + [[0, 0, float(x)] for x in self._lengths[:-1]]
         self.wire = c.createMultiBody(
             baseMass=0,
@@ -290,7 +307,7 @@ class PyBulletBackend(Backend):
         self._bend_joints = self.shaft_joints + self.tip_joints
         self._bend_rest = [0.0] * len(self.shaft_joints) + self._tip_rest.tolist()
         # shaft joint i sits (n_shaft - i) links behind the roll segment
-        behind = (n_shaft - 1 - np.arange(len(self.shaft_joints))) * L
+        behind = np.cumsum(self._shaft_lengths[::-1])[::-1][1:]
         distal = behind < prm.distal_length
         self._bend_gains = [
             prm.distal_position_gain if d else prm.bend_position_gain for d in distal
@@ -302,7 +319,7 @@ class PyBulletBackend(Backend):
     def _build_torsion(self) -> TorsionChain:
         prm = self.params
         # one node per shaft link and one for the tip (roll segment and bent links)
-        lengths = np.append(np.full(self.n_shaft, prm.link_length), prm.tip_link_length)
+        lengths = np.append(self._shaft_lengths, prm.tip_link_length)
         # a contact on tip link m twists the roll axis with the lever of the bend's reach
         bends = np.cumsum(_tip_rest(prm))
         self._tip_reach = np.concatenate(([0.0], np.cumsum(prm.tip_link_length * np.sin(bends))))
@@ -492,6 +509,18 @@ class PyBulletBackend(Backend):
         if self.client is not None:
             self.client.disconnect()
             self.client = None
+
+
+def _shaft_lengths(prm: WireParams, needed: float) -> np.ndarray:
+    """Each shaft link's length, proximal first: ``link_length`` within ``distal_length`` of
+    the tip, ``proximal_link_length`` (if set) behind that, ``needed`` mm in all (or
+    ``n_links`` links of ``link_length``)."""
+    L, Lp = prm.link_length, prm.proximal_link_length or prm.link_length
+    if prm.n_links:
+        return np.full(prm.n_links, L)
+    n_distal = int(np.ceil(min(prm.distal_length, needed) / L))
+    n_proximal = max(0, int(np.ceil((needed - n_distal * L) / Lp)))
+    return np.array([Lp] * n_proximal + [L] * n_distal, dtype=float)
 
 
 def _tip_rest(prm: WireParams) -> np.ndarray:
