@@ -235,7 +235,8 @@ def test_unknown_precision_is_refused_with_the_choices():
 
 def test_auto_precision_takes_bf16_where_the_cpu_has_amx():
     agent, _ = dsac(["algo.precision=auto"])
-    expected = "bf16" if torch.cpu._is_amx_tile_supported() else "fp32"
+    has_amx = getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)()
+    expected = "bf16" if has_amx and torch.backends.mkldnn.is_available() else "fp32"
     assert agent.encoder.precision == agent.decoder.precision == expected
 
 
