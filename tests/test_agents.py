@@ -260,7 +260,9 @@ def test_behaviour_cloning_reaches_the_encoder_only_when_asked():
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
 def test_fused_encoder_gives_the_unfused_numbers(precision):
     """conv + ReLU as one oneDNN call (PixelEncoder.fused) is a faster way to the same
-    embedding and the same gradients, in either precision."""
+    embedding and the same gradients, in either precision. Where oneDNN has no bf16 kernels
+    (a CPU without AVX-512, e.g. AMD Zen 3) the fused path falls back to the plain ops in
+    bf16 instead of raising, which this checks there."""
     agent, _ = dsac([f"algo.precision={precision}"])
     fused, plain = agent.encoder, copy.deepcopy(agent.encoder)
     plain.fused = False

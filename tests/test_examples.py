@@ -41,7 +41,9 @@ def test_train_evaluate_report(tmp_path):
 
 
 def test_phantom_from_mask(tmp_path):
-    run_example("phantom_from_mask.py", "--episodes", "3", "--out", str(tmp_path))
+    # 5 episodes: always-forward took the target's daughter in the first 3 on the graded shaft
+    # (4 of 10 over 10; the uniform shaft 2 of 10): a near-symmetric Y is a coin toss for it
+    run_example("phantom_from_mask.py", "--episodes", "5", "--out", str(tmp_path))
     success = {
         p: pd.read_csv(tmp_path / p / "episodes.csv").success.mean()
         for p in ("expert", "forward", "random")

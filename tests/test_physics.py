@@ -301,12 +301,17 @@ def _blow_ups_in_fig8(*overrides: str, actions: int = 400) -> tuple[int, int]:
 
 
 def test_a_step_that_blows_up_is_rerun_from_its_start_at_finer_substeps():
-    # 4 substeps (125 ms) is far too coarse for fig8's bends. Measured over these 400
-    # actions: 31 blow-ups without reruns; 5 with up to two reruns (8, then 16 substeps)
-    coarse, _ = _blow_ups_in_fig8("backend.wire.substeps=4", "backend.wire.max_refinements=0")
-    rerun, refined = _blow_ups_in_fig8("backend.wire.substeps=4")
+    # 4 substeps (125 ms) is far too coarse for fig8's bends with the uniform 4 mm shaft.
+    # Measured over these 400 actions: 31 blow-ups without reruns; 5 with up to two reruns
+    # (8, then 16 substeps). The graded default shaft blew up 0 times here (11 at 3 substeps
+    # against the uniform shaft's 35), so it cannot provoke them (docs/physics.md).
+    uniform, coarse_step = "backend/wire=uniform", "backend.wire.substeps=4"
+    coarse, _ = _blow_ups_in_fig8(uniform, coarse_step, "backend.wire.max_refinements=0")
+    rerun, refined = _blow_ups_in_fig8(uniform, coarse_step)
     assert coarse >= 10, "no blow-ups provoked: the reruns are untested"
     assert rerun <= coarse / 3 and refined > rerun, (coarse, rerun, refined)
+    graded, _ = _blow_ups_in_fig8(coarse_step, "backend.wire.max_refinements=0")
+    assert graded <= coarse / 3, (graded, coarse)
 
 
 def test_reruns_change_nothing_where_nothing_blows_up():
@@ -337,13 +342,17 @@ def _furthest_beyond_the_lumen(*overrides: str, actions: int = 300) -> float:
 
 
 def test_random_pushes_into_sharp_corners_stay_near_the_lumen_and_stiffer_contacts_halve_it():
-    """Measured 0.55 mm (Bullet's contact error reduction) and 0.02 mm (contact_erp=0.5)
-    over 300 random actions; the rest of the way to the lumen is the contact's softness
-    under the tip's bend motors (docs/physics.md, "Contact softness")."""
-    default = _furthest_beyond_the_lumen()
-    stiffer = _furthest_beyond_the_lumen("backend.wire.contact_erp=0.5")
+    """Measured on the uniform 4 mm shaft: 0.55 mm (Bullet's contact error reduction) and
+    0.02 mm (contact_erp=0.5) over 300 random actions; the rest of the way to the lumen is
+    the contact's softness under the tip's bend motors (docs/physics.md, "Contact
+    softness"). The graded default shaft: 0.64 mm, and 1.24 with contact_erp=0.5 (session
+    17): the stiffer contact is a knob for the uniform shaft only."""
+    uniform = "backend/wire=uniform"
+    default = _furthest_beyond_the_lumen(uniform)
+    stiffer = _furthest_beyond_the_lumen(uniform, "backend.wire.contact_erp=0.5")
     assert default < 1.0
     assert stiffer < 0.8 * default and stiffer < 0.35, (default, stiffer)
+    assert _furthest_beyond_the_lumen() < 1.0
 
 
 def test_the_expert_makes_the_same_moves_through_continuous_actions():
@@ -477,14 +486,18 @@ def test_the_expert_reaches_the_arch_branches_that_always_forward_misses():
 
 
 def test_a_shaft_of_longer_proximal_links_is_as_long_with_fewer_links_and_still_steers():
-    """backend.wire.proximal_link_length: 4 mm links within distal_length (30 mm) of the tip,
-    6 mm behind it. Measured (docs/physics.md): 37 → 27 shaft links on fig1, 1.5x the env
-    steps/s, and the expert's reach on fig1, fig8, the arch and the Y forks unchanged."""
+    """backend.wire.proximal_link_length (the default 6): 4 mm links within distal_length
+    (30 mm) of the tip, 6 mm behind it. Measured (docs/physics.md): 37 → 27 shaft links on
+    fig1, 1.5x the env steps/s, and the expert's reach on fig1, fig8, the arch and the Y
+    forks unchanged against backend/wire=uniform."""
     from vasctk.phantoms import load
 
     tree = load(compose(["phantom=fig1"]).phantom)
+    uniform_cfg = compose(["backend/wire=uniform"]).backend.wire
+    assert uniform_cfg.proximal_link_length == 0.0
     cfg = compose(["backend.wire.proximal_link_length=6"]).backend.wire
-    uniform, graded = PyBulletBackend(tree), PyBulletBackend(tree, cfg)
+    assert cfg == compose([]).backend.wire  # the default
+    uniform, graded = PyBulletBackend(tree, uniform_cfg), PyBulletBackend(tree, cfg)
     assert graded.n_shaft < uniform.n_shaft - 8
     assert graded.wire_length >= uniform.wire_length - 6.0 >= 100.0
     lengths = graded._shaft_lengths

@@ -10,6 +10,8 @@
 # the reward it would have earned, and the critic did not learn to avoid it. Always-forward
 # and random 0 %, the expert 100 %. 43 min a run with 3 side by side on 2 cores (25k steps
 # as a sweep, then resumed to 40k).
+# On the graded shaft, the default wire since session 17, one fresh 40k run per seed:
+# 100, 95 and 95 % (docs/results/fig1_continuous_proximal6/; the expert 100 %).
 # On the session-11 walls, one fresh 40k run per seed (session 13, docs/results/
 # fig1_continuous_walls11/): 100, 95 and 95 % held out, >= 90 % at each of the last three
 # evaluations of every seed; 75 min a run with 3 side by side beside other work.

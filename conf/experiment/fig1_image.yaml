@@ -6,6 +6,8 @@
 # every seed; the runs were stopped at 16.75k, 17.25k and 10.25k steps (out of session
 # time), so stability past that is not measured. Seeds 0 and 1 took 54 min for ~17k steps
 # with 2-3 runs side by side on the 2 cores (one learner thread each).
+# On the graded shaft, the default wire since session 17, at 10k steps: 80, 70 and 95 %
+# (docs/results/fig1_image_proximal6/; the expert 100 %).
 # NOT the paper's settings (Table I, 140 px, 50k steps); what differs:
 # - 64 px images (2.3 mm a pixel on the 15 cm plate), an 8 px marker along the tip's heading
 #   and the previous wire frame as a third channel: with the paper's 2 channels the heading

@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import functools
+import logging
 import math
 from itertools import pairwise
 
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+log = logging.getLogger(__name__)
 
 PRECISIONS = ("fp32", "bf16", "auto")
 
@@ -32,6 +36,11 @@ def resolve_precision(precision: str, device: torch.device) -> str:
     2.1x the fp32 update at Table I, `make bench`), fp32 elsewhere. On CPUs with AVX-512 BF16
     but no AMX bf16 was not measured, so ``auto`` keeps fp32 there."""
     if check_precision(precision) != "auto":
+        if precision == "bf16" and device.type == "cpu" and not _onednn_bf16():
+            log.warning(
+                "algo.precision=bf16 on a CPU without AVX-512 BF16 or AMX: bf16 is emulated "
+                "here and slower than fp32 (use algo.precision=auto or fp32)"
+            )
         return precision
     if device.type == "cuda":
         return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
@@ -122,6 +131,11 @@ def _compute_dtype(x: torch.Tensor) -> torch.dtype:
     return torch.get_autocast_dtype(device) if torch.is_autocast_enabled(device) else x.dtype
 
 
+@functools.cache
+def _onednn_bf16() -> bool:
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
 def conv_relu(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
     """relu(conv(x)); on CPU with oneDNN in one pass (:class:`_ConvReLU`), elsewhere the two
     ops. Casts as autocast would: the weights to the compute dtype, fp32 masters kept."""
@@ -129,7 +143,9 @@ def conv_relu(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
     fusable = (
         x.device.type == "cpu"
         and torch.backends.mkldnn.is_available()
-        and dtype in (torch.float32, torch.bfloat16)
+        # oneDNN's bf16 kernels need AVX-512 (or AVX-NE-CONVERT) and raise without them;
+        # the unfused ops fall back to PyTorch's own bf16 convolution there
+        and (dtype == torch.float32 or (dtype == torch.bfloat16 and _onednn_bf16()))
         and conv.padding == (0, 0)
         and conv.dilation == (1, 1)
         and conv.groups == 1

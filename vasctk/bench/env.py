@@ -133,6 +133,10 @@ def run() -> dict[str, float]:
     return {
         "env_steps_per_s_image": env_steps_per_second(["obs=image"]),
         "env_steps_per_s_state": env_steps_per_second(["obs=state"]),
+        # the all-4 mm shaft of sessions 1-16 against today's graded one, same run
+        "env_steps_per_s_image_uniform_shaft": env_steps_per_second(
+            ["obs=image", "backend/wire=uniform"]
+        ),
         # what 12 substeps and solid walls cost: the settings before them, same run
         "env_steps_per_s_image_8_substeps_mesh_walls": env_steps_per_second(
             ["obs=image", "backend.wire.substeps=8", "backend.wire.walls=mesh"]

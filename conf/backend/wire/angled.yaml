@@ -11,6 +11,9 @@
 # expert enters side branches at 30/45/60/90° in 4/4/4/4 of 4 episodes (1/4/4/0), and on
 # sharp-cornered masks no wire point gets further than 2.9 mm beyond the lumen (23.7 mm,
 # a jammed shaft pushed through a wall).
+# A uniform shaft of 4 mm links: with 6 mm links behind the distal 30 mm (the standard
+# wire's default since session 17) it entered side branches in 7 of 16 episodes, not 16
+# (docs/physics.md, "Longer links behind the distal segment").
 # Select with `backend/wire=angled`.
 tip_model: planar
 tip_shape: angled
@@ -20,3 +23,4 @@ tip_angle_deg: 55.0
 tip_max_torque: 3000.0
 substeps: 24
 robot_max_force: 2000.0
+proximal_link_length: 0.0

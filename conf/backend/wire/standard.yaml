@@ -1,4 +1,6 @@
-# The wire every result in docs/results/ was made with: a 45° tip bent over 2 × 1.5 mm links
-# on a roll joint, flattened by the plate's floor and ceiling (WireParams' defaults,
-# vasctk/physics/pybullet_backend.py). Enters Y forks; a side branch off a vessel that goes on
-# in at most half the attempts at 30-45° and not at 60-90° (docs/physics.md).
+# The default wire (WireParams' defaults, vasctk/physics/pybullet_backend.py): a 45° tip bent
+# over 2 × 1.5 mm links on a roll joint, flattened by the plate's floor and ceiling; a graded
+# shaft of 4 mm links over its floppy distal 30 mm and 6 mm links behind them (since session
+# 17; `backend/wire=uniform` is the all-4 mm shaft most of docs/results/ was made with).
+# Enters Y forks; a side branch off a vessel that goes on hardly ever (`backend/wire=angled`
+# does, docs/physics.md).

@@ -1,0 +1,4 @@
+- seed=1
+- experiment=fig1_continuous
+- backend.wire.proximal_link_length=6
+- train.progress=False

@@ -1,0 +1,5 @@
+- seed=1
+- experiment=fig1_image
+- backend.wire.proximal_link_length=6
+- train.total_steps=10000
+- train.progress=False

@@ -1,0 +1,4 @@
+- experiment=quickstart
+- backend.wire.proximal_link_length=6
+- seed=2
+- train.progress=False
