@@ -36,10 +36,11 @@ def resolve_precision(precision: str, device: torch.device) -> str:
     2.1x the fp32 update at Table I, `make bench`), fp32 elsewhere. On CPUs with AVX-512 BF16
     but no AMX bf16 was not measured, so ``auto`` keeps fp32 there."""
     if check_precision(precision) != "auto":
-        if precision == "bf16" and device.type == "cpu" and not _onednn_bf16():
+        if precision == "bf16" and device.type == "cpu" and not bf16_runs_natively(device):
             log.warning(
-                "algo.precision=bf16 on a CPU without AVX-512 BF16 or AMX: bf16 is emulated "
-                "here and slower than fp32 (use algo.precision=auto or fp32)"
+                "algo.precision=bf16 on a CPU without oneDNN's bf16 kernels (no AVX-512): "
+                "bf16 is emulated here, hundreds of times slower than fp32 in matrix "
+                "products; use algo.precision=auto or fp32"
             )
         return precision
     if device.type == "cuda":
@@ -134,6 +135,16 @@ def _compute_dtype(x: torch.Tensor) -> torch.dtype:
 @functools.cache
 def _onednn_bf16() -> bool:
     return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+def bf16_runs_natively(device: torch.device) -> bool:
+    """Whether bf16 convolutions and matrix products have kernels on ``device``: a GPU that
+    supports bf16, or a CPU with AVX-512 (oneDNN's bf16 path). Elsewhere PyTorch emulates
+    them: on an AVX2-only AMD EPYC a 2048² bf16 product ran at 0.28 GFLOP/s against 166 in
+    fp32 (session 17)."""
+    if device.type == "cuda":
+        return torch.cuda.is_bf16_supported()
+    return device.type == "cpu" and torch.backends.mkldnn.is_available() and _onednn_bf16()
 
 
 def conv_relu(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:

@@ -35,7 +35,7 @@ from tensordict import TensorDict
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
 from ..algos import Batch, make_agent
-from ..algos.networks import PixelEncoder
+from ..algos.networks import PixelEncoder, bf16_runs_natively
 from ..config.compose import compose
 from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy
@@ -43,6 +43,16 @@ from ..train.trainer import Trainer
 
 log = logging.getLogger(__name__)
 CPU = torch.device("cpu")
+
+
+def _precisions() -> tuple[str, ...]:
+    """The precisions worth timing here: bf16 only where it has kernels. On an AVX2-only
+    CPU PyTorch emulates it (a 2048² product at 0.28 GFLOP/s against 166 in fp32, session
+    17), and one Table I update would take hours."""
+    if bf16_runs_natively(CPU):
+        return ("fp32", "bf16")
+    log.warning("this CPU has no bf16 kernels (no AVX-512): bf16 is not timed")
+    return ("fp32",)
 
 
 def _random_transitions(n: int, size: int, seed: int = 0, channels: int = 2) -> TensorDict:
@@ -140,12 +150,15 @@ def precision_floor(overrides: list[str], updates: int) -> dict[str, float]:
     """Updates/s in fp32 and bf16, each against the matrix-product floor of its dtype."""
     flops = update_flops(overrides)
     out = {"gflop_per_update": flops / 1e9}
-    for precision, dtype in (("fp32", torch.float32), ("bf16", torch.bfloat16)):
+    dtypes = {"fp32": torch.float32, "bf16": torch.bfloat16}
+    for precision in _precisions():
         rate = learner_updates([*overrides, f"algo.precision={precision}"], updates)
         out[f"{precision}_updates_per_s"] = rate["bare_updates_per_s"]
-        out[f"{precision}_matmul_gflops"] = gflops = matmul_gflops(dtype)
+        out[f"{precision}_matmul_gflops"] = gflops = matmul_gflops(dtypes[precision])
         floor_s = flops / (gflops * 1e9)
         out[f"{precision}_floor_ratio"] = floor_s * rate["bare_updates_per_s"]
+    if "bf16_updates_per_s" not in out:
+        return out
     fp32_floor_s = flops / (out["fp32_matmul_gflops"] * 1e9)
     out["bf16_vs_fp32_floor_ratio"] = fp32_floor_s * out["bf16_updates_per_s"]
     out["bf16_speedup"] = out["bf16_updates_per_s"] / out["fp32_updates_per_s"]
@@ -163,12 +176,12 @@ def host_memory(updates: int) -> dict[str, float]:
     resident size after each mode (the process's peak: release is measured first)."""
     out: dict[str, float] = {}
     for mode in ("release", "reuse"):
-        for precision in ("fp32", "bf16"):
+        for precision in _precisions():
             overrides = [f"algo.precision={precision}", f"train.host_memory={mode}"]
             rate = learner_updates(overrides, updates)
             out[f"{precision}_{mode}_updates_per_s"] = rate["bare_updates_per_s"]
         out[f"{mode}_peak_rss_gb"] = _peak_rss_gb()
-    for precision in ("fp32", "bf16"):
+    for precision in _precisions():
         out[f"{precision}_reuse_speedup"] = (
             out[f"{precision}_reuse_updates_per_s"] / out[f"{precision}_release_updates_per_s"]
         )
