@@ -44,7 +44,7 @@ def resolve_precision(precision: str, device: torch.device) -> str:
             )
         return precision
     if device.type == "cuda":
-        return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+        return "bf16" if bf16_runs_natively(device) else "fp32"
     if device.type == "cpu":
         has_amx = getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)()
         return "bf16" if has_amx and torch.backends.mkldnn.is_available() else "fp32"
@@ -140,8 +140,8 @@ def _onednn_bf16() -> bool:
 def bf16_runs_natively(device: torch.device) -> bool:
     """Whether bf16 convolutions and matrix products have kernels on ``device``: a GPU that
     supports bf16, or a CPU with AVX-512 (oneDNN's bf16 path). Elsewhere PyTorch emulates
-    them: on an AVX2-only AMD EPYC a 2048² bf16 product ran at 0.28 GFLOP/s against 166 in
-    fp32 (session 17)."""
+    them, hundreds of times slower than fp32 (`make bench`, key
+    ``learning_emulated_bf16_matmul_gflops``)."""
     if device.type == "cuda":
         return torch.cuda.is_bf16_supported()
     return device.type == "cpu" and torch.backends.mkldnn.is_available() and _onednn_bf16()

@@ -23,6 +23,7 @@
 
 from __future__ import annotations
 
+import functools
 import logging
 import tempfile
 import time
@@ -45,10 +46,11 @@ log = logging.getLogger(__name__)
 CPU = torch.device("cpu")
 
 
+@functools.cache
 def _precisions() -> tuple[str, ...]:
     """The precisions worth timing here: bf16 only where it has kernels. On an AVX2-only
-    CPU PyTorch emulates it (a 2048² product at 0.28 GFLOP/s against 166 in fp32, session
-    17), and one Table I update would take hours."""
+    CPU PyTorch emulates it (``emulated_bf16_matmul_gflops`` in ``run``), and one Table I
+    update would take hours."""
     if bf16_runs_natively(CPU):
         return ("fp32", "bf16")
     log.warning("this CPU has no bf16 kernels (no AVX-512): bf16 is not timed")
@@ -157,7 +159,7 @@ def precision_floor(overrides: list[str], updates: int) -> dict[str, float]:
         out[f"{precision}_matmul_gflops"] = gflops = matmul_gflops(dtypes[precision])
         floor_s = flops / (gflops * 1e9)
         out[f"{precision}_floor_ratio"] = floor_s * rate["bare_updates_per_s"]
-    if "bf16_updates_per_s" not in out:
+    if "bf16" not in _precisions():
         return out
     fp32_floor_s = flops / (out["fp32_matmul_gflops"] * 1e9)
     out["bf16_vs_fp32_floor_ratio"] = fp32_floor_s * out["bf16_updates_per_s"]
@@ -279,6 +281,9 @@ def async_vs_sync(steps: int = 3000) -> dict[str, float]:
 def run() -> dict[str, float]:
     results: dict[str, float] = {}
     torch.set_num_threads(2)
+    if "bf16" not in _precisions():
+        # why bf16 is not timed here: a small product, since emulated it is that slow
+        results["emulated_bf16_matmul_gflops"] = matmul_gflops(torch.bfloat16, n=512, reps=2)
     for k, v in host_memory(3).items():
         results[f"host_memory_table1_140px_b512_{k}"] = v
     for name, overrides, n in (
