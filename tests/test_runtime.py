@@ -12,19 +12,22 @@ from tensordict import TensorDict
 from vasctk.algos import make_agent
 from vasctk.config.compose import compose
 from vasctk.env.core import make_env
+from vasctk.evaluation.policies import sample_observations
 from vasctk.train.policy import make_collector_policy
-from vasctk.train.trainer import _make_collector, _spaces
+from vasctk.train.trainer import Trainer, TrainingError, _make_collector, _spaces
 
 from .conftest import slow, vasctk
 
 SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
 
 
-def test_async_actor_process_takes_the_learners_weights():
+@pytest.mark.parametrize("runtime", ["torch", "onnxruntime"])
+def test_async_actor_process_takes_the_learners_weights(runtime):
+    # onnxruntime: the actor process rebuilds its session from the weights it is sent
     cfg = compose([*SMOKE, "train.mode=async", "train.sync_every=20"])
     shape, n = _spaces(make_env(cfg), cfg)
     agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
-    policy = make_collector_policy(agent, len(shape), random_steps=0)
+    policy = make_collector_policy(agent, len(shape), random_steps=0, runtime=runtime)
     collector = _make_collector(cfg, policy, frames=200)
     actions = []
     try:
@@ -41,6 +44,70 @@ def test_async_actor_process_takes_the_learners_weights():
     assert len(set(torch.cat(actions[:2]).tolist())) > 3  # before: sampling a fresh policy
     # after: the actor process acts with the new weights (one batch may still be in flight)
     assert (torch.cat(actions[4:]) == 3).all()
+
+
+ACTORS = {
+    "dsac_ae, 140 px images": [],
+    "sac_discrete, path features": ["experiment=fig1_state"],
+    "sac, path features": ["experiment=fig1_continuous"],
+}
+
+
+def _two_policies(overrides: list[str]):
+    cfg = compose(overrides)
+    shape, n = _spaces(make_env(cfg), cfg)
+    agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
+    obs = torch.as_tensor(sample_observations(cfg, 24, policy="random"))
+    pair = [
+        make_collector_policy(agent, len(shape), 0, runtime=r) for r in ("torch", "onnxruntime")
+    ]
+    return agent, obs, pair
+
+
+def _actions(policy, obs: torch.Tensor) -> torch.Tensor:
+    torch.manual_seed(0)  # the same Gumbel or Gaussian noise for both
+    return torch.stack([policy(TensorDict({"observation": o}, []))["action"] for o in obs])
+
+
+@pytest.mark.parametrize("overrides", ACTORS.values(), ids=ACTORS.keys())
+def test_the_onnx_runtime_actor_acts_as_the_torch_actor_on_real_observations(overrides):
+    _, obs, (in_torch, in_ort) = _two_policies(overrides)
+    got, expected = _actions(in_ort, obs), _actions(in_torch, obs)
+    if got.dtype == torch.int64:  # one-hot samples of π: the same for every observation
+        assert torch.equal(got, expected)
+    else:  # tanh-Gaussian samples: fp32 rounding apart
+        assert torch.allclose(got, expected, atol=1e-5)
+    fast = in_ort.module._fast
+    assert fast is not None and in_ort.module.runtime == "onnxruntime"
+    with torch.no_grad():
+        x = obs.float()
+        if in_ort.module.n_actions is not None:
+            assert torch.allclose(fast(x), in_torch.module.actor(x), atol=1e-4)
+        else:
+            for a, b in zip(fast(x), in_torch.module.actor.dist_params(
+                    in_torch.module.actor.encoder(x)), strict=True):  # fmt: skip
+                assert torch.allclose(a, b, atol=1e-5)
+
+
+def test_the_onnx_runtime_actor_rebuilds_when_the_learners_weights_are_loaded():
+    agent, obs, (_, in_ort) = _two_policies(ACTORS["dsac_ae, 140 px images"])
+    actor = in_ort.module.actor
+    before = _actions(in_ort, obs[:4])
+    version = int(actor.weights_version)
+    with torch.no_grad():  # the learner now prefers action 7 overwhelmingly
+        agent.actor.policy[-1].bias.fill_(-100.0)
+        agent.actor.policy[-1].bias[7] = 100.0
+    actor.load_state_dict(agent.actor.state_dict())  # what the trainer does each sync
+    assert int(actor.weights_version) == version + 1
+    after = _actions(in_ort, obs)
+    assert not (before.argmax(-1) == 7).all()
+    assert (after.argmax(-1) == 7).all()
+
+
+def test_an_unknown_actor_runtime_is_refused_with_the_choices(tmp_path):
+    cfg = compose([*SMOKE, "train.actor_runtime=tensorrt"])
+    with pytest.raises(TrainingError, match=r"train.actor_runtime=.tensorrt.*auto, torch"):
+        Trainer(cfg, tmp_path / "run")
 
 
 def test_ray_actors_on_a_local_ray_instance(tmp_path):

@@ -8,12 +8,9 @@ original on observations from real episodes (actions must agree) and timed.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import time
-import warnings
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +19,7 @@ from torch import nn
 
 from .algos.networks import for_export
 from .evaluation.policies import sample_observations
+from .train.actor_runtime import exporter_quiet
 from .train.artifacts import load_agent, resolve_checkpoint
 
 log = logging.getLogger(__name__)
@@ -36,24 +34,6 @@ class DeployedActor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         out = self.actor(obs)
         return out.argmax(-1) if self.discrete else out
-
-
-@contextlib.contextmanager
-def _exporter_quiet() -> Iterator[None]:
-    """The ONNX exporter's own INFO lines (graph passes), its notice that torchvision's ops
-    are skipped and a deprecation warning from inside it say nothing about the user's model;
-    vasctk's one line after the export does."""
-    names = ("onnxscript", "onnx_ir", "torch.onnx")
-    levels = {n: logging.getLogger(n).level for n in names}
-    for n in names:
-        logging.getLogger(n).setLevel(logging.ERROR)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)
-            yield
-    finally:
-        for n, level in levels.items():
-            logging.getLogger(n).setLevel(level)
 
 
 def _median_ms(fn, x, calls: int = 200) -> float:
@@ -100,7 +80,7 @@ def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None =
             import onnxruntime as ort
         except ImportError as e:
             raise RuntimeError("format=onnx needs ONNX: pip install 'vasctk[export]'") from e
-        with _exporter_quiet():
+        with exporter_quiet():
             torch.onnx.export(
                 model,
                 (one,),

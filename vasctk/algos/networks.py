@@ -400,7 +400,12 @@ class GaussianActor(nn.Module):
 
     def sample(self, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Reparameterised ã = tanh(μ + σξ), log π(ã|s) with the tanh correction, tanh(μ)."""
-        mean, log_std = self.dist_params(h)
+        return self.sample_from(*self.dist_params(h))
+
+    @staticmethod
+    def sample_from(
+        mean: torch.Tensor, log_std: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         std = log_std.exp()
         u = mean + std * torch.randn_like(mean)
         a = torch.tanh(u)

@@ -23,6 +23,7 @@
 
 from __future__ import annotations
 
+import copy
 import functools
 import logging
 import tempfile
@@ -38,9 +39,10 @@ from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 from ..algos import Batch, make_agent
 from ..algos.networks import PixelEncoder, bf16_runs_natively
 from ..config.compose import compose
+from ..env.core import make_env
 from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy
-from ..train.trainer import Trainer
+from ..train.trainer import Trainer, _spaces
 
 log = logging.getLogger(__name__)
 CPU = torch.device("cpu")
@@ -190,17 +192,7 @@ def host_memory(updates: int) -> dict[str, float]:
     return out
 
 
-def actor_latency(calls: int = 2000) -> dict[str, float]:
-    """p50/p99 of the collector's policy on one 140 px image, one thread, and p50 against
-    the actor's FLOP floor (its counted FLOPs at the 1-thread fp32 matrix rate)."""
-    from torch.utils.flop_counter import FlopCounterMode
-
-    torch.set_num_threads(1)
-    cfg = compose([])
-    size = cfg.obs.image_size
-    agent = make_agent(cfg.algo, (2, size, size), 10, CPU)
-    policy = make_collector_policy(agent, obs_ndim=3, random_steps=0)
-    obs = _random_transitions(1, size)["observation"][0]
+def _policy_p50_p99(policy, obs: torch.Tensor, calls: int) -> tuple[float, float]:
     times = []
     for i in range(calls + 50):
         td = TensorDict({"observation": obs}, batch_size=[])
@@ -209,20 +201,56 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
         if i >= 50:
             times.append(time.perf_counter() - t0)
     ms = np.asarray(times) * 1e3
-    actor = policy.module.actor
+    return float(np.percentile(ms, 50)), float(np.percentile(ms, 99))
+
+
+def actor_latency(calls: int = 2000) -> dict[str, float]:
+    """p50/p99 of the collector's policy on one 140 px image, one thread, with the default
+    ``train.actor_runtime`` and with each runtime, and p50 against the actor's FLOP floor
+    (its counted FLOPs at the 1-thread fp32 matrix rate); p50s of the path-feature actor
+    of ``experiment=fig1_state`` too."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from ..train.actor_runtime import onnxruntime_available
+
+    torch.set_num_threads(1)
+    cfg = compose([])
+    size = cfg.obs.image_size
+    agent = make_agent(cfg.algo, (2, size, size), 10, CPU)
+    obs = _random_transitions(1, size)["observation"][0]
+    out: dict[str, float] = {}
+    out["p50_ms"], out["p99_ms"] = _policy_p50_p99(
+        make_collector_policy(agent, obs_ndim=3, random_steps=0, runtime=cfg.train.actor_runtime),
+        obs,
+        calls,
+    )
+    runtimes = ("torch", "onnxruntime") if onnxruntime_available() else ("torch",)
+    state_cfg = compose(["experiment=fig1_state"])
+    env = make_env(state_cfg)
+    state_shape, n_actions = _spaces(env, state_cfg)
+    env.close()
+    state_agent = make_agent(state_cfg.algo, state_shape, n_actions, CPU)
+    features = torch.randn(state_shape)
+    for runtime in runtimes:
+        policy = make_collector_policy(agent, obs_ndim=3, random_steps=0, runtime=runtime)
+        out[f"{runtime}_p50_ms"], out[f"{runtime}_p99_ms"] = _policy_p50_p99(policy, obs, calls)
+        policy = make_collector_policy(state_agent, obs_ndim=1, random_steps=0, runtime=runtime)
+        out[f"state_{runtime}_p50_ms"], _ = _policy_p50_p99(policy, features, calls)
+    if "onnxruntime" in runtimes:
+        out["onnxruntime_speedup"] = out["torch_p50_ms"] / out["onnxruntime_p50_ms"]
+        out["state_onnxruntime_speedup"] = (
+            out["state_torch_p50_ms"] / out["state_onnxruntime_p50_ms"]
+        )
+    actor = copy.deepcopy(agent.actor)
     _unfuse([actor])
     counter = FlopCounterMode(display=False)
     with torch.inference_mode(), counter:
         actor(obs.unsqueeze(0).float())
     floor_ms = counter.get_total_flops() / (matmul_gflops(torch.float32) * 1e9) * 1e3
-    p50 = float(np.percentile(ms, 50))
-    return {
-        "p50_ms": p50,
-        "p99_ms": float(np.percentile(ms, 99)),
-        "mflop": counter.get_total_flops() / 1e6,
-        "floor_ms": floor_ms,
-        "p50_over_floor": p50 / floor_ms,
-    }
+    out["mflop"] = counter.get_total_flops() / 1e6
+    out["floor_ms"] = floor_ms
+    out["p50_over_floor"] = out["p50_ms"] / floor_ms
+    return out
 
 
 def _train(overrides: list[str]) -> tuple[float, float, float]:

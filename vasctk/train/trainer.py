@@ -40,6 +40,7 @@ from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy
 from . import checkpoint as ckpt
+from .actor_runtime import resolve_actor_runtime
 from .host_memory import set_host_memory
 from .loggers import make_trackers
 from .metrics import MetricsWriter, run_tags
@@ -227,6 +228,10 @@ class Trainer:
         if cfg.train.mode not in MODES:
             raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
         validate(cfg)  # ranges (a config built by hand has not been through compose)
+        try:
+            resolve_actor_runtime(cfg.train.actor_runtime)
+        except ValueError as e:
+            raise TrainingError(str(e)) from None
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
         set_host_memory(cfg.train.host_memory)  # before the first large tensor
         a = cfg.algo
@@ -523,6 +528,7 @@ class Trainer:
             len(self.obs_shape),
             math.ceil(random_left / workers),
             getattr(cfg.algo, "forward_bias", 0.0),
+            t.actor_runtime,
         )
         collector = _make_collector(cfg, policy, frames, self._robot_env)
         collector.set_seed(cfg.seed + p.env_steps)

@@ -1,0 +1,138 @@
+"""The actor's forward pass through ONNX Runtime (``train.actor_runtime``).
+
+One observation at a time on one thread, PyTorch spends most of an actor call outside the
+arithmetic: 1.2 ms for the 140 px DSAC-AE actor against 0.4 ms through ONNX Runtime, and
+0.13 against 0.04 ms for the path-feature MLP (AMD EPYC, one thread; ``make bench``,
+section ``learning``, keys ``actor_*``). The graph is exported once, in the process that
+acts, and an ONNX Runtime session is built from it with the live weights as its
+initializers (3-4 ms); it is rebuilt whenever the weights change, which the trainer's
+weight copy announces by loading a state dict into the actor (see ``WeightsVersion``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import warnings
+from collections.abc import Iterator
+
+import torch
+from torch import nn
+
+from ..algos.networks import for_export
+
+log = logging.getLogger(__name__)
+RUNTIMES = ("auto", "torch", "onnxruntime")
+
+
+@contextlib.contextmanager
+def exporter_quiet() -> Iterator[None]:
+    """The ONNX exporter's own INFO lines (graph passes), its notice that torchvision's ops
+    are skipped and its deprecation warnings say nothing about the user's model."""
+    names = ("onnxscript", "onnx_ir", "torch.onnx")
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
+
+
+def onnxruntime_available() -> bool:
+    try:
+        import onnx  # noqa: F401
+        import onnxruntime  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def resolve_actor_runtime(runtime: str, images: bool = True) -> str:
+    """``auto``: ONNX Runtime for a pixel actor where it is installed (the ``export``
+    extra), else torch. A path-feature MLP stays in torch: it saves a tenth of a millisecond
+    there, next to a 4 ms simulator step, and the learning checks on path features keep the
+    trajectories they were measured on."""
+    if runtime not in RUNTIMES:
+        raise ValueError(
+            f"train.actor_runtime={runtime!r} is unknown: use auto, torch or onnxruntime"
+        )
+    if runtime == "auto":
+        return "onnxruntime" if images and onnxruntime_available() else "torch"
+    if runtime == "onnxruntime" and not onnxruntime_available():
+        raise ValueError(
+            "train.actor_runtime=onnxruntime needs ONNX Runtime: pip install 'vasctk[export]', "
+            "or train.actor_runtime=torch"
+        )
+    return runtime
+
+
+class OnnxRuntimeForward:
+    """``module(x)`` computed by ONNX Runtime on one thread, from ``module``'s current
+    weights. ``refresh()`` rebuilds the session after the weights changed; the outputs are
+    torch tensors (several outputs: a tuple)."""
+
+    def __init__(self, module: nn.Module, example: torch.Tensor) -> None:
+        import onnx
+
+        self.module = module
+        exported = for_export(module).eval()  # fp32, standard layout, plain conv + ReLU
+        buffer = io.BytesIO()
+        with exporter_quiet(), torch.no_grad():
+            torch.onnx.export(
+                exported,
+                (example,),
+                buffer,
+                input_names=["observation"],
+                dynamic_axes={"observation": {0: "batch"}},
+                dynamo=False,  # the TorchScript exporter: 60 ms, against seconds for dynamo
+                do_constant_folding=False,  # keeps every initializer named as its weight
+            )
+        self._model = buffer.getvalue()
+        names = [t.name for t in onnx.load_from_string(self._model).graph.initializer]
+        missing = [n for n in names if n not in module.state_dict()]
+        if missing:  # a folded or renamed weight could not follow the learner's
+            raise ValueError(f"exported actor has initializers that are not weights: {missing}")
+        self._names = names
+        self._session = None
+        self.refresh()
+
+    def refresh(self) -> None:
+        import onnxruntime as ort
+
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = options.inter_op_num_threads = 1
+        options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        options.log_severity_level = 3  # errors only
+        state = self.module.state_dict()
+        # the session reads these when it is built; they are kept as long as it lives
+        self._values = [
+            ort.OrtValue.ortvalue_from_numpy(state[n].detach().float().contiguous().numpy())
+            for n in self._names
+        ]
+        for name, value in zip(self._names, self._values, strict=True):
+            options.add_initializer(name, value)
+        self._session = ort.InferenceSession(
+            self._model, options, providers=["CPUExecutionProvider"]
+        )
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor | tuple[torch.Tensor, ...]:
+        feed = {"observation": x.float().contiguous().numpy()}
+        out = [torch.from_numpy(o) for o in self._session.run(None, feed)]
+        return out[0] if len(out) == 1 else tuple(out)
+
+
+class GaussianParams(nn.Module):
+    """``obs ↦ (μ, log σ)`` of a :class:`GaussianActor`: the part worth exporting; the
+    sample is drawn in torch, with torch's random numbers."""
+
+    def __init__(self, actor: nn.Module) -> None:
+        super().__init__()
+        self.actor = actor
+
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.actor.dist_params(self.actor.encoder(obs))
