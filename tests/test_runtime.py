@@ -92,16 +92,22 @@ def test_the_onnx_runtime_actor_acts_as_the_torch_actor_on_real_observations(ove
 def test_the_onnx_runtime_actor_rebuilds_when_the_learners_weights_are_loaded():
     agent, obs, (_, in_ort) = _two_policies(ACTORS["dsac_ae, 140 px images"])
     actor = in_ort.module.actor
-    before = _actions(in_ort, obs[:4])
+    _actions(in_ort, obs[:2])  # the session is built from the first weights
     version = int(actor.weights_version)
-    with torch.no_grad():  # the learner now prefers action 7 overwhelmingly
-        agent.actor.policy[-1].bias.fill_(-100.0)
-        agent.actor.policy[-1].bias[7] = 100.0
-    actor.load_state_dict(agent.actor.state_dict())  # what the trainer does each sync
+    torch.manual_seed(1)  # every weight differs, not only the policy head's bias
+    learner = make_agent(agent.cfg, tuple(obs.shape[1:]), agent.n_actions, torch.device("cpu"))
+    with torch.no_grad():  # and the learner now prefers action 7 overwhelmingly
+        learner.actor.policy[-1].bias.fill_(-100.0)
+        learner.actor.policy[-1].bias[7] = 100.0
+    actor.load_state_dict(learner.actor.state_dict())  # what the trainer does each sync
     assert int(actor.weights_version) == version + 1
-    after = _actions(in_ort, obs)
-    assert not (before.argmax(-1) == 7).all()
-    assert (after.argmax(-1) == 7).all()
+    assert (_actions(in_ort, obs).argmax(-1) == 7).all()
+    with torch.no_grad():
+        learner.actor.policy[-1].bias.zero_()  # logits that depend on every weight
+        actor.load_state_dict(learner.actor.state_dict())
+        _actions(in_ort, obs[:1])
+        x = obs.float()
+        assert torch.allclose(in_ort.module._fast(x), learner.actor(x), atol=1e-5)
 
 
 def test_an_unknown_actor_runtime_is_refused_with_the_choices(tmp_path):

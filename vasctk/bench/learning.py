@@ -280,12 +280,16 @@ def async_vs_sync(steps: int = 3000) -> dict[str, float]:
         "algo.random_steps=0",
     ]
     torch.set_num_threads(2)
-    _, collect_rate, _ = _train([*base, "train.mode=sync", f"algo.learning_starts={steps + 1}"])
+    collect_only = [*base, "train.mode=sync", f"algo.learning_starts={steps + 1}"]
+    _, collect_rate, _ = _train(collect_only)
+    # what the actor's runtime is worth to collection: the same steps with a torch actor
+    _, collect_torch, _ = _train([*collect_only, "train.actor_runtime=torch"])
     torch.set_num_threads(1)
     update_rate = learner_updates(["experiment=quickstart"], 15)["bare_updates_per_s"]
     ratio = update_rate / collect_rate  # updates per env step that cost what the step costs
     out: dict[str, float] = {
         "collect_steps_per_s": collect_rate,
+        "collect_steps_per_s_torch_actor": collect_torch,
         "learner_1thread_updates_per_s": update_rate,
         "updates_per_step": ratio,
     }

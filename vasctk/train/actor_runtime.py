@@ -1,12 +1,14 @@
 """The actor's forward pass through ONNX Runtime (``train.actor_runtime``).
 
 One observation at a time on one thread, PyTorch spends most of an actor call outside the
-arithmetic: 1.2 ms for the 140 px DSAC-AE actor against 0.4 ms through ONNX Runtime, and
-0.13 against 0.04 ms for the path-feature MLP (AMD EPYC, one thread; ``make bench``,
-section ``learning``, keys ``actor_*``). The graph is exported once, in the process that
-acts, and an ONNX Runtime session is built from it with the live weights as its
-initializers (3-4 ms); it is rebuilt whenever the weights change, which the trainer's
-weight copy announces by loading a state dict into the actor (see ``WeightsVersion``).
+arithmetic: the collector's 140 px DSAC-AE policy took 1.20 ms in torch and 0.57 ms with
+its forward pass in ONNX Runtime, the path-feature policy 0.23 and 0.20 ms (AMD EPYC;
+``make bench``, section ``learning``, keys ``actor_latency_*``).
+
+The graph is exported once, in the process that acts; an ONNX Runtime session is built
+from it with the live weights written in, and built again (4-6 ms) whenever the weights
+change, which the trainer's weight copy announces by loading a state dict into the actor
+(``weights_version``, train/policy.py).
 """
 
 from __future__ import annotations
@@ -92,32 +94,31 @@ class OnnxRuntimeForward:
                 dynamo=False,  # the TorchScript exporter: 60 ms, against seconds for dynamo
                 do_constant_folding=False,  # keeps every initializer named as its weight
             )
-        self._model = buffer.getvalue()
-        names = [t.name for t in onnx.load_from_string(self._model).graph.initializer]
+        self._model = onnx.load_from_string(buffer.getvalue())
+        names = [t.name for t in self._model.graph.initializer]
         missing = [n for n in names if n not in module.state_dict()]
         if missing:  # a folded or renamed weight could not follow the learner's
             raise ValueError(f"exported actor has initializers that are not weights: {missing}")
-        self._names = names
         self._session = None
         self.refresh()
 
     def refresh(self) -> None:
+        """A new session from the graph with ``module``'s current weights written into it.
+        (ONNX Runtime's ``SessionOptions.add_initializer`` is no substitute: overriding
+        every weight of this graph with it changed only some of them.)"""
         import onnxruntime as ort
+        from onnx import numpy_helper
 
+        state = self.module.state_dict()
+        for init in self._model.graph.initializer:
+            value = state[init.name].detach().float().contiguous().numpy()
+            init.CopyFrom(numpy_helper.from_array(value, init.name))
         options = ort.SessionOptions()
         options.intra_op_num_threads = options.inter_op_num_threads = 1
         options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
         options.log_severity_level = 3  # errors only
-        state = self.module.state_dict()
-        # the session reads these when it is built; they are kept as long as it lives
-        self._values = [
-            ort.OrtValue.ortvalue_from_numpy(state[n].detach().float().contiguous().numpy())
-            for n in self._names
-        ]
-        for name, value in zip(self._names, self._values, strict=True):
-            options.add_initializer(name, value)
         self._session = ort.InferenceSession(
-            self._model, options, providers=["CPUExecutionProvider"]
+            self._model.SerializeToString(), options, providers=["CPUExecutionProvider"]
         )
 
     def __call__(self, x: torch.Tensor) -> torch.Tensor | tuple[torch.Tensor, ...]:

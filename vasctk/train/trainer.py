@@ -530,6 +530,9 @@ class Trainer:
             getattr(cfg.algo, "forward_bias", 0.0),
             t.actor_runtime,
         )
+        log.info(
+            "actor on cpu in %s (train.actor_runtime=%s)", policy.module.runtime, t.actor_runtime
+        )
         collector = _make_collector(cfg, policy, frames, self._robot_env)
         collector.set_seed(cfg.seed + p.env_steps)
         if t.learner_threads > 0:
