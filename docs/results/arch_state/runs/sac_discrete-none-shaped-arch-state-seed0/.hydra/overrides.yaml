@@ -1,0 +1,3 @@
+- seed=0
+- experiment=arch_state
+- train.progress=False

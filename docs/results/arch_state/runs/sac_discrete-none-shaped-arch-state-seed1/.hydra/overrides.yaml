@@ -1,0 +1,3 @@
+- seed=1
+- experiment=arch_state
+- train.progress=False

@@ -1,0 +1,3 @@
+- seed=2
+- experiment=arch_state
+- train.progress=False
