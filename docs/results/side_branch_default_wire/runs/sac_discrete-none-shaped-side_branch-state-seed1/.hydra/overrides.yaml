@@ -1,0 +1,9 @@
+- experiment=fork_state
+- phantom=side_branch
+- env.max_steps=200
+- train.total_steps=8000
+- train.eval_every=2000
+- train.eval_episodes=20
+- train.checkpoint_every=2000
+- seed=1
+- train.progress=False
