@@ -153,6 +153,22 @@ def test_eval_video_has_a_frame_per_step(tmp_path):
     assert "argv[0]=" not in res.stdout + res.stderr
 
 
+def test_a_scripted_baseline_under_a_seed_sweeping_preset_runs_once(tmp_path):
+    # experiment=arch_state sweeps seed=0,1,2 for training (hydra.mode=MULTIRUN)
+    out = tmp_path / "ev"
+    res = vasctk("eval", "policy=forward", "experiment=arch_state", "env.max_steps=10",
+                 "eval.episodes=1", f"hydra.run.dir={out}")  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert (res.stdout + res.stderr).count("paper: success") == 1
+    assert len(pd.read_csv(out / "episodes.csv")) == 1
+    # a sweep asked for on the command line is still one
+    sweep = tmp_path / "sweep"
+    res = vasctk("eval", "-m", "policy=forward,random", *STRAIGHT, "eval.episodes=1",
+                 f"hydra.sweep.dir={sweep}")  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert {p.name for p in sweep.iterdir() if p.is_dir()} >= {"0", "1"}
+
+
 def test_eval_refuses_a_video_format_it_cannot_write(tmp_path):
     res = vasctk("eval", "policy=forward", *STRAIGHT, "eval.episodes=1", "video=true",
                  "eval.video_format=avi", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip

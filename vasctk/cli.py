@@ -383,6 +383,15 @@ def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> in
     return 0
 
 
+def _one_job(args: list[str]) -> list[str]:
+    """One job unless the command line asks for a sweep: an experiment preset's seed sweep
+    (hydra.mode=MULTIRUN) is for training; under `vasctk eval policy=expert` or `record` it
+    ran the same episodes once per seed."""
+    if any(a in ("-m", "--multirun") or a.startswith("hydra.mode=") for a in args):
+        return args
+    return [*args, "hydra.mode=RUN"]
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     # TorchRL logs every storage it allocates at INFO; RL_LOGGING_LEVEL=INFO brings it back
@@ -416,7 +425,7 @@ def main(argv: list[str] | None = None) -> int:
             rest = [*rest, f"hydra.run.dir={resume[0]}", "hydra.output_subdir=.hydra_resume"]
         return _hydra(_train, "vasctk-train", rest)
     if cmd == "eval":
-        return _hydra(_eval, "vasctk-eval", rest)
+        return _hydra(_eval, "vasctk-eval", _one_job(rest))
     if cmd == "report":
         return _report(rest)
     if cmd == "export":
@@ -424,7 +433,7 @@ def main(argv: list[str] | None = None) -> int:
     if cmd == "record":
         if rest and rest[0] in ("info", "check"):
             return _record_inspect(rest[0], rest[1:])
-        return _hydra(_record, "vasctk-record", rest)
+        return _hydra(_record, "vasctk-record", _one_job(rest))
     if cmd == "robot":
         tasks = {"emulate": _robot_emulate, "calibrate": _robot_calibrate, "check": _robot_check}
         if not rest or rest[0] not in tasks:
