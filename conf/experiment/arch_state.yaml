@@ -6,7 +6,9 @@
 # best checkpoints 95, 95 and 90 % on 20 held-out episodes (seeds 0, 1, 2), >= 95 % at each
 # of the last three evaluations of every seed, 17 min a run (3 side by side, 2 cores); on
 # the same episodes the scripted expert 55 % (its failures end on the first over-force at
-# the ostium: env.end_on_unsafe), always-forward and random 0 %.
+# the ostium: env.end_on_unsafe), always-forward and random 0 %. The first and third
+# branches (phantom.target=0,2; docs/results/arch_state_targets02/): 100/100/100 % and
+# 100/100/90 % (expert 100 and 95 %, always-forward 50 and 30 %).
 # The recipe of experiment=fig1_state (see its header for what differs from Table I and
 # why): 20 scripted-expert episodes recorded first with behaviour cloning on them, the last
 # 4 feature vectors as the observation, 400-step episodes, sync mode; 20k env steps.

@@ -1,0 +1,4 @@
+- seed=0
+- experiment=arch_state
+- phantom.target=0
+- train.progress=False

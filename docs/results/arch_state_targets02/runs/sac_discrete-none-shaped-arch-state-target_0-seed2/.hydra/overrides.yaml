@@ -1,0 +1,4 @@
+- seed=2
+- experiment=arch_state
+- phantom.target=0
+- train.progress=False
