@@ -56,9 +56,9 @@ def onnxruntime_available() -> bool:
 
 def resolve_actor_runtime(runtime: str, images: bool = True) -> str:
     """``auto``: ONNX Runtime for a pixel actor where it is installed (the ``export``
-    extra), else torch. A path-feature MLP stays in torch: it saves a tenth of a millisecond
-    there, next to a 4 ms simulator step, and the learning checks on path features keep the
-    trajectories they were measured on."""
+    extra), else torch. A path-feature MLP stays in torch: ONNX Runtime saves 0.03-0.2 ms a
+    call there, next to a 4 ms simulator step, and the learning checks on path features
+    keep the trajectories they were measured on."""
     if runtime not in RUNTIMES:
         raise ValueError(
             f"train.actor_runtime={runtime!r} is unknown: use auto, torch or onnxruntime"
