@@ -36,7 +36,8 @@ class DeployedActor(nn.Module):
         return out.argmax(-1) if self.discrete else out
 
 
-def _median_ms(fn, x, calls: int = 200) -> float:
+def median_ms(fn, x, calls: int = 200) -> float:
+    """Median wall time of ``fn(x)`` over ``calls`` calls, after 10 to warm up."""
     for _ in range(10):
         fn(x)
     times = []
@@ -115,8 +116,8 @@ def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None =
         "observations_checked": len(obs),
         "action_agreement": agreement,
         "max_abs_diff": max_diff,
-        "latency_ms_original": _median_ms(run_original, one),
-        "latency_ms_exported": _median_ms(run_exported, one),
+        "latency_ms_original": median_ms(run_original, one),
+        "latency_ms_exported": median_ms(run_exported, one),
     }
     (out.parent / f"{out.name}.json").write_text(json.dumps(result, indent=2))
     if agreement < 1.0:

@@ -40,6 +40,7 @@ from ..algos import Batch, make_agent
 from ..algos.networks import PixelEncoder, bf16_runs_natively
 from ..config.compose import compose
 from ..env.core import make_env
+from ..export import median_ms
 from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy
 from ..train.trainer import Trainer, _spaces
@@ -205,13 +206,14 @@ def _policy_p50_p99(policy, obs: torch.Tensor, calls: int) -> tuple[float, float
 
 
 def actor_latency(calls: int = 2000) -> dict[str, float]:
-    """p50/p99 of the collector's policy on one 140 px image, one thread, with the default
-    ``train.actor_runtime`` and with each runtime, and p50 against the actor's FLOP floor
-    (its counted FLOPs at the 1-thread fp32 matrix rate); p50s of the path-feature actor
-    of ``experiment=fig1_state`` too."""
+    """p50/p99 of the collector's policy on one 140 px image, one thread, in each
+    ``train.actor_runtime`` (``p50_ms``: the default's), and p50 against the actor's FLOP
+    floor (its counted FLOPs at the 1-thread fp32 matrix rate); p50s of the path-feature
+    actor of ``experiment=fig1_state`` too. ONNX Runtime: the first action (export and
+    session), a session rebuilt from new weights, and the session's ``run`` alone."""
     from torch.utils.flop_counter import FlopCounterMode
 
-    from ..train.actor_runtime import onnxruntime_available
+    from ..train.actor_runtime import onnxruntime_available, resolve_actor_runtime
 
     torch.set_num_threads(1)
     cfg = compose([])
@@ -219,11 +221,6 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     agent = make_agent(cfg.algo, (2, size, size), 10, CPU)
     obs = _random_transitions(1, size)["observation"][0]
     out: dict[str, float] = {}
-    out["p50_ms"], out["p99_ms"] = _policy_p50_p99(
-        make_collector_policy(agent, obs_ndim=3, random_steps=0, runtime=cfg.train.actor_runtime),
-        obs,
-        calls,
-    )
     runtimes = ("torch", "onnxruntime") if onnxruntime_available() else ("torch",)
     state_cfg = compose(["experiment=fig1_state"])
     env = make_env(state_cfg)
@@ -233,9 +230,18 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     features = torch.randn(state_shape)
     for runtime in runtimes:
         policy = make_collector_policy(agent, obs_ndim=3, random_steps=0, runtime=runtime)
+        if runtime == "onnxruntime":
+            t0 = time.perf_counter()
+            policy(TensorDict({"observation": obs}, batch_size=[]))
+            out["onnxruntime_first_action_ms"] = (time.perf_counter() - t0) * 1e3
+            fast, x = policy.module._fast, obs.unsqueeze(0)
+            out["onnxruntime_rebuild_ms"] = median_ms(type(fast).refresh, fast, 10)
+            out["onnxruntime_run_p50_ms"] = median_ms(fast, x, calls)
         out[f"{runtime}_p50_ms"], out[f"{runtime}_p99_ms"] = _policy_p50_p99(policy, obs, calls)
         policy = make_collector_policy(state_agent, obs_ndim=1, random_steps=0, runtime=runtime)
         out[f"state_{runtime}_p50_ms"], _ = _policy_p50_p99(policy, features, calls)
+    default = resolve_actor_runtime(cfg.train.actor_runtime, images=True)
+    out["p50_ms"], out["p99_ms"] = out[f"{default}_p50_ms"], out[f"{default}_p99_ms"]
     if "onnxruntime" in runtimes:
         out["onnxruntime_speedup"] = out["torch_p50_ms"] / out["onnxruntime_p50_ms"]
         out["state_onnxruntime_speedup"] = (
@@ -250,6 +256,8 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     out["mflop"] = counter.get_total_flops() / 1e6
     out["floor_ms"] = floor_ms
     out["p50_over_floor"] = out["p50_ms"] / floor_ms
+    if "onnxruntime" in runtimes:
+        out["onnxruntime_run_over_floor"] = out["onnxruntime_run_p50_ms"] / floor_ms
     return out
 
 

@@ -6,7 +6,7 @@ its forward pass in ONNX Runtime, the path-feature policy 0.23 and 0.20 ms (AMD 
 ``make bench``, section ``learning``, keys ``actor_latency_*``).
 
 The graph is exported once, in the process that acts; an ONNX Runtime session is built
-from it with the live weights written in, and built again (4-6 ms) whenever the weights
+from it with the live weights written in, and built again (5 ms) whenever the weights
 change, which the trainer's weight copy announces by loading a state dict into the actor
 (``weights_version``, train/policy.py).
 """
@@ -91,15 +91,14 @@ class OnnxRuntimeForward:
                 buffer,
                 input_names=["observation"],
                 dynamic_axes={"observation": {0: "batch"}},
-                dynamo=False,  # the TorchScript exporter: 60 ms, against seconds for dynamo
+                dynamo=False,  # the TorchScript exporter: fast; dynamo takes seconds
                 do_constant_folding=False,  # keeps every initializer named as its weight
             )
         self._model = onnx.load_from_string(buffer.getvalue())
-        names = [t.name for t in self._model.graph.initializer]
-        missing = [n for n in names if n not in module.state_dict()]
+        weights = module.state_dict()
+        missing = [t.name for t in self._model.graph.initializer if t.name not in weights]
         if missing:  # a folded or renamed weight could not follow the learner's
             raise ValueError(f"exported actor has initializers that are not weights: {missing}")
-        self._session = None
         self.refresh()
 
     def refresh(self) -> None:

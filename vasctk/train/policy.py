@@ -87,6 +87,15 @@ class ExplorationPolicy(nn.Module):
         self._fast_version = version
         return self._fast
 
+    def _policy_outputs(self, obs: torch.Tensor):
+        """π's logits, or (μ, log σ): through ONNX Runtime where it acts, else in torch."""
+        fast = self._fast_forward(obs) if self.runtime == "onnxruntime" else None
+        if fast is not None:
+            return fast(obs)
+        if self.n_actions is not None:
+            return self.actor(obs)
+        return self.actor.dist_params(self.actor.encoder(obs))
+
     @torch.inference_mode()
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
         unbatched = observation.dim() == self.obs_ndim
@@ -98,18 +107,13 @@ class ExplorationPolicy(nn.Module):
         if self.steps_taken < self.random_steps:
             action = self._random(n)
         elif self.n_actions is not None:
-            fast = self._fast_forward(obs) if self.runtime == "onnxruntime" else None
-            logits = fast(obs) if fast is not None else self.actor(obs)
+            logits = self._policy_outputs(obs)
             # a sample of softmax(logits) by the Gumbel-max trick: argmax(logits - log E),
             # E ~ Exp(1); cheaper per call than building a Categorical
             idx = (logits - torch.empty_like(logits).exponential_().log()).argmax(-1)
             action = F.one_hot(idx, self.n_actions).to(torch.int64)
         else:
-            fast = self._fast_forward(obs) if self.runtime == "onnxruntime" else None
-            mean, log_std = (
-                fast(obs) if fast is not None else self.actor.dist_params(self.actor.encoder(obs))
-            )
-            action, _, _ = self.actor.sample_from(mean, log_std)
+            action, _, _ = self.actor.sample_from(*self._policy_outputs(obs))
         self.steps_taken += n
         return action[0] if unbatched else action
 
