@@ -321,38 +321,93 @@ def test_reruns_change_nothing_where_nothing_blows_up():
     np.testing.assert_array_equal(without, with_reruns)
 
 
-def _furthest_beyond_the_lumen(*overrides: str, actions: int = 300) -> float:
+def _furthest_beyond_the_lumen(
+    *overrides: str, actions: int = 300, mask: int = 1, expert: bool = False
+) -> tuple[float, int]:
     """mm of the wire point furthest outside the lumen (the model's radius) over random
-    actions on sharp-cornered mask 1, as ``make bench`` measures it (section ``reach``)."""
+    actions (or the expert's) on a sharp-cornered mask, as ``make bench`` measures it
+    (section ``reach``), and the steps in which the robot was held at a wall."""
+    from vasctk.bench.reach import _on
+    from vasctk.evaluation.expert import ExpertPolicy
+    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
+
+    img, outset, target = sharp_corner_mask(mask)
+    tree = from_mask(img, outset, [target])
+    env, rng, worst = _on(tree, 400, overrides), np.random.default_rng(mask), 0.0
+    obs, _ = env.reset(seed=0)
+    policy = ExpertPolicy()
+    policy.bind(env)
+    for _ in range(actions):
+        res = env.step(policy(obs) if expert else int(rng.integers(10)))
+        obs = res.observation
+        if "diverged" not in res.info:
+            worst = max(worst, tree.beyond_the_lumen(env.telemetry.wire_points))
+        if res.terminated or res.truncated:
+            obs, _ = env.reset(seed=int(rng.integers(1000)))
+            policy.bind(env)
+    held = env.backend.held_steps
+    env.close()
+    return worst, held
+
+
+def test_random_pushes_into_sharp_corners_stay_near_the_lumen_and_stiffer_contacts_halve_it():
+    """Bullet's contacts alone (no robot held at the walls), on the uniform 4 mm shaft:
+    0.55 mm (Bullet's contact error reduction) and 0.02 mm (contact_erp=0.5) over 300 random
+    actions; the rest of the way to the lumen is the contact's softness under the tip's bend
+    motors (docs/physics.md, "Contact softness"). The graded default shaft: 0.64 mm, and 1.24
+    with contact_erp=0.5 (session 17): the stiffer contact is a knob for the uniform shaft."""
+    bullet_alone = ("backend/wire=uniform", "backend.wire.wall_limit_mm=null")
+    default, _ = _furthest_beyond_the_lumen(*bullet_alone)
+    stiffer, _ = _furthest_beyond_the_lumen(*bullet_alone, "backend.wire.contact_erp=0.5")
+    assert default < 1.0
+    assert stiffer < 0.8 * default and stiffer < 0.35, (default, stiffer)
+
+
+@pytest.mark.parametrize("mask", [3, 5])
+def test_a_robot_held_at_the_walls_keeps_random_pushes_in_sharp_corners_inside(mask):
+    """Masks the bench does not use (it takes 0-2). Measured over these 300 random actions:
+    0.08 and 0.19 mm beyond the lumen with the robot held at the walls (the limit is 0.2),
+    0.79 and 0.32 mm with Bullet's contacts alone (docs/physics.md, "Walls that hold")."""
+    held_at_walls, held = _furthest_beyond_the_lumen(mask=mask)
+    assert held_at_walls <= 0.25, held_at_walls
+    bullet_alone, _ = _furthest_beyond_the_lumen("backend.wire.wall_limit_mm=null", mask=mask)
+    assert held > 0 and bullet_alone > held_at_walls, (bullet_alone, held_at_walls, held)
+
+
+def test_the_expert_pushing_into_sharp_corners_no_longer_drives_the_wire_through_a_wall():
+    """Measured over these 400 expert actions on mask 3: 0.47 mm with the robot held at the
+    walls (95 steps held), 4.32 mm with Bullet's contacts alone. What is left is the rolled
+    tip loaded by its own bend between floor, ceiling and wall (docs/physics.md)."""
+    held_at_walls, held = _furthest_beyond_the_lumen(mask=3, expert=True, actions=400)
+    bullet_alone, _ = _furthest_beyond_the_lumen(
+        "backend.wire.wall_limit_mm=null", mask=3, expert=True, actions=400
+    )
+    assert held > 0
+    assert held_at_walls < 1.0 and held_at_walls < bullet_alone / 3, (held_at_walls, bullet_alone)
+
+
+def test_a_step_into_a_wall_holds_the_robot_and_says_so():
+    """With a limit of 0 mm every step that takes a wire point beyond the lumen holds the
+    robot: it reports the push it met and advances far less than commanded."""
     from vasctk.bench.reach import _on
     from vasctk.phantoms.mask import from_mask, sharp_corner_mask
 
     img, outset, target = sharp_corner_mask(1)
     tree = from_mask(img, outset, [target])
-    env, rng, worst = _on(tree, 400, overrides), np.random.default_rng(1), 0.0
+    env = _on(tree, 400, ("backend.wire.wall_limit_mm=0",))
     env.reset(seed=0)
-    for _ in range(actions):
-        res = env.step(int(rng.integers(10)))
-        if "diverged" not in res.info:
-            worst = max(worst, tree.beyond_the_lumen(env.telemetry.wire_points))
+    advanced = []
+    for _ in range(150):
+        before = env.telemetry.insertion
+        res = env.step(FORWARD)
+        if res.info.get("wall_held"):
+            advanced.append(env.telemetry.insertion - before)
         if res.terminated or res.truncated:
-            env.reset(seed=int(rng.integers(1000)))
+            break
     env.close()
-    return worst
-
-
-def test_random_pushes_into_sharp_corners_stay_near_the_lumen_and_stiffer_contacts_halve_it():
-    """Measured on the uniform 4 mm shaft: 0.55 mm (Bullet's contact error reduction) and
-    0.02 mm (contact_erp=0.5) over 300 random actions; the rest of the way to the lumen is
-    the contact's softness under the tip's bend motors (docs/physics.md, "Contact
-    softness"). The graded default shaft: 0.64 mm, and 1.24 with contact_erp=0.5 (session
-    17): the stiffer contact is a knob for the uniform shaft only."""
-    uniform = "backend/wire=uniform"
-    default = _furthest_beyond_the_lumen(uniform)
-    stiffer = _furthest_beyond_the_lumen(uniform, "backend.wire.contact_erp=0.5")
-    assert default < 1.0
-    assert stiffer < 0.8 * default and stiffer < 0.35, (default, stiffer)
-    assert _furthest_beyond_the_lumen() < 1.0
+    assert advanced, "the wire never met a wall: the hold is untested"
+    # 2 mm commanded a step; a held step is rerun with the push held
+    assert np.median(advanced) < 0.5, advanced
 
 
 def test_the_expert_makes_the_same_moves_through_continuous_actions():

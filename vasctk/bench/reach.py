@@ -128,10 +128,11 @@ def wall_crossing(
     overrides: tuple[str, ...] = (),
 ) -> dict:
     """On hand-traced masks with sharp corners: how far (mm) any wire point got beyond the
-    lumen (the model's radius), and the blow-ups, under random actions and the expert."""
+    lumen (the model's radius), the blow-ups, and the steps in which the robot was held at
+    a wall (``backend.wire.wall_limit_mm``), under random actions and the expert."""
     from ..phantoms.mask import from_mask, sharp_corner_mask
 
-    worst, diverged, steps = {"random": 0.0, "expert": 0.0}, 0, 0
+    worst, diverged, steps, held = {"random": 0.0, "expert": 0.0}, 0, 0, 0
     for m in range(masks):
         img, outset, target = sharp_corner_mask(m)
         tree = from_mask(img, outset, [target])
@@ -155,11 +156,13 @@ def wall_crossing(
                     if res.terminated or res.truncated:
                         break
             steps += n
+        held += getattr(env.backend, "held_steps", 0)
         env.close()
     return {
         "sharp-corner masks: mm beyond the lumen, random actions": round(worst["random"], 2),
         "sharp-corner masks: mm beyond the lumen, expert": round(worst["expert"], 2),
         f"sharp-corner masks: blow-ups in {steps} actions": diverged,
+        f"sharp-corner masks: steps held at a wall in {steps} actions": held,
     }
 
 
@@ -183,5 +186,9 @@ def run() -> dict:
             for k, v in blow_ups(overrides=("backend.wire.max_refinements=0",)).items()
         },
         **wall_crossing(),
+        **{
+            f"{k}, Bullet's contacts alone": v
+            for k, v in wall_crossing(overrides=("backend.wire.wall_limit_mm=null",)).items()
+        },
         **{f"angled wire: {k}": v for k, v in angled.items()},
     }

@@ -118,6 +118,7 @@ RULES: dict[str, Range] = {
     "backend.wire.wall_thickness": POSITIVE,
     "backend.wire.contact_erp": Range(0.0, 1.0, low_open=True),
     "backend.wire.max_refinements": NON_NEGATIVE,
+    "backend.wire.wall_limit_mm": NON_NEGATIVE,
     "eval.video_episodes": NON_NEGATIVE,
     "backend.wire.torsional_rigidity": POSITIVE,
     "backend.wire.torsion_friction": NON_NEGATIVE,

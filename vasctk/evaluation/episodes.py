@@ -42,6 +42,8 @@ class EpisodeRecord:
     terminated: bool
     truncated: bool
     action_agreement: float = float("nan")  # backend=replay: share of recorded actions matched
+    # steps in which the simulated robot was held at a wall (backend.wire.wall_limit_mm)
+    wall_holds: int = 0
 
 
 def run_episode(
@@ -60,7 +62,7 @@ def run_episode(
     tip = np.array([info["tip_x"], info["tip_y"]])
     on_path = bool(info["on_path"])
     start = float(info["progress"])  # the episode starts 10-15 px along the path
-    total, steps, path_len, wrong = 0.0, 0, 0.0, 0
+    total, steps, path_len, wrong, holds = 0.0, 0, 0.0, 0, 0
     forces, bends, agree = [], [], []
     while True:
         res = env.step(policy(obs))
@@ -77,6 +79,7 @@ def run_episode(
         on_path = bool(i["on_path"])
         forces.append(i["force"])
         bends.append(i["bend_energy"])
+        holds += int(i.get("wall_held", 0.0) > 0)
         if "replay_agree" in i:
             agree.append(i["replay_agree"])
         if res.terminated or res.truncated:
@@ -100,6 +103,7 @@ def run_episode(
         terminated=res.terminated,
         truncated=res.truncated,
         action_agreement=float(np.mean(agree)) if agree else float("nan"),
+        wall_holds=holds,
     )
 
 
@@ -124,6 +128,7 @@ METRICS = [
     "mean_force",
     "safety_violations",
     "wrong_branch_entries",
+    "wall_holds",
     "tip_path_length",
     "bend_energy",
     "wall_time",
@@ -136,6 +141,8 @@ def summarize(episodes: pd.DataFrame) -> dict[str, float]:
     metrics a backend does not have (all NaN, e.g. action agreement off replay) are left out."""
     out = {"success_rate": float(episodes["success"].mean()), "episodes": float(len(episodes))}
     for col in METRICS[1:]:
+        if col not in episodes:  # a table written before the metric existed
+            continue
         v = episodes[col].astype(float)
         if v.notna().any():
             out[col] = float(v.mean())

@@ -128,7 +128,7 @@ def summarize_by_split(episodes: pd.DataFrame) -> pd.DataFrame:
     """Long table: split, metric, mean, std, n (success as a rate)."""
     rows = []
     for split, g in episodes.groupby("split", sort=False):
-        for m in METRICS:
+        for m in (m for m in METRICS if m in g):
             v = g[m].astype(float)
             rows.append(
                 {

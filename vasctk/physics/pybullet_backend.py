@@ -91,6 +91,13 @@ class WireParams:
     # hard into a wall when its time step is too coarse for that moment; finer steps only
     # there cost nothing while the wire moves freely (docs/physics.md, "Steps rerun finer").
     max_refinements: int = 2
+    # The robot is held at a wall (docs/physics.md, "Walls that hold"): a step that takes a
+    # wire point further beyond the lumen than this (mm, and further than it was) is rerun
+    # with the robot's push held, then with the robot still, and the attempt that crosses
+    # least is kept. Bullet's contacts yield to a chain pushed from its end: without this a
+    # jammed wire pushed on went 27 mm through a wall on sharp-cornered masks. None:
+    # Bullet's contacts alone.
+    wall_limit_mm: float | None = 0.2
     # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
     # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
     # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved
@@ -174,6 +181,8 @@ class PyBulletBackend(Backend):
         self._torsion = self._build_torsion() if prm.torsion == "elastic" else None
         self.tip_roll = 0.0  # the distal roll joint's angle (unwrapped), rad
         self.refined_steps = 0  # steps rerun at finer substeps (WireParams.max_refinements)
+        self.held_steps = 0  # steps rerun with the robot held at a wall (wall_limit_mm)
+        self._last_beyond = 0.0  # mm beyond the lumen after the last step
 
     # ------------------------------------------------------------------ construction
     def _build_phantom(self) -> None:
@@ -380,6 +389,7 @@ class PyBulletBackend(Backend):
             c.stepSimulation()
         tel = self._telemetry(0.0)
         self._last_tip = tel.tip
+        self._last_beyond = self.phantom.beyond_the_lumen(tel.wire_points)
         return tel
 
     def _set_roll(self) -> None:
@@ -409,7 +419,54 @@ class PyBulletBackend(Backend):
 
     def step(self, command: RobotCommand, duration: float) -> Telemetry:
         prm = self.params
-        start = self._save_state() if prm.max_refinements > 0 else None
+        needs_start = prm.max_refinements > 0 or prm.wall_limit_mm is not None
+        start = self._save_state() if needs_start else None
+        tel = self._refined_step(command, duration, start)
+        if prm.wall_limit_mm is not None and not tel.diverged:
+            tel = self._held_at_walls(tel, command, duration, start)
+        self._last_tip = tel.tip
+        return tel
+
+    def _crosses(self, beyond: float) -> bool:
+        """Whether a wire point went beyond the wall limit, and further than before."""
+        return beyond > self.params.wall_limit_mm and beyond > self._last_beyond + 1e-6
+
+    def _held_at_walls(
+        self, tel: Telemetry, command: RobotCommand, duration: float, start: tuple
+    ) -> Telemetry:
+        """The step, or what the robot does when the wire meets a wall that does not give."""
+        beyond = self.phantom.beyond_the_lumen(tel.wire_points)
+        if not self._crosses(beyond):
+            self._last_beyond = beyond
+            return tel
+        # Bullet's contacts yield to a chain pushed from its end, so a wire pressed into a
+        # wall sinks in by a fraction of a mm a step until it is through. The robot instead
+        # stops pushing (then stops turning), as one stalled by the wall's reaction would.
+        # Undoing a step that crosses even then was tried: a tip loaded by its own bend could
+        # then never move again (docs/physics.md, "Walls that hold").
+        pushed = tel.force
+        best = (beyond, self._save_state(), tel)
+        for held in (RobotCommand(0.0, command.rotation_speed), RobotCommand(0.0, 0.0)):
+            self._restore_state(start)
+            attempt = self._refined_step(held, duration, start)
+            b = self.phantom.beyond_the_lumen(attempt.wire_points)
+            if not attempt.diverged and b < best[0]:
+                best = (b, self._save_state(), attempt)
+            if not self._crosses(b):
+                break
+        beyond, state, tel = best
+        self._restore_state(state)
+        self.held_steps += 1
+        tel.force = max(tel.force, pushed)
+        tel.extras["wall_held"] = 1.0
+        self._last_beyond = beyond
+        return tel
+
+    def _refined_step(
+        self, command: RobotCommand, duration: float, start: tuple | None
+    ) -> Telemetry:
+        """The step, rerun at finer substeps from ``start`` while it blows up."""
+        prm = self.params
         substeps = prm.substeps
         reach = abs(command.translation_speed) * duration + prm.divergence_mm
         for refinement in range(prm.max_refinements + 1):
@@ -439,7 +496,6 @@ class PyBulletBackend(Backend):
             )
             tel.diverged = True
         self.refined_steps += substeps > prm.substeps
-        self._last_tip = tel.tip
         return tel
 
     def _advance(self, command: RobotCommand, duration: float, substeps: int) -> Telemetry:
