@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env
+from vasctk.env.core import GuidewireEnv, make_env
 from vasctk.phantoms.tree import Branch, VesselTree
 from vasctk.physics.backend import RobotCommand, StartState
 from vasctk.physics.pybullet_backend import PyBulletBackend
@@ -562,3 +562,25 @@ def test_a_shaft_of_longer_proximal_links_is_as_long_with_fewer_links_and_still_
     assert _expert_successes(["phantom=fig1", "backend.wire.proximal_link_length=6"], range(2)) == 2
     with pytest.raises(ValueError, match=r"proximal_link_length=-1\.0: use 0"):
         PyBulletBackend(tree, compose(["backend.wire.proximal_link_length=-1"]).backend.wire)
+
+
+def test_the_introducer_on_the_plate_counts_as_lumen_so_the_robot_is_not_held_there():
+    """A plate whose outset lies inside it (a user's mask need not start at the edge): the
+    shaft lies in the introducer over the plate, which must not read as a wall crossing."""
+    tree = VesselTree.from_branches(
+        "inner_outset",
+        [Branch(np.array([[75.0, 40.0], [75.0, 120.0]]), 2.0, None)],
+        targets_mm=[(75.0, 110.0)],
+    )
+    cfg = compose(["obs=state", "env.max_steps=200"])
+    backend = PyBulletBackend(tree, cfg.backend.wire)
+    env = GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
+    env.reset(seed=0)
+    assert tree.beyond_the_lumen(env.telemetry.wire_points) < 0.0
+    rng = np.random.default_rng(0)
+    for i in range(60):
+        res = env.step(int(rng.integers(10)))
+        if res.terminated or res.truncated:
+            env.reset(seed=i)
+    env.close()
+    assert backend.held_steps == 0

@@ -194,15 +194,25 @@ class VesselTree:
 
     def beyond_the_lumen(self, pts: np.ndarray) -> float:
         """mm by which the point of ``pts`` furthest outside the lumen (the model's radius)
-        lies beyond it; negative when all are inside. Points off the plate do not count: a
-        wire's shaft behind the outset lies in the introducer."""
+        lies beyond it; negative when all are inside. Points off the plate do not count, and
+        behind the outset the introducer counts as lumen (as wide as the vessel at the
+        outset): a wire's shaft lies in it, on the plate too where the outset is not on
+        the plate's edge."""
         w, h = self.plate_size
         on_plate = (pts[:, 0] > 1) & (pts[:, 0] < w - 1) & (pts[:, 1] > 1) & (pts[:, 1] < h - 1)
         if not on_plate.any():
             return 0.0
-        d, i = self.kdtree.query(pts[on_plate], k=min(8, len(self.nodes)))
+        pts = pts[on_plate]
+        d, i = self.kdtree.query(pts, k=min(8, len(self.nodes)))
         d, i = d.reshape(len(d), -1), i.reshape(len(i), -1)
-        return float(np.max(np.min(d - self.radius[i], axis=1)))
+        beyond = np.min(d - self.radius[i], axis=1)
+        u = self.outset_direction / (np.linalg.norm(self.outset_direction) + 1e-12)
+        rel = pts - self.nodes[self.outset]
+        behind = rel @ u <= 0.0
+        if behind.any():
+            across = np.abs(rel[behind] @ np.array([-u[1], u[0]])) - self.radius[self.outset]
+            beyond[behind] = np.minimum(beyond[behind], across)
+        return float(np.max(beyond))
 
     # ------------------------------------------------------------------ graph queries
     @cached_property
