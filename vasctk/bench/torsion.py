@@ -36,7 +36,10 @@ def roll_curve(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Push ``push_steps`` × 2 mm, then turn 15° a step: (commanded, tip) roll in degrees,
     both from where the turning began."""
-    wire = compose([f"backend.wire.torsion={torsion}"]).backend.wire
+    # the torsion model alone: a robot held at the walls would also stop turning where the
+    # rolled tip meets one, and the curve would show the hold, not the shaft
+    wire = compose([f"backend.wire.torsion={torsion}", "backend.wire.wall_limit_mm=null"])
+    wire = wire.backend.wire
     backend = PyBulletBackend(tree, wire)
     backend.reset(StartState(insertion=5.0, rotation=0.0))
     for _ in range(push_steps):

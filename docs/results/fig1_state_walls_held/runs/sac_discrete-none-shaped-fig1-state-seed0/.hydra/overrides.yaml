@@ -1,0 +1,3 @@
+- seed=0
+- experiment=fig1_state
+- train.progress=False

@@ -1,0 +1,3 @@
+- seed=1
+- experiment=fig1_state
+- train.progress=False

@@ -1,0 +1,3 @@
+- seed=2
+- experiment=fig1_state
+- train.progress=False
