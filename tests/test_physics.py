@@ -363,14 +363,17 @@ def test_random_pushes_into_sharp_corners_stay_near_the_lumen_and_stiffer_contac
     assert stiffer < 0.8 * default and stiffer < 0.35, (default, stiffer)
 
 
+HELD = "backend.wire.wall_limit_mm=0.2"
+
+
 @pytest.mark.parametrize("mask", [3, 5])
 def test_a_robot_held_at_the_walls_keeps_random_pushes_in_sharp_corners_inside(mask):
     """Masks the bench does not use (it takes 0-2). Measured over these 300 random actions:
     0.08 and 0.19 mm beyond the lumen with the robot held at the walls (the limit is 0.2),
     0.79 and 0.32 mm with Bullet's contacts alone (docs/physics.md, "Walls that hold")."""
-    held_at_walls, held = _furthest_beyond_the_lumen(mask=mask)
+    held_at_walls, held = _furthest_beyond_the_lumen(HELD, mask=mask)
     assert held_at_walls <= 0.25, held_at_walls
-    bullet_alone, _ = _furthest_beyond_the_lumen("backend.wire.wall_limit_mm=null", mask=mask)
+    bullet_alone, _ = _furthest_beyond_the_lumen(mask=mask)
     assert held > 0 and bullet_alone > held_at_walls, (bullet_alone, held_at_walls, held)
 
 
@@ -378,10 +381,8 @@ def test_the_expert_pushing_into_sharp_corners_no_longer_drives_the_wire_through
     """Measured over these 400 expert actions on mask 3: 0.47 mm with the robot held at the
     walls (95 steps held), 4.32 mm with Bullet's contacts alone. What is left is the rolled
     tip loaded by its own bend between floor, ceiling and wall (docs/physics.md)."""
-    held_at_walls, held = _furthest_beyond_the_lumen(mask=3, expert=True, actions=400)
-    bullet_alone, _ = _furthest_beyond_the_lumen(
-        "backend.wire.wall_limit_mm=null", mask=3, expert=True, actions=400
-    )
+    held_at_walls, held = _furthest_beyond_the_lumen(HELD, mask=3, expert=True, actions=400)
+    bullet_alone, _ = _furthest_beyond_the_lumen(mask=3, expert=True, actions=400)
     assert held > 0
     assert held_at_walls < 1.0 and held_at_walls < bullet_alone / 3, (held_at_walls, bullet_alone)
 
@@ -572,7 +573,7 @@ def test_the_introducer_on_the_plate_counts_as_lumen_so_the_robot_is_not_held_th
         [Branch(np.array([[75.0, 40.0], [75.0, 120.0]]), 2.0, None)],
         targets_mm=[(75.0, 110.0)],
     )
-    cfg = compose(["obs=state", "env.max_steps=200"])
+    cfg = compose(["obs=state", "env.max_steps=200", HELD])
     backend = PyBulletBackend(tree, cfg.backend.wire)
     env = GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
     env.reset(seed=0)

@@ -8,7 +8,7 @@
 # held out (always-forward 45 %, random 5 %, the expert 90 % on the same episodes).
 # On the graded shaft, the default wire since session 17 (docs/results/quickstart_proximal6/):
 # 85, 100 and 100 % held out (always-forward 50 %, random 5 %, the expert 90 %).
-# With the robot held at the walls, the default since session 19
+# With the robot held at the walls (backend.wire.wall_limit_mm=0.2, session 19)
 # (docs/results/quickstart_walls_held/): 90, 95 and 95 % (always-forward 50 %, random 20 %,
 # the expert 90 %).
 # NOT the paper's settings (Table I on the 15 cm Fig. 1 plate); what differs (README

@@ -134,9 +134,9 @@ def run() -> dict[str, float]:
         "env_steps_per_s_image": env_steps_per_second(["obs=image"]),
         "env_steps_per_s_state": env_steps_per_second(["obs=state"]),
         # what holding the robot at the walls costs (a look-up of every wire point a step,
-        # and the reruns where a wall is met): Bullet's contacts alone, same run
-        "env_steps_per_s_image_walls_not_held": env_steps_per_second(
-            ["obs=image", "backend.wire.wall_limit_mm=null"]
+        # and the reruns where a wall is met), against Bullet's contacts alone, same run
+        "env_steps_per_s_image_walls_held": env_steps_per_second(
+            ["obs=image", "backend.wire.wall_limit_mm=0.2"]
         ),
         # the all-4 mm shaft of sessions 1-16 against today's graded one, same run
         "env_steps_per_s_image_uniform_shaft": env_steps_per_second(

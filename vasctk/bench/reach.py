@@ -187,8 +187,8 @@ def run() -> dict:
         },
         **wall_crossing(),
         **{
-            f"{k}, Bullet's contacts alone": v
-            for k, v in wall_crossing(overrides=("backend.wire.wall_limit_mm=null",)).items()
+            f"{k}, robot held at the walls": v
+            for k, v in wall_crossing(overrides=("backend.wire.wall_limit_mm=0.2",)).items()
         },
         **{f"angled wire: {k}": v for k, v in angled.items()},
     }

@@ -95,9 +95,10 @@ class WireParams:
     # wire point further beyond the lumen than this (mm, and further than it was) is rerun
     # with the robot's push held, then with the robot still, and the attempt that crosses
     # least is kept. Bullet's contacts yield to a chain pushed from its end: without this a
-    # jammed wire pushed on went 27 mm through a wall on sharp-cornered masks. None:
-    # Bullet's contacts alone.
-    wall_limit_mm: float | None = 0.2
+    # jammed wire pushed on went 27 mm through a wall on sharp-cornered masks (1.26 with
+    # 0.2). None (the default): Bullet's contacts alone. Not the default yet: at 0.2 the
+    # short fork_state learner reached 33-80 % against 70-97 % without it.
+    wall_limit_mm: float | None = None
     # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
     # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
     # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved

@@ -4,7 +4,7 @@
 # 17; `backend/wire=uniform` is the all-4 mm shaft most of docs/results/ was made with).
 # Enters Y forks; a side branch off a vessel that goes on hardly ever (`backend/wire=angled`
 # does, docs/physics.md).
-# The robot is held at the walls (wall_limit_mm: 0.2, since session 19): a step that takes a
-# wire point further than 0.2 mm beyond the lumen is rerun with the push held, then with the
-# robot still (docs/physics.md, "Walls that hold"); `backend.wire.wall_limit_mm=null` turns
-# it off.
+# `backend.wire.wall_limit_mm=0.2` holds the robot at the walls (session 19): a step that
+# takes a wire point further than 0.2 mm beyond the lumen is rerun with the push held, then
+# with the robot still (docs/physics.md, "Walls that hold"). Off by default: it cost the
+# short fork_state learner.
