@@ -321,19 +321,26 @@ def test_reruns_change_nothing_where_nothing_blows_up():
     np.testing.assert_array_equal(without, with_reruns)
 
 
+def _sharp_corner_env(mask: int, overrides: tuple[str, ...]) -> tuple[VesselTree, GuidewireEnv]:
+    """Sharp-cornered mask ``mask`` and an env on it, as ``make bench`` (section ``reach``)."""
+    from vasctk.bench.reach import _on
+    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
+
+    img, outset, target = sharp_corner_mask(mask)
+    tree = from_mask(img, outset, [target])
+    return tree, _on(tree, 400, overrides)
+
+
 def _furthest_beyond_the_lumen(
     *overrides: str, actions: int = 300, mask: int = 1, expert: bool = False
 ) -> tuple[float, int]:
     """mm of the wire point furthest outside the lumen (the model's radius) over random
     actions (or the expert's) on a sharp-cornered mask, as ``make bench`` measures it
     (section ``reach``), and the steps in which the robot was held at a wall."""
-    from vasctk.bench.reach import _on
     from vasctk.evaluation.expert import ExpertPolicy
-    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
 
-    img, outset, target = sharp_corner_mask(mask)
-    tree = from_mask(img, outset, [target])
-    env, rng, worst = _on(tree, 400, overrides), np.random.default_rng(mask), 0.0
+    tree, env = _sharp_corner_env(mask, overrides)
+    rng, worst = np.random.default_rng(mask), 0.0
     obs, _ = env.reset(seed=0)
     policy = ExpertPolicy()
     policy.bind(env)
@@ -390,12 +397,7 @@ def test_the_expert_pushing_into_sharp_corners_no_longer_drives_the_wire_through
 def test_a_step_into_a_wall_holds_the_robot_and_says_so():
     """With a limit of 0 mm every step that takes a wire point beyond the lumen holds the
     robot: it reports the push it met and advances far less than commanded."""
-    from vasctk.bench.reach import _on
-    from vasctk.phantoms.mask import from_mask, sharp_corner_mask
-
-    img, outset, target = sharp_corner_mask(1)
-    tree = from_mask(img, outset, [target])
-    env = _on(tree, 400, ("backend.wire.wall_limit_mm=0",))
+    _, env = _sharp_corner_env(1, ("backend.wire.wall_limit_mm=0",))
     env.reset(seed=0)
     advanced = []
     for _ in range(150):

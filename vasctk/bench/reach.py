@@ -156,7 +156,7 @@ def wall_crossing(
                     if res.terminated or res.truncated:
                         break
             steps += n
-        held += getattr(env.backend, "held_steps", 0)
+        held += env.backend.held_steps
         env.close()
     return {
         "sharp-corner masks: mm beyond the lumen, random actions": round(worst["random"], 2),

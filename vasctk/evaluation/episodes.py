@@ -79,7 +79,7 @@ def run_episode(
         on_path = bool(i["on_path"])
         forces.append(i["force"])
         bends.append(i["bend_energy"])
-        holds += int(i.get("wall_held", 0.0) > 0)
+        holds += "wall_held" in i
         if "replay_agree" in i:
             agree.append(i["replay_agree"])
         if res.terminated or res.truncated:
