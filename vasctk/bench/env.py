@@ -28,6 +28,22 @@ def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 
     return float(np.median(rates))
 
 
+def expert_steps_per_second(overrides: list[str], episodes: int = 3) -> float:
+    """Env steps/s under the scripted expert on ``phantom=fig1`` with images: the wire goes
+    deep, where random actions leave it near the outset (median over episodes)."""
+    from ..evaluation.episodes import run_episode
+    from ..evaluation.expert import ExpertPolicy
+
+    cfg = compose(["obs=image", *overrides])
+    env = make_env(cfg)
+    rates = []
+    for seed in range(episodes):
+        rec = run_episode(env, ExpertPolicy(), seed, cfg.reward.force_threshold)
+        rates.append(rec.steps / rec.wall_time)
+    env.close()
+    return float(np.median(rates))
+
+
 def heading_visibility_px() -> dict[str, float]:
     """Wire pixels that change between tip headings ≥ 20° apart (min and median over pairs),
     with the paper's one-pixel wire and with a tip marker: the table of
@@ -154,6 +170,10 @@ def run() -> dict[str, float]:
         "env_steps_per_s_image_angled_wire": env_steps_per_second(
             ["obs=image", "backend/wire=angled"]
         ),
+        # random actions keep the wire near the outset; the expert's episodes go deep into
+        # fig1, where more of the wire is in the phantom
+        "expert_steps_per_s_image": expert_steps_per_second([]),
+        "expert_steps_per_s_image_angled_wire": expert_steps_per_second(["backend/wire=angled"]),
         "render_observation_ms": render_ms(),
         **heading_visibility_px(),
         **rerun_state_cost(),
