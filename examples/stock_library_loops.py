@@ -3,7 +3,7 @@ Stable-Baselines3's PPO with its stock `CnnPolicy`.
 
     python examples/stock_library_loops.py --out outputs/examples/stock
 
-`import vasctk.env.gym_env` registers the Gymnasium id `vasctk/GuidewireNav-v0`; its `cfg` is
+`import vasctk` registers the Gymnasium id `vasctk/GuidewireNav-v0`; its `cfg` is
 any config `vasctk` composes (`api.compose([...])`), and `pixel_max=255` gives the 8-bit
 images SB3 and most pixel pipelines expect (vasctk's own learners take 0/1 images).
 SB3 is optional (`pip install stable-baselines3`); without it that part is skipped.

@@ -10,7 +10,7 @@ from torchrl.envs.utils import check_env_specs
 from vasctk.config.compose import compose
 from vasctk.env.core import make_env
 from vasctk.env.gym_env import ENV_ID, GuidewireGymEnv
-from vasctk.env.torchrl_env import GuidewireTorchEnv
+from vasctk.env.torchrl_env import GuidewireTorchEnv, make_torchrl_env
 
 from .conftest import slow
 
@@ -43,6 +43,42 @@ def test_gymnasium_id_is_registered():
     obs, _ = env.reset(seed=0)
     assert obs.shape == (2, 140, 140) and obs.dtype == np.uint8
     assert set(np.unique(obs)) <= {0, 1}
+    env.close()
+
+
+def test_import_vasctk_registers_the_id_and_config_choices_pass_as_keywords():
+    """In a fresh interpreter, ``import vasctk`` alone registers the id; config groups pass
+    as keyword arguments, any other key as ``overrides``; the episode limit is on the spec."""
+    code = (
+        "import gymnasium as gym, vasctk\n"
+        "env = gym.make('vasctk/GuidewireNav-v0', obs='state', phantom='fig8',\n"
+        "               overrides=['env.max_steps=7'], max_episode_steps=7)\n"
+        "obs, _ = env.reset(seed=0)\n"
+        "steps = 0\n"
+        "while True:\n"
+        "    obs, r, term, trunc, info = env.step(0)\n"
+        "    steps += 1\n"
+        "    if term or trunc: break\n"
+        "spec = gym.spec('vasctk/GuidewireNav-v0')\n"
+        "print(env.unwrapped.core.phantom.name, obs.shape, steps, spec.max_episode_steps)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=slow(120))  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    fields = res.stdout.strip().splitlines()[-1].split()
+    assert fields[0] == "fig8" and fields[1] == "(12,)", res.stdout
+    assert int(fields[2]) <= 7 and int(fields[3]) == compose([]).env.max_steps
+    with pytest.raises(Exception, match="obz"):
+        gym.make(ENV_ID, obz="state")
+    with pytest.raises(ValueError, match="not both"):
+        GuidewireGymEnv(make_env(compose(["obs=state"])), obs="state")
+
+
+def test_the_torchrl_env_is_one_line_from_the_config_tree():
+    env = make_torchrl_env(obs="state", overrides=["env.max_steps=5"])
+    assert env.observation_spec["observation"].shape == (12,)
+    td = env.rollout(10)
+    assert td.shape[0] <= 5  # the episode limit came through the override
     env.close()
 
 

@@ -1,6 +1,37 @@
 """vasctk: RL for robot-assisted guidewire delivery, in simulation, on replays and on robots.
 
-``import vasctk.env.gym_env`` registers the Gymnasium id ``vasctk/GuidewireNav-v0``.
+``import vasctk`` registers the Gymnasium id ``vasctk/GuidewireNav-v0``:
+``gym.make("vasctk/GuidewireNav-v0", obs="state", phantom="fig8")`` builds the env from the
+config tree with those groups chosen (``overrides=["env.max_steps=200"]`` for any other key).
 """
 
+from pathlib import Path
+
 __version__ = "0.1.0"
+
+# The config tree. In a clone, vasctk/conf is a link to the repository's conf/; a wheel
+# (pip install ., pip install git+...) carries the files themselves, so every command finds
+# its configs wherever it runs.
+CONF_DIR = Path(__file__).resolve().parent / "conf"
+
+ENV_ID = "vasctk/GuidewireNav-v0"
+# env.max_steps's default (config/schema.py reads it from here), and the limit on the
+# Gymnasium spec: gym.make(ENV_ID, overrides=["env.max_steps=N"], max_episode_steps=N)
+# changes both
+DEFAULT_MAX_STEPS = 300
+
+
+def _register_gym_env() -> None:
+    # The entry point is a string, so registering imports only Gymnasium; the simulator
+    # loads when an env is made.
+    import gymnasium as gym
+
+    if ENV_ID not in gym.registry:
+        gym.register(
+            id=ENV_ID,
+            entry_point="vasctk.env.gym_env:GuidewireGymEnv",
+            max_episode_steps=DEFAULT_MAX_STEPS,
+        )
+
+
+_register_gym_env()

@@ -14,10 +14,10 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
+from . import CONF_DIR
 from .config.schema import register_configs
 
 log = logging.getLogger("vasctk")
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 USAGE = """usage: vasctk <command> [key=value ...] [-m] [--cfg job]
 

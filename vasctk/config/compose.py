@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
+from .. import CONF_DIR
 from .schema import Config, register_configs
 from .validate import validate
-
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
 def compose_node(overrides: list[str] | None = None) -> DictConfig:

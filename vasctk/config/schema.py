@@ -9,6 +9,7 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
+from .. import DEFAULT_MAX_STEPS
 from ..physics.pybullet_backend import WireParams
 from ..robot.backend import SerialBackendConfig
 from ..robot.emulator import EmulatorConfig
@@ -116,7 +117,7 @@ class RewardConfig:
 @dataclass
 class EnvConfig:
     action_interval: float = 0.5  # s, as in the paper
-    max_steps: int = 300
+    max_steps: int = DEFAULT_MAX_STEPS  # the Gymnasium spec's limit too
     start_min_px: float = 10.0  # episode start: tip 10-15 px past the outset (paper)
     start_max_px: float = 15.0
     # End the episode when the force exceeds reward.force_threshold (what a real robot's

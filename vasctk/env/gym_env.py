@@ -1,5 +1,6 @@
 """Gymnasium face of :class:`~vasctk.env.core.GuidewireEnv`, registered as
-``vasctk/GuidewireNav-v0`` (passes ``gymnasium.utils.env_checker.check_env``)."""
+``vasctk/GuidewireNav-v0`` by ``import vasctk`` (passes
+``gymnasium.utils.env_checker.check_env``)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .. import ENV_ID, _register_gym_env
 from .core import GuidewireEnv
 from .spaces import DiscreteActions
 
-ENV_ID = "vasctk/GuidewireNav-v0"
+__all__ = ["ENV_ID", "GuidewireGymEnv", "register"]
 
 
 class GuidewireGymEnv(gym.Env):
@@ -24,18 +26,39 @@ class GuidewireGymEnv(gym.Env):
         cfg: Any = None,
         render_mode: str | None = None,
         pixel_max: int = 1,
+        *,
+        phantom: str | None = None,
+        backend: str | None = None,
+        obs: str | None = None,
+        action: str | None = None,
+        reward: str | None = None,
+        experiment: str | None = None,
+        overrides: list[str] | tuple[str, ...] = (),
     ) -> None:
-        """``pixel_max``: the value of a lit pixel in image observations, 1 (vasctk's own
+        """The env of ``core``, or one built from ``cfg``, or from the config tree with the
+        named config groups chosen (``obs="state", phantom="fig8"``) and ``overrides``
+        applied (``["env.max_steps=200"]``: any key, as on the command line); an unknown
+        option or key fails, naming it. (Named groups, not ``**kwargs``: wrappers such as
+        TorchRL's ``GymEnv`` pass their own keywords to envs whose signature takes any.)
+
+        ``pixel_max``: the value of a lit pixel in image observations, 1 (vasctk's own
         learners, the paper's binary images) or 255 (what Stable-Baselines3's ``CnnPolicy``
         and most pixel pipelines expect)."""
         if pixel_max not in (1, 255):
             raise ValueError(f"pixel_max={pixel_max}: use 1 (binary images) or 255 (8-bit)")
         self.pixel_max = pixel_max
+        groups = {"phantom": phantom, "backend": backend, "obs": obs, "action": action,
+                  "reward": reward, "experiment": experiment}  # fmt: skip
+        chosen = [f"{k}={v}" for k, v in groups.items() if v is not None] + list(overrides)
+        if chosen and (core is not None or cfg is not None):
+            raise ValueError(
+                f"GuidewireGymEnv: pass a core or a cfg, or config choices ({chosen}), not both"
+            )
         if core is None:
             from ..config.compose import compose
             from .core import make_env
 
-            core = make_env(cfg if cfg is not None else compose([]))
+            core = make_env(cfg if cfg is not None else compose(chosen))
         self.core = core
         self.render_mode = render_mode
         shape = core.observation_shape
@@ -88,8 +111,5 @@ class GuidewireGymEnv(gym.Env):
 
 
 def register() -> None:
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="vasctk.env.gym_env:GuidewireGymEnv")
-
-
-register()
+    """Register ``vasctk/GuidewireNav-v0`` (``import vasctk`` already has)."""
+    _register_gym_env()

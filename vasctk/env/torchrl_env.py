@@ -142,3 +142,16 @@ class EnvFactory:
         env = GuidewireTorchEnv(self.env if self.env is not None else make_env(self.cfg))
         env.set_seed(self.seed)
         return TransformedEnv(env, Compose(StepCounter(), RewardSum()))
+
+
+def make_torchrl_env(
+    overrides: list[str] | tuple[str, ...] = (), device: str | torch.device = "cpu", **groups: str
+) -> GuidewireTorchEnv:
+    """The TorchRL env from the config tree, as ``gym.make`` builds the Gymnasium one:
+    ``make_torchrl_env(obs="state", phantom="fig8")``, or with ``overrides`` for any key
+    (``["env.max_steps=200"]``)."""
+    from ..config.compose import compose
+    from .core import make_env
+
+    chosen = [f"{k}={v}" for k, v in groups.items()] + list(overrides)
+    return GuidewireTorchEnv(make_env(compose(chosen)), device=device)
