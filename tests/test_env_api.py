@@ -184,3 +184,16 @@ def test_a_run_reloads_the_values_it_saved_not_todays_conf(tmp_path):
     # what the command overrides wins, group switches included
     cfg = load_run_config(tmp_path, ["env.max_steps=90", "eval=split", "eval.episodes=2"])
     assert cfg.env.max_steps == 90 and cfg.eval.name == "split" and cfg.eval.episodes == 2
+
+
+def test_the_config_and_the_command_line_load_no_simulator_camera_or_torch():
+    """Config is a leaf: composing and `vasctk --help` need neither PyBullet, OpenCV nor
+    torch (they load when an env or a learner is built)."""
+    code = (
+        "import sys, vasctk.config.compose, vasctk.cli\n"
+        "print(sorted(m for m in ('pybullet', 'cv2', 'torch') if m in sys.modules))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=slow(60))  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.strip() == "[]", res.stdout

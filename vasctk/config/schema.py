@@ -10,9 +10,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from .. import DEFAULT_MAX_STEPS
-from ..physics.pybullet_backend import WireParams
-from ..robot.backend import SerialBackendConfig
-from ..robot.emulator import EmulatorConfig
+from .backends import EmulatorConfig, SerialBackendConfig, WireParams
 
 
 @dataclass

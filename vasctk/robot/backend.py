@@ -16,10 +16,10 @@ import logging
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.backends import SerialBackendConfig
 from ..env.tracking import PathTracker
 from ..phantoms.tree import VesselTree, resample_polyline
 from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
@@ -31,34 +31,6 @@ from .vision import WireDetection, crop, find_tip, wire_mask
 
 log = logging.getLogger(__name__)
 WIRE_POINTS = 32  # the camera centerline, resampled: a fixed shape for recordings
-
-
-@dataclass
-class SerialBackendConfig:
-    """``backend=serial``. ``port``: a device (``/dev/ttyUSB0``) or a pyserial URL;
-    ``camera``: a device index, video file or stream URL; ``calibration``: the folder
-    written by ``vasctk robot calibrate``."""
-
-    name: str = "serial"
-    port: str = ""
-    baud: int = 115200
-    timeout_s: float = 0.25  # per reply
-    retries: int = 3
-    keepalive_s: float = 0.2  # PING when idle this long (the robot's watchdog is longer)
-    camera: str = ""
-    calibration: str = ""
-    max_translation_mm_s: float = 10.0  # never sent faster than this
-    max_rotation_deg_s: float = 120.0
-    current_limit_ma: float = 700.0  # above: STOP at once, safe penalty, episode ends
-    newton_per_ma: float = 2.0e-6  # current above idle → force on the wire (per robot)
-    idle_current_ma: float = 60.0  # the motors' current with no load on the wire
-    poll_s: float = 0.04  # current polling period during a move
-    reset_speed_mm_s: float = 6.0
-    reset_tolerance_mm: float = 1.0
-    reset_timeout_s: float = 60.0
-    # this many current-limit stops in a row (across episodes: a reset does not clear a jam)
-    # end the run with an error; 0: never
-    max_consecutive_safety_stops: int = 5
 
 
 class SerialBackend(Backend):

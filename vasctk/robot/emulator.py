@@ -22,64 +22,21 @@ import sys
 import threading
 import time
 import tty
-from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from ..config.backends import EmulatorConfig, WireParams
 from ..phantoms.tree import VesselTree
 from ..physics.backend import RobotCommand, StartState
-from ..physics.pybullet_backend import PyBulletBackend, WireParams
+from ..physics.pybullet_backend import PyBulletBackend
 from . import protocol as P
 from .render import CameraModel, FrameRenderer
 
 log = logging.getLogger(__name__)
 FIRMWARE = "vasctk-emu-1.0"
-
-
-@dataclass
-class FaultConfig:
-    """Faults to inject (probabilities per reply; counts of commands; 0 = off)."""
-
-    garble: float = 0.0  # a reply has some bytes corrupted
-    drop: float = 0.0  # a reply is never sent
-    delay_p: float = 0.0  # a reply is sent ``delay_s`` late
-    delay_s: float = 0.0
-    disconnect_after: int = 0  # the link goes dead after this many commands
-    overcurrent_after: int = 0  # from this motion command on, the current reads high
-    overcurrent_ma: float = 2500.0
-    # after this motion command's reply no reply goes out, but commands still run: the
-    # robot-to-host line is broken while the robot hears the host (and its keep-alives)
-    mute_after_moves: int = 0
-    drop_replies_to: str = ""  # a command (e.g. STOP) that runs but whose replies are lost
-
-
-@dataclass
-class EmulatorConfig:
-    """``vasctk robot emulate``. The phantom is the run's ``phantom``."""
-
-    watchdog_s: float = 0.5  # no command (or keep-alive) for this long: motors stop
-    # physics in real time, in ticks of this; 0: the simulator's own time step (0.5 s /
-    # backend.wire.substeps), at which its contact forces, and so reward.force_threshold and
-    # the current limit, were measured: at 20 ms ticks the same jam read 10-20x the force
-    tick_s: float = 0.0
-    substeps: int = 1  # simulator substeps per tick
-    fps: float = 20.0  # camera frames per second
-    http_port: int = 0  # 0: any free port
-    max_translation_mm_s: float = 20.0  # the robot's own limits (E06 beyond)
-    max_rotation_deg_s: float = 360.0
-    travel_mm: float = 0.0  # 0: the wire's length
-    idle_current_ma: float = 60.0
-    ma_per_newton: float = 5.0e5  # motor current per newton on the wire (700 mA at 1.4 mN)
-    current_noise_ma: float = 5.0
-    # time constant of the current reading: the first time step of a move reads up to 3.5 mN
-    # (accelerating the wire); the simulator reports forces averaged over its 0.5 s step
-    current_filter_s: float = 0.25
-    seed: int = 0
-    endpoint: str = ""  # write port, camera URL and calibration hints here (JSON)
-    faults: FaultConfig = field(default_factory=FaultConfig)
 
 
 class _Motion:

@@ -1,0 +1,162 @@
+"""Schemas of the backends' own settings: the simulated wire (``backend.wire``), the serial
+robot (``backend=serial``) and its emulator (``vasctk robot emulate``). Plain dataclasses,
+importing no implementation, so composing a config loads neither PyBullet nor the robot's
+serial and camera stack."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class WireParams:
+    """Guidewire and solver parameters (mm, g, s; torques in g·mm²/s²)."""
+
+    link_length: float = 4.0  # shaft links
+    # Shaft links further than distal_length behind the tip: this long (0: link_length, the
+    # uniform shaft of sessions 1-16, `backend/wire=uniform`). Bullet's joint motors cost
+    # O(n²) in the links, so fewer, longer links behind the floppy distal segment step
+    # 1.44x faster (`make bench` env) with the expert's reach and the learners' success
+    # kept; 8 mm and more lost fig8 and the Y forks (docs/physics.md, "Longer links behind
+    # the distal segment").
+    proximal_link_length: float = 6.0
+    tip_link_length: float = 1.5  # the rolling segment and the pre-bent links
+    wire_radius: float = 0.45  # 0.035 inch wire
+    n_links: int = 0  # 0: long enough for every target of the phantom
+    tip_angle_deg: float = 45.0
+    tip_links: int = 2  # pre-bent joints at the distal end
+    link_mass: float = 0.5
+    bend_max_torque: float = 1.0e5
+    bend_position_gain: float = 0.5
+    bend_velocity_gain: float = 1.0
+    tip_max_torque: float = 1.0e4
+    # Real wires are graded: a floppy distal segment (a few cm) ahead of the stiff body. The
+    # shaft joints within this many mm of the tip straighten with distal_position_gain; with
+    # a uniformly stiff shaft the tip steered but the shaft went straight on (docs/physics.md).
+    distal_length: float = 30.0
+    distal_position_gain: float = 0.015
+    friction: float = 0.1
+    robot_max_force: float = (
+        5.0e5  # 0.5 N: the robot stalls rather than push the tip through a wall
+    )
+    substeps: int = 12  # 8 (62 ms steps) made a jammed wire explode in tortuous vessels
+    solver_iterations: int = 10
+    # Bullet's contact error reduction per step (its contactERP); None keeps Bullet's own.
+    # 0.5 cut the standard wire's wall penetration under random actions 3x on sharp-cornered
+    # masks but cost fig8 expert episodes and the angled wire's side branches, so it is not
+    # the default (docs/physics.md, "Contact softness").
+    contact_erp: float | None = None
+    # The plate lies flat and the wire floats in the fluid-filled channel; gravity on the
+    # light tip links, against the planar shaft, made the tip whip when rolled.
+    gravity: float = 0.0
+    linear_damping: float = 0.5
+    angular_damping: float = 0.5
+    channel_clearance: float = 0.3  # introducer: half-width = wire radius + clearance
+    divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
+    # A step that blows up is rerun from its start with twice the substeps, up to this many
+    # times (0: the episode ends at the first blow-up). The solver flings a wire pressed
+    # hard into a wall when its time step is too coarse for that moment; finer steps only
+    # there cost nothing while the wire moves freely (docs/physics.md, "Steps rerun finer").
+    max_refinements: int = 2
+    # The robot is held at a wall (docs/physics.md, "Walls that hold"): a step that takes a
+    # wire point further beyond the lumen than this (mm, and further than it was) is rerun
+    # with the robot's push held, then with the robot still, and the attempt that crosses
+    # least is kept. Bullet's contacts yield to a chain pushed from its end: without this a
+    # jammed wire pushed on went 27 mm through a wall on sharp-cornered masks (1.26 with
+    # 0.2). None (the default): Bullet's contacts alone. Not the default yet: at 0.2 the
+    # short fork_state learner reached 33-80 % against 70-97 % without it.
+    wall_limit_mm: float | None = None
+    # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
+    # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
+    # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved
+    # vessel and whips when a pinned link breaks free (docs/physics.md, "Torque").
+    torsion: str = "rigid"
+    torsional_rigidity: float = 1.0e4  # GJ (g·mm³/s²): a link of length L has stiffness GJ/L
+    torsion_friction: float = 0.3  # μ of a link rolling against a wall: T = μ N (r + reach)
+    torsion_kinetic_ratio: float = 0.6  # sliding friction / sticking friction (whip)
+    # How a rolled pre-bent tip bends. rolled: a 3-D tip on a roll joint, flattened by the
+    # floor and ceiling (its heading jumps where the flattening flips sides). planar: the
+    # tip's bend joints lie in the plate and rest at (tip_angle / tip_links) cos(roll), the
+    # plate's projection of the rolled tip, so its heading follows the roll smoothly.
+    tip_model: str = "rolled"
+    # Where the pre-bend sits. arc: spread evenly over the tip_links joints (a curved tip).
+    # angled: all of it at the first bent joint and straight links beyond (an angled tip,
+    # "hockey stick"), whose reach across the lumen grows with the length of the straight part.
+    tip_shape: str = "arc"
+    # angled: the gain that keeps the straight links straight. At 0.1-0.2 (below the bend's
+    # 0.5) they give under the wall's load and the tip no longer springs into an ostium
+    # (docs/physics.md); softer only for experiments.
+    tip_straight_gain: float = 0.5
+    walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
+    wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
+
+
+@dataclass
+class SerialBackendConfig:
+    """``backend=serial``. ``port``: a device (``/dev/ttyUSB0``) or a pyserial URL;
+    ``camera``: a device index, video file or stream URL; ``calibration``: the folder
+    written by ``vasctk robot calibrate``."""
+
+    name: str = "serial"
+    port: str = ""
+    baud: int = 115200
+    timeout_s: float = 0.25  # per reply
+    retries: int = 3
+    keepalive_s: float = 0.2  # PING when idle this long (the robot's watchdog is longer)
+    camera: str = ""
+    calibration: str = ""
+    max_translation_mm_s: float = 10.0  # never sent faster than this
+    max_rotation_deg_s: float = 120.0
+    current_limit_ma: float = 700.0  # above: STOP at once, safe penalty, episode ends
+    newton_per_ma: float = 2.0e-6  # current above idle → force on the wire (per robot)
+    idle_current_ma: float = 60.0  # the motors' current with no load on the wire
+    poll_s: float = 0.04  # current polling period during a move
+    reset_speed_mm_s: float = 6.0
+    reset_tolerance_mm: float = 1.0
+    reset_timeout_s: float = 60.0
+    # this many current-limit stops in a row (across episodes: a reset does not clear a jam)
+    # end the run with an error; 0: never
+    max_consecutive_safety_stops: int = 5
+
+
+@dataclass
+class FaultConfig:
+    """Faults to inject (probabilities per reply; counts of commands; 0 = off)."""
+
+    garble: float = 0.0  # a reply has some bytes corrupted
+    drop: float = 0.0  # a reply is never sent
+    delay_p: float = 0.0  # a reply is sent ``delay_s`` late
+    delay_s: float = 0.0
+    disconnect_after: int = 0  # the link goes dead after this many commands
+    overcurrent_after: int = 0  # from this motion command on, the current reads high
+    overcurrent_ma: float = 2500.0
+    # after this motion command's reply no reply goes out, but commands still run: the
+    # robot-to-host line is broken while the robot hears the host (and its keep-alives)
+    mute_after_moves: int = 0
+    drop_replies_to: str = ""  # a command (e.g. STOP) that runs but whose replies are lost
+
+
+@dataclass
+class EmulatorConfig:
+    """``vasctk robot emulate``. The phantom is the run's ``phantom``."""
+
+    watchdog_s: float = 0.5  # no command (or keep-alive) for this long: motors stop
+    # physics in real time, in ticks of this; 0: the simulator's own time step (0.5 s /
+    # backend.wire.substeps), at which its contact forces, and so reward.force_threshold and
+    # the current limit, were measured: at 20 ms ticks the same jam read 10-20x the force
+    tick_s: float = 0.0
+    substeps: int = 1  # simulator substeps per tick
+    fps: float = 20.0  # camera frames per second
+    http_port: int = 0  # 0: any free port
+    max_translation_mm_s: float = 20.0  # the robot's own limits (E06 beyond)
+    max_rotation_deg_s: float = 360.0
+    travel_mm: float = 0.0  # 0: the wire's length
+    idle_current_ma: float = 60.0
+    ma_per_newton: float = 5.0e5  # motor current per newton on the wire (700 mA at 1.4 mN)
+    current_noise_ma: float = 5.0
+    # time constant of the current reading: the first time step of a move reads up to 3.5 mN
+    # (accelerating the wire); the simulator reports forces averaged over its 0.5 s step
+    current_filter_s: float = 0.25
+    seed: int = 0
+    endpoint: str = ""  # write port, camera URL and calibration hints here (JSON)
+    faults: FaultConfig = field(default_factory=FaultConfig)
