@@ -1,4 +1,4 @@
-"""Drive the env with a simple policy: a look at the simulated world, and the default job."""
+"""Drive the env with a simple policy: a look at the simulated world (`vasctk rollout`)."""
 
 from __future__ import annotations
 

@@ -277,7 +277,7 @@ class CalibrateConfig:
 
 @dataclass
 class RolloutConfig:
-    """``vasctk rollout``: drive the env with a simple policy (the default job for now)."""
+    """``vasctk rollout``: drive the env with a simple policy and look at what it did."""
 
     policy: str = "random"
     episodes: int = 3

@@ -17,12 +17,21 @@ DISCRETE_ACTION_NAMES = [
 ]
 
 
+# the paper's action numbers: forward + rotation offset, backward + rotation offset
+FORWARD, BACKWARD = 0, 5
+# offsets within a translation's five rotations (static, CCW slow, CCW fast, CW slow, CW fast)
+ROTATION_OFFSET = {(1, False): 1, (1, True): 2, (-1, False): 3, (-1, True): 4}
+
+
 class DiscreteActions:
-    """The paper's 10 actions: {forward, backward} × {static, CCW slow/fast, CW slow/fast}."""
+    """The paper's 10 actions: {forward, backward} × {static, CCW slow/fast, CW slow/fast}
+    (``FORWARD``, ``BACKWARD`` + ``ROTATION_OFFSET``); speeds, so an action's travel is
+    speed × ``env.action_interval``."""
 
     n = 10
 
-    def __init__(self, cfg: ActionConfig, interval: float) -> None:
+    def __init__(self, cfg: ActionConfig) -> None:
+        self.cfg = cfg
         s, f = np.radians(cfg.rotation_slow), np.radians(cfg.rotation_fast)
         self.rotations = [0.0, s, f, -s, -f]
         self.v = cfg.translation_speed
@@ -67,7 +76,7 @@ class ContinuousActions:
 
 def make_actions(cfg: ActionConfig, interval: float) -> DiscreteActions | ContinuousActions:
     if cfg.kind == "discrete":
-        return DiscreteActions(cfg, interval)
+        return DiscreteActions(cfg)
     if cfg.kind == "continuous":
         return ContinuousActions(cfg, interval)
     raise ValueError(f"action.kind='{cfg.kind}' is unknown: use discrete or continuous")

@@ -12,11 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..env.spaces import ContinuousActions, DiscreteActions, signed_angle
-
-FORWARD, BACKWARD = 0, 5
-# offsets within a translation's five rotations (static, CCW slow, CCW fast, CW slow, CW fast)
-ROTATION_OFFSET = {(1, False): 1, (1, True): 2, (-1, False): 3, (-1, True): 4}
+from ..env.spaces import (
+    BACKWARD,
+    FORWARD,
+    ROTATION_OFFSET,
+    ContinuousActions,
+    DiscreteActions,
+    signed_angle,
+)
 
 
 class ExpertPolicy:
@@ -56,9 +59,7 @@ class ExpertPolicy:
         # 5° or 15° a step at the defaults), sent through the continuous space: its full-scale
         # ±3 mm wiggles reversed the wire at 12 mm/s, jammed it and tripped the force limit.
         self._moves = (
-            DiscreteActions(env.actions.cfg, env.actions.interval)
-            if isinstance(env.actions, ContinuousActions)
-            else None
+            DiscreteActions(env.actions.cfg) if isinstance(env.actions, ContinuousActions) else None
         )
         self._mode, self._count = "advance", 0
         self._turn_dir, self._last_error = 1, None

@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 from ..algos import Agent
+from ..env.spaces import BACKWARD, FORWARD, ROTATION_OFFSET
 
 Policy = Callable[[np.ndarray], object]
 SCRIPTED = ("forward", "backward", "random", "forward_turning", "expert")
@@ -24,11 +25,12 @@ def scripted(name: str, discrete: bool, seed: int = 0) -> Policy:
 
         return ExpertPolicy()
     if name == "forward":
-        return (lambda obs: 0) if discrete else (lambda obs: np.array([1.0, 0.0]))
+        return (lambda obs: FORWARD) if discrete else (lambda obs: np.array([1.0, 0.0]))
     if name == "backward":
-        return (lambda obs: 5) if discrete else (lambda obs: np.array([-1.0, 0.0]))
+        return (lambda obs: BACKWARD) if discrete else (lambda obs: np.array([-1.0, 0.0]))
     if name == "forward_turning":
-        return (lambda obs: 1) if discrete else (lambda obs: np.array([1.0, 0.3]))
+        turning = FORWARD + ROTATION_OFFSET[(1, False)]  # forward, CCW slow
+        return (lambda obs: turning) if discrete else (lambda obs: np.array([1.0, 0.3]))
     if name == "random":
         if discrete:
             return lambda obs: int(rng.integers(10))

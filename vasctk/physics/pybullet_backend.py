@@ -287,6 +287,8 @@ class PyBulletBackend(Backend):
         )
 
     def reset(self, start: StartState, seed: int | None = None) -> Telemetry:
+        """``seed`` is not used: the simulation is deterministic for a given start (the
+        env draws the start from its own seeded generator)."""
         c = self.client
         c.resetJointState(self.wire, self.insert_joint, start.insertion, 0.0)
         # Start straight: a pre-bent tip placed in a narrow vessel would start inside the wall.
