@@ -30,7 +30,7 @@ def check_fit(algo, obs_kind: str, action_kind: str) -> None:
     name = algo.name
     if name not in DISCRETE + CONTINUOUS:
         raise ValueError(f"algo.name='{name}' is unknown: use dsac_ae, sac_discrete or sac")
-    check_precision(getattr(algo, "precision", "fp32"))
+    check_precision(algo.precision)
     if name in DISCRETE and action_kind != "discrete":
         raise ValueError(f"algo={name} chooses among the 10 discrete actions: use action=discrete")
     if name in CONTINUOUS and action_kind != "continuous":

@@ -149,6 +149,24 @@ class LearnerOptions(StabilityOptions):
     # must match bit for bit across machines.
     precision: str = "auto"
 
+    # What only some algorithms have, asked of every one (each answers for itself), so the
+    # trainer needs no getattr with a default.
+    def reconstruction(self) -> str:
+        """The auxiliary loss on the encoder's features (``algo.aux_loss``): none here."""
+        return "none"
+
+    def ae_pretraining_steps(self) -> int:
+        """Auto-encoder updates on prefilled frames before training: none here."""
+        return 0
+
+    def bc_trains_the_encoder(self) -> bool:
+        """Whether behaviour cloning also trains the pixel encoder: not here."""
+        return False
+
+    def random_forward_bias(self) -> float:
+        """P(a random action's translation is forced forward): uniform here."""
+        return 0.0
+
 
 @dataclass
 class DiscreteSACConfig(LearnerOptions):
@@ -182,6 +200,15 @@ class DiscreteSACConfig(LearnerOptions):
     # reconstruction loss does; false keeps SAC-AE's rule that only J(Q) and Eq. 8 reach it
     bc_trains_encoder: bool = False
 
+    def reconstruction(self) -> str:
+        return self.aux_loss
+
+    def ae_pretraining_steps(self) -> int:
+        return self.pretrain_ae_steps
+
+    def bc_trains_the_encoder(self) -> bool:
+        return self.bc_trains_encoder
+
 
 @dataclass
 class ContinuousSACConfig(LearnerOptions):
@@ -207,6 +234,9 @@ class ContinuousSACConfig(LearnerOptions):
     learning_starts: int = 5000
     forward_bias: float = 0.5  # random phase: P(translation forced forward) (thesis Sec. 3.7)
     updates_per_step: float = 1.0
+
+    def random_forward_bias(self) -> float:
+        return self.forward_bias
 
 
 @dataclass

@@ -19,7 +19,7 @@ def run_tags(cfg) -> dict[str, str | int]:
     """The config choices a report groups runs by."""
     return {
         "algo": cfg.algo.name,
-        "aux_loss": getattr(cfg.algo, "aux_loss", "none"),
+        "aux_loss": cfg.algo.reconstruction(),
         "reward": cfg.reward.name,
         "phantom": cfg.phantom.name,
         "obs": cfg.obs.kind,

@@ -240,7 +240,7 @@ class Trainer:
                 "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
                 "prefill=<recording> (e.g. from `vasctk record policy=expert`)"
             )
-        if getattr(a, "bc_trains_encoder", False) and (a.bc_weight <= 0 or cfg.obs.kind != "image"):
+        if a.bc_trains_the_encoder() and (a.bc_weight <= 0 or cfg.obs.kind != "image"):
             raise TrainingError(
                 "algo.bc_trains_encoder=true sends behaviour cloning into the pixel encoder: it "
                 "needs algo.bc_weight > 0 and obs=image"
@@ -410,7 +410,7 @@ class Trainer:
         )  # fmt: skip
         self.metrics.log(0, "prefill", {"transitions": n, "episodes": episodes,
                                         "skipped_episodes": transitions.skipped})  # fmt: skip
-        steps = getattr(self.cfg.algo, "pretrain_ae_steps", 0) if fresh else 0
+        steps = self.cfg.algo.ae_pretraining_steps() if fresh else 0
         source = self.demo_buffer if self.demo_buffer is not None else self.buffer
         if steps and n:
             for i in range(steps):
@@ -527,7 +527,7 @@ class Trainer:
             self.agent,
             len(self.obs_shape),
             math.ceil(random_left / workers),
-            getattr(cfg.algo, "forward_bias", 0.0),
+            cfg.algo.random_forward_bias(),
             t.actor_runtime,
         )
         log.info(
