@@ -2,8 +2,13 @@ import numpy as np
 import pytest
 
 from vasctk.config.schema import RewardConfig
-from vasctk.env.core import make_reward
-from vasctk.env.rewards import DenseReward, PathFollowingReward, SafeReward, SparseReward
+from vasctk.env.rewards import (
+    DenseReward,
+    PathFollowingReward,
+    SafeReward,
+    SparseReward,
+    make_reward,
+)
 from vasctk.env.tracking import StepInfo
 
 

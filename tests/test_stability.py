@@ -13,7 +13,8 @@ from vasctk.algos import make_agent
 from vasctk.algos.networks import RunningNorm
 from vasctk.algos.returns import n_step_targets
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env, make_reward
+from vasctk.env.core import make_env
+from vasctk.env.rewards import make_reward
 from vasctk.env.visibility import heading_visibility
 from vasctk.train import checkpoint as ckpt
 

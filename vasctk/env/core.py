@@ -10,64 +10,11 @@ import numpy as np
 from ..config.schema import ActionConfig, EnvConfig, ObsConfig, RewardConfig
 from ..phantoms.tree import PAPER_PX_MM, VesselTree
 from ..physics.backend import Backend, StartState, Telemetry
-from .rewards import DenseReward, PathFollowingReward, Reward, SafeReward, SparseReward
+from .rewards import make_reward
 from .spaces import make_actions, make_observation
 from .tracking import PathTracker, StepInfo
 
 log = logging.getLogger(__name__)
-
-
-def make_reward(cfg: RewardConfig) -> Reward:
-    terms = []
-    if cfg.sparse:
-        terms.append(SparseReward(bonus=cfg.sparse_bonus))
-    if cfg.dense:
-        terms.append(
-            DenseReward(
-                wrong_branch=cfg.wrong_branch,
-                out_of_model=cfg.out_of_model,
-                refund=cfg.wrong_branch_refund,
-            )
-        )
-    if cfg.safe:
-        terms.append(SafeReward(penalty=cfg.safe_penalty, threshold=cfg.force_threshold))
-    if cfg.path_following:
-        terms.append(
-            PathFollowingReward(
-                goal=cfg.pf_goal,
-                progress_gain=cfg.pf_progress_gain,
-                deviation_gain=cfg.pf_deviation_gain,
-                bend_gain=cfg.pf_bend_gain,
-                step_penalty=cfg.pf_step_penalty,
-                scale=cfg.pf_scale,
-            )
-        )
-    terms += [load_reward_term(path) for path in cfg.extra_terms]
-    return Reward(terms)
-
-
-def load_reward_term(path: str):
-    """``module:Class`` → an instance; a clear error for each way the path can be wrong."""
-    import importlib
-
-    module_name, _, attr = path.partition(":")
-    hint = "give reward.extra_terms=[module:Class], the module importable (on PYTHONPATH)"
-    if not module_name or not attr:
-        raise ValueError(f"reward.extra_terms: '{path}' is not module:Class; {hint}")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as e:
-        raise ValueError(f"reward.extra_terms: cannot import '{module_name}' ({e}); {hint}") from e
-    cls = getattr(module, attr, None)
-    if cls is None:
-        raise ValueError(f"reward.extra_terms: '{module_name}' has no '{attr}'; {hint}")
-    term = cls()
-    if not callable(term) or not isinstance(getattr(term, "name", None), str):
-        raise ValueError(
-            f"reward.extra_terms: {path} needs a `name` (str) and `__call__(prev, cur)` "
-            "returning the term's reward"
-        )
-    return term
 
 
 @dataclass
