@@ -197,3 +197,15 @@ def test_the_config_and_the_command_line_load_no_simulator_camera_or_torch():
                          timeout=slow(60))  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.strip() == "[]", res.stdout
+
+
+def test_each_backend_config_answers_for_itself_what_the_env_and_trainer_ask():
+    """Capabilities, not names: the env, the trainer and the commands ask these."""
+    sim = compose([]).backend
+    assert sim.simulated_wire() is sim.wire and not sim.one_robot()
+    assert not sim.calibrated_phantom() and sim.episodes_held() is None
+    robot = compose(["backend=serial", "backend.camera=cam.mp4"]).backend
+    assert robot.one_robot() and robot.calibrated_phantom()
+    assert robot.simulated_wire() is None and robot.camera_source() == "cam.mp4"
+    replay = compose(["backend=replay"]).backend
+    assert replay.episodes_held() is None and replay.camera_source() == ""

@@ -310,7 +310,7 @@ def _robot_emulate(cfg: DictConfig) -> None:
     from .robot.emulator import RobotEmulator
 
     c = _typed(cfg)
-    wire = c.backend.wire if c.backend.name == "pybullet" else None
+    wire = c.backend.simulated_wire()
     emulator = RobotEmulator(phantoms.load(c.phantom), c.emulator, wire)
 
     def stop(signum, frame):  # SIGTERM ends the emulator as Ctrl-C does
@@ -332,7 +332,7 @@ def _robot_calibrate(cfg: DictConfig) -> None:
 
     c = _typed(cfg)
     k = c.calibrate
-    source = c.backend.camera if c.backend.name == "serial" else ""
+    source = c.backend.camera_source()
     roi, outset, targets, width = k.roi, k.outset_px, k.targets_px, k.plate_width_mm
     with _exit_2_on(CalibrationError, CameraError, PhantomError, ValueError, OSError):
         if k.endpoint:

@@ -6,6 +6,45 @@ serial and camera stack."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..phantoms.tree import VesselTree
+    from ..physics.backend import Backend
+
+
+class BackendOptions:
+    """What the env, the trainer and the commands ask of the ``backend`` group's config,
+    each backend answering for itself, so none of them tests the backend's name. ``build``
+    imports its implementation when called: the config stays a leaf."""
+
+    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
+        """The backend, moving the wire in ``phantom`` (None for a backend that brings its
+        own, see :meth:`calibrated_phantom`)."""
+        raise NotImplementedError
+
+    def one_robot(self) -> bool:
+        """One physical robot: one connection and one wire, so collect in one process and
+        evaluate apart from training."""
+        return False
+
+    def calibrated_phantom(self) -> bool:
+        """The plate is the backend's own (a real robot's calibration), whatever ``phantom``
+        says."""
+        return False
+
+    def simulated_wire(self) -> WireParams | None:
+        """The simulated wire's parameters, for a backend that simulates one."""
+        return None
+
+    def camera_source(self) -> str:
+        """The camera that watches the plate, for a backend that has one."""
+        return ""
+
+    def episodes_held(self) -> int | None:
+        """How many episodes the backend can serve before repeating them (a recording's);
+        None: as many as asked."""
+        return None
 
 
 @dataclass
@@ -92,7 +131,7 @@ class WireParams:
 
 
 @dataclass
-class SerialBackendConfig:
+class SerialBackendConfig(BackendOptions):
     """``backend=serial``. ``port``: a device (``/dev/ttyUSB0``) or a pyserial URL;
     ``camera``: a device index, video file or stream URL; ``calibration``: the folder
     written by ``vasctk robot calibrate``."""
@@ -117,6 +156,20 @@ class SerialBackendConfig:
     # this many current-limit stops in a row (across episodes: a reset does not clear a jam)
     # end the run with an error; 0: never
     max_consecutive_safety_stops: int = 5
+
+    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
+        from ..robot.backend import SerialBackend
+
+        return SerialBackend(self)  # its phantom comes from the setup's calibration
+
+    def one_robot(self) -> bool:
+        return True
+
+    def calibrated_phantom(self) -> bool:
+        return True
+
+    def camera_source(self) -> str:
+        return self.camera
 
 
 @dataclass

@@ -4,13 +4,17 @@ unknown key or a wrong type fails when the config is composed, naming the key.""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from .. import DEFAULT_MAX_STEPS
-from .backends import EmulatorConfig, SerialBackendConfig, WireParams
+from .backends import BackendOptions, EmulatorConfig, SerialBackendConfig, WireParams
+
+if TYPE_CHECKING:
+    from ..phantoms.tree import VesselTree
+    from ..physics.backend import Backend
 
 
 @dataclass
@@ -38,19 +42,39 @@ class PhantomConfig:
 
 
 @dataclass
-class PyBulletBackendConfig:
+class PyBulletBackendConfig(BackendOptions):
     name: str = "pybullet"
     wire: WireParams = field(default_factory=WireParams)
 
+    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
+        from ..physics.pybullet_backend import PyBulletBackend
+
+        return PyBulletBackend(phantom, self.wire)
+
+    def simulated_wire(self) -> WireParams:
+        return self.wire
+
 
 @dataclass
-class ReplayBackendConfig:
+class ReplayBackendConfig(BackendOptions):
     """``backend=replay``: serve a recording (``vasctk record ...``) through the env."""
 
     name: str = "replay"
     path: str = ""
     order: str = "sequential"  # sequential | shuffle (seeded by the episode seed)
     on_mismatch: str = "follow"  # follow: ignore the agent, report agreement | strict: end
+
+    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
+        from ..recordings.replay import ReplayBackend
+
+        return ReplayBackend(phantom, self.path, self.order, self.on_mismatch, action_kind)
+
+    def episodes_held(self) -> int | None:
+        if not self.path:
+            return None
+        from ..recordings import Recording
+
+        return len(Recording(self.path))
 
 
 @dataclass

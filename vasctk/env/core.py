@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.backends import BackendOptions
 from ..config.schema import ActionConfig, EnvConfig, ObsConfig, RewardConfig
 from ..phantoms.tree import PAPER_PX_MM, VesselTree
 from ..physics.backend import Backend, StartState, Telemetry
@@ -144,22 +145,13 @@ class GuidewireEnv:
 
 
 def make_backend(cfg, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-    """The backend named by ``cfg.name`` (config group ``backend``)."""
-    if cfg.name == "pybullet":
-        from ..physics.pybullet_backend import PyBulletBackend
-
-        return PyBulletBackend(phantom, cfg.wire)
-    if cfg.name == "replay":
-        from ..recordings.replay import ReplayBackend
-
-        return ReplayBackend(phantom, cfg.path, cfg.order, cfg.on_mismatch, action_kind)
-    if cfg.name == "serial":
-        from ..robot.backend import SerialBackend
-
-        return SerialBackend(cfg)  # its phantom comes from the setup's calibration
-    raise ValueError(
-        f"backend '{cfg.name}' is not available: use backend=pybullet, replay or serial"
-    )
+    """The backend the ``backend`` group's config builds."""
+    if not isinstance(cfg, BackendOptions):
+        raise ValueError(
+            f"backend '{getattr(cfg, 'name', cfg)}' is not available: use backend=pybullet, "
+            "replay or serial"
+        )
+    return cfg.build(phantom, action_kind)
 
 
 def make_env(cfg):
@@ -172,7 +164,7 @@ def make_env(cfg):
         from .multi import AnatomySetEnv
 
         return AnatomySetEnv.from_config(cfg)
-    if cfg.backend.name == "serial":
+    if cfg.backend.calibrated_phantom():
         # the real plate is the calibrated one, whatever `phantom` says
         backend = make_backend(cfg.backend, None, cfg.action.kind)
         tree = backend.phantom

@@ -56,11 +56,9 @@ def cases(cfg, splits: list[str] | None = None) -> list[Case]:
 def _replayable(cfg, episodes: int) -> int:
     """On ``backend=replay``, no more episodes than the recording holds: the replay would
     serve the same ones again, and count repeats as new evidence."""
-    if getattr(cfg.backend, "name", "") != "replay" or not cfg.backend.path:
+    held = cfg.backend.episodes_held()
+    if held is None:
         return episodes
-    from ..recordings import Recording
-
-    held = len(Recording(cfg.backend.path))
     if episodes > held:
         log.warning(
             "backend=replay: %s holds %d episodes, so eval.episodes=%d evaluates those %d "

@@ -245,7 +245,7 @@ class Trainer:
                 "algo.bc_trains_encoder=true sends behaviour cloning into the pixel encoder: it "
                 "needs algo.bc_weight > 0 and obs=image"
             )
-        if cfg.backend.name == "serial":
+        if cfg.backend.one_robot():
             _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
@@ -261,7 +261,7 @@ class Trainer:
         # one env in this process: the spaces are read off it, and it evaluates if asked to
         env = make_env(cfg)
         self.obs_shape, self.action_size = _spaces(env, cfg)
-        self._robot_env = env if cfg.backend.name == "serial" else None
+        self._robot_env = env if cfg.backend.one_robot() else None
         if cfg.train.eval_every > 0 or self._robot_env is not None:
             self.eval_env = env
         else:
