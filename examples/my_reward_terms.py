@@ -1,7 +1,7 @@
 """A reward term of your own, for ``reward.extra_terms=[my_reward_terms:WallContact]``.
 
 A term has a ``name`` (its column ``reward_<name>`` in the step info and in recordings) and
-``__call__(prev, cur) -> float`` on the tracker's :class:`~vasctk.env.tracking.StepInfo` of the
+``__call__(prev, cur) -> float`` on the tracker's :class:`~vasctk.phantoms.tracking.StepInfo` of the
 previous and the current step (tip position, progress along the correct path, contact
 force, bend energy, ...). It is built with no arguments, in every process that steps an
 environment, so it lives in a module that is importable there (this folder on PYTHONPATH).
@@ -9,7 +9,7 @@ environment, so it lives in a module that is importable there (this folder on PY
 
 from __future__ import annotations
 
-from vasctk.env.tracking import StepInfo
+from vasctk.phantoms.tracking import StepInfo
 
 
 class WallContact:

@@ -9,7 +9,7 @@ from vasctk.env.rewards import (
     SparseReward,
     make_reward,
 )
-from vasctk.env.tracking import StepInfo
+from vasctk.phantoms.tracking import StepInfo
 
 
 def info(

@@ -9,11 +9,11 @@ import numpy as np
 
 from ..config.backends import BackendOptions
 from ..config.schema import ActionConfig, EnvConfig, ObsConfig, RewardConfig
+from ..phantoms.tracking import PathTracker, StepInfo
 from ..phantoms.tree import PAPER_PX_MM, VesselTree
 from ..physics.backend import Backend, StartState, Telemetry
 from .rewards import make_reward
 from .spaces import make_actions, make_observation
-from .tracking import PathTracker, StepInfo
 
 log = logging.getLogger(__name__)
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config.schema import RewardConfig
-from .tracking import StepInfo
+from ..phantoms.tracking import StepInfo
 
 
 @dataclass

@@ -6,9 +6,9 @@ import cv2
 import numpy as np
 
 from ..config.schema import ActionConfig, ObsConfig
+from ..phantoms.tracking import PathTracker, StepInfo
 from ..phantoms.tree import VesselTree
 from ..physics.backend import RobotCommand, Telemetry
-from .tracking import PathTracker, StepInfo
 
 DISCRETE_ACTION_NAMES = [
     f"{t}+{r}"

@@ -20,7 +20,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from ..config.backends import SerialBackendConfig
-from ..env.tracking import PathTracker
+from ..phantoms.tracking import PathTracker
 from ..phantoms.tree import VesselTree, resample_polyline
 from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
 from . import protocol as P

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..phantoms.tree import PAPER_PX_MM, VesselTree, resample_polyline
 from ..physics.backend import Telemetry
+from .tree import PAPER_PX_MM, VesselTree, resample_polyline
 
 
 @dataclass
