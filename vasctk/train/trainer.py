@@ -12,6 +12,7 @@ Modes (``train.mode``):
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -157,19 +158,23 @@ class RayWorkerCollector(Collector):
         return "Collector"
 
 
-def _one_robot(cfg) -> None:
+def _one_robot(cfg):
     """A real robot has one connection and one wire: collect in this process, and leave
-    evaluation to `vasctk eval` (it would move the wire under the collector's episode)."""
+    evaluation to `vasctk eval` (it would move the wire under the collector's episode).
+    Returns the config to train with; the caller's is left as it was."""
     t = cfg.train
     if t.mode != "sync" or t.num_collectors != 1:
-        log.info("backend=serial: one robot, so train.mode=sync with one collector")
-        t.mode, t.num_collectors = "sync", 1
+        log.info("backend=%s: one robot, so train.mode=sync with one collector", cfg.backend.name)
+        t = dataclasses.replace(t, mode="sync", num_collectors=1)
     if t.eval_every:
         log.info(
-            "backend=serial: periodic evaluation is off (it would interrupt the collector's "
-            "episode on the one robot); evaluate with `vasctk eval run=<run dir> backend=serial`"
+            "backend=%s: periodic evaluation is off (it would interrupt the collector's "
+            "episode on the one robot); evaluate with `vasctk eval run=<run dir> backend=%s`",
+            cfg.backend.name,
+            cfg.backend.name,
         )
-        t.eval_every = 0
+        t = dataclasses.replace(t, eval_every=0)
+    return dataclasses.replace(cfg, train=t)
 
 
 class Terminated(KeyboardInterrupt):
@@ -246,7 +251,7 @@ class Trainer:
                 "needs algo.bc_weight > 0 and obs=image"
             )
         if cfg.backend.one_robot():
-            _one_robot(cfg)
+            cfg = _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
         if not resume and (self.ckpt_dir / "last.pt").exists():
