@@ -64,6 +64,7 @@ nav:
       - Learners: api/algos.md
       - Physics: api/physics.md
       - Phantoms: api/phantoms.md
+      - Runs: api/runs.md
       - Evaluation and reports: api/evaluation.md
       - Recordings and the robot: api/robot.md
       - Config: api/config.md

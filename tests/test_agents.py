@@ -9,7 +9,7 @@ from tensordict import TensorDict
 
 from vasctk.algos import Batch, make_agent
 from vasctk.config.compose import compose
-from vasctk.train import checkpoint as ckpt
+from vasctk.runs import checkpoint as ckpt
 
 SMALL = ["obs.image_size=48", "algo.hidden_units=32", "algo.batch_size=8"]
 CPU = torch.device("cpu")

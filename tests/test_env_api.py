@@ -170,7 +170,7 @@ def test_a_run_reloads_the_values_it_saved_not_todays_conf(tmp_path):
     from omegaconf import OmegaConf
 
     from vasctk.config.compose import compose_node
-    from vasctk.train.artifacts import load_run_config
+    from vasctk.runs.artifacts import load_run_config
 
     (tmp_path / ".hydra").mkdir()
     (tmp_path / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(["phantom=fork"]))

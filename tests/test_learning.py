@@ -7,7 +7,7 @@ import pytest
 from vasctk.env.core import make_env
 from vasctk.evaluation import run_episodes
 from vasctk.evaluation.policies import agent_policy, scripted
-from vasctk.train.artifacts import load_agent
+from vasctk.runs.artifacts import load_agent
 
 from .conftest import slow, vasctk
 

@@ -16,7 +16,7 @@ from vasctk.config.compose import compose
 from vasctk.env.core import make_env
 from vasctk.env.rewards import make_reward
 from vasctk.env.visibility import heading_visibility
-from vasctk.train import checkpoint as ckpt
+from vasctk.runs import checkpoint as ckpt
 
 from .test_agents import CPU, make_batch
 from .test_rewards import info

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from vasctk.env.core import make_env
-from vasctk.train.artifacts import load_agent
+from vasctk.runs.artifacts import load_agent
 
 from .conftest import ctrl_c_delivered, slow, vasctk
 

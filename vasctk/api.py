@@ -38,7 +38,7 @@ def make_env(overrides: list[str] | None = None):
 def train(overrides: list[str], run_dir: str | Path) -> Path:
     """``vasctk train <overrides>`` into ``run_dir`` (which must not hold another run);
     returns the run directory."""
-    from .train.artifacts import write_run_record
+    from .runs.artifacts import write_run_record
     from .train.trainer import Trainer
 
     run_dir = Path(run_dir)

@@ -117,7 +117,7 @@ RESUMABLE = ("train.", "device=")
 def _resume_config(run_dir: Path):
     """The run's own config plus this command's ``train.*`` and ``device`` overrides, so a
     resumed run can be given more steps or another device, but not another experiment."""
-    from .train.artifacts import load_run_config
+    from .runs.artifacts import load_run_config
 
     extra = [o for o in HydraConfig.get().overrides.task if o.startswith(RESUMABLE)]
     return load_run_config(run_dir, extra)
@@ -126,8 +126,8 @@ def _resume_config(run_dir: Path):
 def _train(cfg: DictConfig) -> None:
     from .phantoms import PhantomError
     from .recordings import RecordingError
-    from .train.artifacts import write_run_record
-    from .train.checkpoint import CheckpointError
+    from .runs.artifacts import write_run_record
+    from .runs.checkpoint import CheckpointError
     from .train.trainer import Trainer, TrainingError
 
     resume = bool(cfg.resume)
@@ -195,7 +195,7 @@ def _eval(cfg: DictConfig) -> None:
     from .evaluation.policies import SCRIPTED
     from .phantoms import PhantomError
     from .recordings import RecordingError
-    from .train.checkpoint import CheckpointError
+    from .runs.checkpoint import CheckpointError
 
     errors = (CheckpointError, PhantomError, RecordingError, ValueError, *_robot_errors())
     with _exit_2_on(*errors):
@@ -241,7 +241,7 @@ def _report(args: list[str]) -> int:
 def _export(args: list[str]) -> int:
     """`vasctk export run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]`."""
     from .export import export
-    from .train.checkpoint import CheckpointError
+    from .runs.checkpoint import CheckpointError
 
     _plain_logging()
     opts = dict(a.split("=", 1) for a in args if "=" in a)
@@ -266,8 +266,8 @@ def _record(cfg: DictConfig) -> None:
     from .evaluation.policies import agent_policy, scripted
     from .recordings import RecordingError
     from .recordings.recorder import record
-    from .train.artifacts import load_agent
-    from .train.checkpoint import CheckpointError
+    from .runs.artifacts import load_agent
+    from .runs.checkpoint import CheckpointError
 
     c = _typed(cfg)
     with _exit_2_on(RecordingError, CheckpointError, ValueError, *_robot_errors()):

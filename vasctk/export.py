@@ -19,8 +19,8 @@ from torch import nn
 
 from .algos.networks import for_export
 from .evaluation.policies import sample_observations
+from .runs.artifacts import load_agent, resolve_checkpoint
 from .train.actor_runtime import exporter_quiet
-from .train.artifacts import load_agent, resolve_checkpoint
 
 log = logging.getLogger(__name__)
 FORMATS = ("torchscript", "onnx")

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..train import checkpoint as ckpt
-from ..train.artifacts import load_agent, load_run_config, resolve_checkpoint
+from ..runs import checkpoint as ckpt
+from ..runs.artifacts import load_agent, load_run_config, resolve_checkpoint
 from .policies import agent_policy, scripted
 from .protocols import cases, run_cases, select_checkpoint, write_outputs
 

@@ -238,7 +238,7 @@ def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
     import torch
 
     from ..evaluation.policies import sample_observations
-    from ..train.artifacts import load_agent
+    from ..runs.artifacts import load_agent
 
     run = ae[0]
     agent, cfg = load_agent(run.path, "last")

@@ -40,7 +40,7 @@ from ..env.core import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy
-from . import checkpoint as ckpt
+from ..runs import checkpoint as ckpt
 from .actor_runtime import resolve_actor_runtime
 from .host_memory import set_host_memory
 from .loggers import make_trackers
