@@ -9,10 +9,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..phantoms.tree import VesselTree
+if TYPE_CHECKING:
+    from ..phantoms.tree import VesselTree
 
 
 @dataclass(frozen=True)

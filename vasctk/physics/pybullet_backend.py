@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import logging
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,10 +31,12 @@ with c_output_silenced():
     from pybullet_utils.bullet_client import BulletClient
 
 from ..config.backends import WireParams
-from ..phantoms.tree import VesselTree
 from .backend import Backend, RobotCommand, StartState, Telemetry
 from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
+
+if TYPE_CHECKING:
+    from ..phantoms.tree import VesselTree
 
 log = logging.getLogger(__name__)
 

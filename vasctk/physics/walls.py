@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
-from ..phantoms.tree import VesselTree
+if TYPE_CHECKING:
+    from ..phantoms.tree import VesselTree
+
 
 EXTENSION_MM = 15.0
 # Outline simplification (raster px of 0.2 mm): walls deviate < 0.2 mm from the lumen edge,
