@@ -18,8 +18,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from vasctk import api
-from vasctk.env.gym_env import ENV_ID
+from vasctk import ENV_ID, api
 
 log = logging.getLogger("example")
 

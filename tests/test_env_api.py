@@ -7,9 +7,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from torchrl.envs.utils import check_env_specs
 
+from vasctk import ENV_ID
 from vasctk.config.compose import compose
 from vasctk.env.core import make_env
-from vasctk.env.gym_env import ENV_ID, GuidewireGymEnv
+from vasctk.env.gym_env import GuidewireGymEnv
 from vasctk.env.torchrl_env import GuidewireTorchEnv, make_torchrl_env
 
 from .conftest import slow
@@ -52,7 +53,7 @@ def test_import_vasctk_registers_the_id_and_config_choices_pass_as_keywords():
     code = (
         "import gymnasium as gym, vasctk\n"
         "env = gym.make('vasctk/GuidewireNav-v0', obs='state', phantom='fig8',\n"
-        "               overrides=['env.max_steps=7'], max_episode_steps=7)\n"
+        "               overrides=['env.max_steps=5'], max_episode_steps=7)\n"
         "obs, _ = env.reset(seed=0)\n"
         "steps = 0\n"
         "while True:\n"
@@ -67,7 +68,8 @@ def test_import_vasctk_registers_the_id_and_config_choices_pass_as_keywords():
     assert res.returncode == 0, res.stderr[-2000:]
     fields = res.stdout.strip().splitlines()[-1].split()
     assert fields[0] == "fig8" and fields[1] == "(12,)", res.stdout
-    assert int(fields[2]) <= 7 and int(fields[3]) == compose([]).env.max_steps
+    # pushing on: the env's own limit (the override, 5) ends it, under the spec's 7
+    assert int(fields[2]) == 5 and int(fields[3]) == compose([]).env.max_steps
     with pytest.raises(Exception, match="obz"):
         gym.make(ENV_ID, obz="state")
     with pytest.raises(ValueError, match="not both"):
@@ -77,8 +79,10 @@ def test_import_vasctk_registers_the_id_and_config_choices_pass_as_keywords():
 def test_the_torchrl_env_is_one_line_from_the_config_tree():
     env = make_torchrl_env(obs="state", overrides=["env.max_steps=5"])
     assert env.observation_spec["observation"].shape == (12,)
-    td = env.rollout(10)
-    assert td.shape[0] <= 5  # the episode limit came through the override
+    forward = env.action_spec.zero()
+    forward[0] = 1  # push on: only the episode limit, which came through the override, ends it
+    td = env.rollout(10, policy=lambda td: td.set("action", forward.clone()))
+    assert td.shape[0] == 5
     env.close()
 
 

@@ -575,9 +575,10 @@ def test_the_introducer_on_the_plate_counts_as_lumen_so_the_robot_is_not_held_th
         [Branch(np.array([[75.0, 40.0], [75.0, 120.0]]), 2.0, None)],
         targets_mm=[(75.0, 110.0)],
     )
-    cfg = compose(["obs=state", "env.max_steps=200", HELD])
-    backend = PyBulletBackend(tree, cfg.backend.wire)
-    env = GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
+    from vasctk.bench.reach import _on
+
+    env = _on(tree, 200, (HELD,))
+    backend = env.backend
     env.reset(seed=0)
     assert tree.beyond_the_lumen(env.telemetry.wire_points) < 0.0
     rng = np.random.default_rng(0)

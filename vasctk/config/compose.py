@@ -21,6 +21,9 @@ def compose_node(overrides: list[str] | None = None) -> DictConfig:
         return hydra_compose(config_name="config", overrides=list(overrides or []))
 
 
-def compose(overrides: list[str] | None = None) -> Config:
-    """The typed config `vasctk` would build from these overrides."""
-    return validate(OmegaConf.to_object(compose_node(overrides)))
+def compose(overrides: list[str] | None = None, **groups: str | None) -> Config:
+    """The typed config `vasctk` would build from these overrides, with config groups
+    chosen by keyword first (``compose(["env.max_steps=200"], obs="state")``; None: the
+    default option)."""
+    chosen = [f"{k}={v}" for k, v in groups.items() if v is not None]
+    return validate(OmegaConf.to_object(compose_node(chosen + list(overrides or []))))

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.backends import BackendOptions
 from ..config.schema import ActionConfig, EnvConfig, ObsConfig, RewardConfig
 from ..phantoms.tracking import PathTracker, StepInfo
 from ..phantoms.tree import PAPER_PX_MM, VesselTree
@@ -144,16 +143,6 @@ class GuidewireEnv:
         self.backend.close()
 
 
-def make_backend(cfg, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-    """The backend the ``backend`` group's config builds."""
-    if not isinstance(cfg, BackendOptions):
-        raise ValueError(
-            f"backend '{getattr(cfg, 'name', cfg)}' is not available: use backend=pybullet, "
-            "replay or serial"
-        )
-    return cfg.build(phantom, action_kind)
-
-
 def make_env(cfg):
     """The env a composed :class:`~vasctk.config.schema.Config` describes:
     ``phantom.name=set:<train|val|test>`` gives a :class:`~vasctk.env.multi.AnatomySetEnv`
@@ -166,12 +155,12 @@ def make_env(cfg):
         return AnatomySetEnv.from_config(cfg)
     if cfg.backend.calibrated_phantom():
         # the real plate is the calibrated one, whatever `phantom` says
-        backend = make_backend(cfg.backend, None, cfg.action.kind)
+        backend = cfg.backend.build(None, cfg.action.kind)
         tree = backend.phantom
         tree.correct_path(cfg.phantom.target)
     else:
         tree = phantoms.load(cfg.phantom)
-        backend = make_backend(cfg.backend, tree, cfg.action.kind)
+        backend = cfg.backend.build(tree, cfg.action.kind)
     return GuidewireEnv(
         tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env, target_index=cfg.phantom.target
     )

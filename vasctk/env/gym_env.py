@@ -10,11 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .. import ENV_ID, _register_gym_env
 from .core import GuidewireEnv
 from .spaces import DiscreteActions
-
-__all__ = ["ENV_ID", "GuidewireGymEnv", "register"]
 
 
 class GuidewireGymEnv(gym.Env):
@@ -49,16 +46,17 @@ class GuidewireGymEnv(gym.Env):
         self.pixel_max = pixel_max
         groups = {"phantom": phantom, "backend": backend, "obs": obs, "action": action,
                   "reward": reward, "experiment": experiment}  # fmt: skip
-        chosen = [f"{k}={v}" for k, v in groups.items() if v is not None] + list(overrides)
-        if chosen and (core is not None or cfg is not None):
+        chosen = {k: v for k, v in groups.items() if v is not None}
+        if (chosen or overrides) and (core is not None or cfg is not None):
             raise ValueError(
-                f"GuidewireGymEnv: pass a core or a cfg, or config choices ({chosen}), not both"
+                "GuidewireGymEnv: pass a core or a cfg, or config choices "
+                f"({chosen}, {list(overrides)}), not both"
             )
         if core is None:
             from ..config.compose import compose
             from .core import make_env
 
-            core = make_env(cfg if cfg is not None else compose(chosen))
+            core = make_env(cfg if cfg is not None else compose(list(overrides), **chosen))
         self.core = core
         self.render_mode = render_mode
         shape = core.observation_shape
@@ -108,8 +106,3 @@ class GuidewireGymEnv(gym.Env):
 
     def close(self) -> None:
         self.core.close()
-
-
-def register() -> None:
-    """Register ``vasctk/GuidewireNav-v0`` (``import vasctk`` already has)."""
-    _register_gym_env()

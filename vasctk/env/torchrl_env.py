@@ -153,5 +153,4 @@ def make_torchrl_env(
     from ..config.compose import compose
     from .core import make_env
 
-    chosen = [f"{k}={v}" for k, v in groups.items()] + list(overrides)
-    return GuidewireTorchEnv(make_env(compose(chosen)), device=device)
+    return GuidewireTorchEnv(make_env(compose(list(overrides), **groups)), device=device)

@@ -206,7 +206,7 @@ class VesselTree:
         d, i = self.kdtree.query(pts, k=min(8, len(self.nodes)))
         d, i = d.reshape(len(d), -1), i.reshape(len(i), -1)
         beyond = np.min(d - self.radius[i], axis=1)
-        u = self.outset_direction / (np.linalg.norm(self.outset_direction) + 1e-12)
+        u = self.outset_direction
         rel = pts - self.nodes[self.outset]
         behind = rel @ u <= 0.0
         if behind.any():

@@ -312,7 +312,8 @@ class PyBulletBackend(Backend):
             c.stepSimulation()
         tel = self._telemetry(0.0)
         self._last_tip = tel.tip
-        self._last_beyond = self.phantom.beyond_the_lumen(tel.wire_points)
+        if self.params.wall_limit_mm is not None:
+            self._last_beyond = self.phantom.beyond_the_lumen(tel.wire_points)
         return tel
 
     def _set_roll(self) -> None:
