@@ -9,8 +9,8 @@ from torchrl.envs.utils import check_env_specs
 
 from vasctk import ENV_ID
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env
 from vasctk.env.gym_env import GuidewireGymEnv
+from vasctk.env.make import make_env
 from vasctk.env.torchrl_env import GuidewireTorchEnv, make_torchrl_env
 
 from .conftest import slow
@@ -147,7 +147,7 @@ def test_anatomy_set_env_visits_every_anatomy_and_target():
     [
         ("algo.batch_size=0", "algo.batch_size=0 is out of range: it must be >= 1"),
         ("algo.gamma=2", "algo.gamma=2.0 is out of range: it must be >= 0 and < 1"),
-        ("reward.force_threshold=-1", "reward.force_threshold=-1.0 is out of range"),
+        ("env.force_threshold=-1", "env.force_threshold=-1.0 is out of range"),
         ("train.total_steps=-5", "train.total_steps=-5 is out of range"),
         ("eval.episodes=0", "eval.episodes=0 is out of range"),
     ],
@@ -213,3 +213,41 @@ def test_each_backend_config_answers_for_itself_what_the_env_and_trainer_ask():
     assert robot.simulated_wire() is None and robot.camera_source() == "cam.mp4"
     replay = compose(["backend=replay"]).backend
     assert replay.episodes_held() is None and replay.camera_source() == ""
+
+
+def test_the_env_runs_on_the_parts_it_is_given():
+    """make_env builds the parts; a user may hand GuidewireEnv parts of their own."""
+    from functools import partial
+
+    from vasctk.env.core import GuidewireEnv, Termination
+    from vasctk.env.rewards import Reward
+    from vasctk.env.spaces import make_actions, make_observation
+    from vasctk.phantoms.tracking import PathTracker
+
+    class Tick:
+        name = "tick"
+
+        def __call__(self, prev, cur) -> float:
+            return 1.0 + cur.progress
+
+    cfg = compose(["phantom=straight", "obs=state"])
+    built = make_env(cfg)
+    assert isinstance(built.termination, Termination)
+    assert built.termination.max_steps == cfg.env.max_steps
+    assert [t.name for t in built.reward.terms] == ["sparse", "dense", "safe"]
+    env = GuidewireEnv(
+        built.phantom,
+        built.backend,
+        actions=make_actions(cfg.action, cfg.env.action_interval),
+        reward=Reward([Tick()]),
+        termination=Termination(max_steps=3, force_threshold=1.0, end_on_unsafe=False),
+        tracker_for=partial(PathTracker, built.phantom, target_radius_px=0.01),
+        observation_for=partial(make_observation, cfg.obs, built.phantom),
+        env=cfg.env,
+    )
+    env.reset(seed=0)
+    results = [env.step(0) for _ in range(3)]
+    assert [r.truncated for r in results] == [False, False, True]
+    assert all(r.reward == 1.0 + r.info["progress"] and r.info["reward_tick"] for r in results)
+    assert env.tracker.target_radius_mm == pytest.approx(0.01 * 150 / 140)
+    env.close()

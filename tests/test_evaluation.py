@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env
+from vasctk.env.make import make_env
 from vasctk.evaluation.episodes import run_episode
 from vasctk.evaluation.policies import scripted
 from vasctk.evaluation.protocols import cases, select_checkpoint

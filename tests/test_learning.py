@@ -4,7 +4,7 @@ random on the same evaluation episodes."""
 
 import pytest
 
-from vasctk.env.core import make_env
+from vasctk.env.make import make_env
 from vasctk.evaluation import run_episodes
 from vasctk.evaluation.policies import agent_policy, scripted
 from vasctk.runs.artifacts import load_agent
@@ -29,7 +29,7 @@ def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
     env = make_env(cfg)
     # episodes the checkpoint was not selected on (training evaluates on seeds 10000+)
     seeds = [20_000 + i for i in range(30)]
-    threshold = cfg.reward.force_threshold
+    threshold = cfg.env.force_threshold
 
     def success(policy) -> float:
         return float(run_episodes(env, policy, seeds, threshold)["success"].mean())

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from vasctk.config.compose import compose
-from vasctk.env.core import GuidewireEnv, make_env
+from vasctk.env.core import GuidewireEnv
+from vasctk.env.make import make_env
 from vasctk.phantoms.tree import Branch, VesselTree
 from vasctk.physics.backend import RobotCommand, StartState
 from vasctk.physics.pybullet_backend import PyBulletBackend
@@ -136,7 +137,7 @@ def _expert_successes(overrides: list[str], seeds: range, max_steps: int = 400) 
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
     env = make_env(cfg)
     expert = ExpertPolicy()
-    wins = sum(run_episode(env, expert, s, cfg.reward.force_threshold).success for s in seeds)
+    wins = sum(run_episode(env, expert, s, cfg.env.force_threshold).success for s in seeds)
     env.close()
     return wins
 
@@ -423,7 +424,7 @@ def test_the_expert_makes_the_same_moves_through_continuous_actions():
     for action in (["action=discrete"], ["action=continuous", "action.max_rotation=0.53"]):
         cfg = compose(["phantom=fork", "obs=state", "env.max_steps=200", *action])
         env = make_env(cfg)
-        records.append(run_episode(env, ExpertPolicy(), 3, cfg.reward.force_threshold))
+        records.append(run_episode(env, ExpertPolicy(), 3, cfg.env.force_threshold))
         env.close()
     discrete, continuous = records
     assert discrete.success and continuous.success
@@ -535,7 +536,7 @@ def test_the_expert_reaches_the_arch_branches_that_always_forward_misses():
             ["phantom=arch", f"phantom.target={target}", "obs=state", "env.max_steps=300"]
         )
         env = make_env(cfg)
-        threshold = cfg.reward.force_threshold
+        threshold = cfg.env.force_threshold
         expert = run_episode(env, ExpertPolicy(), 20000, threshold)
         forward = run_episode(env, lambda obs: 0, 20000, threshold)
         env.close()

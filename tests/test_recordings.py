@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env
+from vasctk.env.make import make_env
 from vasctk.evaluation.policies import scripted
 from vasctk.recordings import Recording, RecordingError
 from vasctk.recordings.recorder import record

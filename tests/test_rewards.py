@@ -1,15 +1,18 @@
 import numpy as np
 import pytest
 
-from vasctk.config.schema import RewardConfig
-from vasctk.env.rewards import (
-    DenseReward,
-    PathFollowingReward,
-    SafeReward,
-    SparseReward,
-    make_reward,
+from vasctk.config.rewards import (
+    DenseTerm,
+    PathFollowingTerm,
+    RewardConfig,
+    SafeTerm,
+    SparseTerm,
 )
+from vasctk.config.schema import EnvConfig
+from vasctk.env.rewards import make_reward
 from vasctk.phantoms.tracking import StepInfo
+
+THRESHOLD = EnvConfig.force_threshold
 
 
 def info(
@@ -22,6 +25,8 @@ def info(
     deviation=0.0,
     bend=0.0,
     euclid=50.0,
+    alignment=1.0,
+    radius=2.0,
 ) -> StepInfo:
     return StepInfo(
         tip=np.zeros(2),
@@ -37,16 +42,19 @@ def info(
         path_index=0,
         force=force,
         bend_energy=bend,
+        heading_alignment=alignment,
+        lumen_radius=radius,
     )
 
 
 def test_sparse():
-    assert SparseReward()(info(), info(reached=True)) == 400.0
-    assert SparseReward()(info(), info()) == 0.0
+    term = SparseTerm().build(THRESHOLD)
+    assert term(info(), info(reached=True)) == 400.0
+    assert term(info(), info()) == 0.0
 
 
 def test_dense_cases():
-    r = DenseReward()
+    r = DenseTerm().build(THRESHOLD)
     assert r(info(100.0), info(97.5)) == pytest.approx(2.5)  # approach on the path
     assert r(info(97.5), info(100.0)) == pytest.approx(-2.5)  # retreat on the path
     assert r(info(), info(on_path=False)) == -20.0  # enters a wrong branch
@@ -56,36 +64,36 @@ def test_dense_cases():
 
 
 def test_safe():
-    s = SafeReward(threshold=0.5)
+    s = SafeTerm().build(0.5)
     assert s(info(), info(force=0.6)) == -200.0
     assert s(info(), info(force=0.4)) == 0.0
 
 
 def test_presets_sum_their_terms():
     prev, cur = info(100.0), info(90.0, reached=True, force=1.0)
-    full, parts = make_reward(RewardConfig())(prev, cur)
+    full, parts = make_reward(RewardConfig(), THRESHOLD)(prev, cur)
     assert parts == {"sparse": 400.0, "dense": pytest.approx(10.0), "safe": -200.0}
     assert full == pytest.approx(210.0)
-    dense, _ = make_reward(RewardConfig(sparse=False))(prev, cur)
-    sparse, _ = make_reward(RewardConfig(dense=False))(prev, cur)
+    dense, _ = make_reward(RewardConfig(terms=["dense", "safe"]), THRESHOLD)(prev, cur)
+    sparse, _ = make_reward(RewardConfig(terms=["sparse", "safe"]), THRESHOLD)(prev, cur)
     assert dense == pytest.approx(-190.0) and sparse == pytest.approx(200.0)
 
 
 def test_path_following_algorithm3():
-    r = PathFollowingReward()
+    r = PathFollowingTerm().build(THRESHOLD)
     # 3 mm progress, aligned (alignment 1 -> factor 1.5), small deviation, no bend, no goal
-    v = r(info(path_s=0.0), info(path_s=3.0, deviation=1.0), alignment=1.0, radius_cm=0.2)
+    v = r(info(path_s=0.0), info(path_s=3.0, deviation=1.0, alignment=1.0, radius=2.0))
     assert v == pytest.approx(0.1 * (10 * 0.3 * 1.5 - 0.5))
     # deviation 4 mm beyond a 2 mm radius is penalised, bend energy too, goal within 0.5 cm
-    v = r(info(), info(deviation=4.0, bend=2.0, euclid=3.0), alignment=-1.0, radius_cm=0.2)
+    v = r(info(), info(deviation=4.0, bend=2.0, euclid=3.0, alignment=-1.0, radius=2.0))
     assert v == pytest.approx(0.1 * (50 - 0.7 * 0.4 - 0.005 * 2.0 - 0.5))
 
 
 def test_end_on_unsafe_terminates_at_the_force_threshold():
     from vasctk.config.compose import compose
-    from vasctk.env.core import make_env
+    from vasctk.env.make import make_env
 
-    base = ["phantom=straight", "reward.force_threshold=1e-9"]  # any force is over it
+    base = ["phantom=straight", "env.force_threshold=1e-9"]  # any force is over it
     env = make_env(compose([*base, "env.end_on_unsafe=true"]))
     env.reset(seed=0)
     res = env.step(0)
@@ -107,8 +115,8 @@ class ForcePenalty:
 
 def test_extra_terms_are_loaded_by_import_path_and_summed():
     prev, cur = info(100.0), info(90.0, force=2e-4)
-    cfg = RewardConfig(sparse=False, safe=False, extra_terms=[f"{__name__}:ForcePenalty"])
-    total, parts = make_reward(cfg)(prev, cur)
+    cfg = RewardConfig(terms=["dense"], extra_terms=[f"{__name__}:ForcePenalty"])
+    total, parts = make_reward(cfg, THRESHOLD)(prev, cur)
     assert parts == {"dense": pytest.approx(10.0), "force_penalty": pytest.approx(-0.2)}
     assert total == pytest.approx(9.8)
 
@@ -124,5 +132,5 @@ def test_extra_terms_are_loaded_by_import_path_and_summed():
 )
 def test_a_bad_extra_term_names_the_key_and_the_fix(path, message):
     with pytest.raises(ValueError, match=message) as err:
-        make_reward(RewardConfig(extra_terms=[path]))
+        make_reward(RewardConfig(extra_terms=[path]), THRESHOLD)
     assert "reward.extra_terms" in str(err.value)

@@ -80,7 +80,7 @@ def test_frames_carry_checksum_and_sequence_and_reject_corruption():
 
 def test_camera_pipeline_finds_wire_and_tip_of_a_known_pose():
     from vasctk.config.compose import compose
-    from vasctk.env.core import make_env
+    from vasctk.env.make import make_env
     from vasctk.robot import vision
     from vasctk.robot.render import WIRE_DIAMETER_MM, CameraModel, FrameRenderer
 
@@ -251,7 +251,7 @@ def test_the_travel_limit_is_reported_once_not_ignored(tmp_path):
     # (an emulator of its own: the shared one's wire would be left at the limit)
     # a short travel (20 mm) is reached in fewer steps than the wire's own length
     res = _record_under_faults(tmp_path, ["emulator.travel_mm=20"], "episodes=1",
-                               "env.max_steps=25", "reward.target_radius_px=0.01")  # fmt: skip
+                               "env.max_steps=25", "env.target_radius_px=0.01")  # fmt: skip
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
     assert out.count("at its travel limit") == 1

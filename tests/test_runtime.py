@@ -11,7 +11,7 @@ from tensordict import TensorDict
 
 from vasctk.algos import make_agent
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env
+from vasctk.env.make import make_env
 from vasctk.evaluation.policies import sample_observations
 from vasctk.train.policy import make_collector_policy
 from vasctk.train.trainer import Trainer, TrainingError, _make_collector, _spaces

@@ -13,7 +13,7 @@ from vasctk.algos import make_agent
 from vasctk.algos.networks import RunningNorm
 from vasctk.algos.returns import n_step_targets
 from vasctk.config.compose import compose
-from vasctk.env.core import make_env
+from vasctk.env.make import make_env
 from vasctk.env.rewards import make_reward
 from vasctk.env.visibility import heading_visibility
 from vasctk.runs import checkpoint as ckpt
@@ -146,8 +146,8 @@ def in_and_out(reward):
 
 
 def test_paper_reward_makes_going_in_and_out_free_and_shaped_does_not():
-    assert in_and_out(make_reward(compose(["reward=full"]).reward)) == 0.0
-    assert in_and_out(make_reward(compose(["reward=shaped"]).reward)) == -4 * 20.0
+    assert in_and_out(make_reward(compose(["reward=full"]).reward, 7e-4)) == 0.0
+    assert in_and_out(make_reward(compose(["reward=shaped"]).reward, 7e-4)) == -4 * 20.0
 
 
 @pytest.mark.parametrize("phantom,insertion,size", [("fork", 14.0, 64), ("fig1", 25.0, 140)])

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import torch
 
-from vasctk.env.core import make_env
+from vasctk.env.make import make_env
 from vasctk.runs.artifacts import load_agent
 
 from .conftest import ctrl_c_delivered, slow, vasctk

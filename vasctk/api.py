@@ -30,7 +30,7 @@ __all__ = ["compose", "evaluate", "evaluate_policy", "make_env", "report", "trai
 def make_env(overrides: list[str] | None = None):
     """The environment ``vasctk`` would build from these overrides (numpy in, numpy out;
     ``env.reward.terms`` are the reward terms, ``env.backend`` the simulator or robot)."""
-    from .env.core import make_env as _make_env
+    from .env.make import make_env as _make_env
 
     return _make_env(compose(overrides))
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
-from .env.core import make_env
+from .env.make import make_env
 from .evaluation.policies import scripted, start_episode
 from .phantoms.render import show_phantom
 

@@ -26,7 +26,7 @@
 # - the last 4 signed feature vectors as the observation (obs.frames=4), normalised;
 # - a jammed tip ends the episode; episodes of 400 steps (the expert needs 131, median);
 # - 3-step TD targets; 1k random steps (thesis 5k), updates from 1k transitions;
-# - the paper's safe term beside the thesis's reward, scaled to it (reward.safe, −5 when the
+# - the paper's safe term beside the thesis's reward, scaled to it (reward.terms, −5 when the
 #   force passes the threshold, the step on which end_on_unsafe ends the episode: as large
 #   as the goal bonus, 50 × 0.1); 40k steps (seed 1 was at 85 % held out at 25k).
 defaults:
@@ -43,8 +43,9 @@ obs:
 action:
   max_rotation: 0.53
 reward:
-  safe: true
-  safe_penalty: 5.0
+  terms: [safe, path_following]
+  safe:
+    penalty: 5.0
 env:
   max_steps: 400
   end_on_unsafe: true

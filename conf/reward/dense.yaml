@@ -3,6 +3,4 @@ defaults:
   - reward_schema
 
 name: dense
-sparse: false
-dense: true
-safe: true
+terms: [dense, safe]

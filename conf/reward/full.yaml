@@ -1,8 +1,5 @@
-# sparse + dense + safe (DSAC-AE paper Sec. 2.1)
+# sparse + dense + safe (DSAC-AE paper Sec. 2.1), each term at the paper's constants
 defaults:
   - reward_schema
 
 name: full
-sparse: true
-dense: true
-safe: true

@@ -1,9 +1,6 @@
-# the thesis's reward (Algorithm 3) for one device
+# the thesis's reward (Algorithm 3) for one device, alone
 defaults:
   - reward_schema
 
 name: path_following
-sparse: false
-dense: false
-safe: false
-path_following: true
+terms: [path_following]

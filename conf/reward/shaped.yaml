@@ -5,7 +5,5 @@ defaults:
   - reward_schema
 
 name: shaped
-sparse: true
-dense: true
-safe: true
-wrong_branch_refund: 0.0
+dense:
+  refund: 0.0

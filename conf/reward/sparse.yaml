@@ -3,6 +3,4 @@ defaults:
   - reward_schema
 
 name: sparse
-sparse: true
-dense: false
-safe: true
+terms: [sparse, safe]

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config.compose import compose
-from ..env.core import make_env
+from ..env.make import make_env
 
 
 def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 3) -> float:
@@ -38,7 +38,7 @@ def expert_steps_per_second(overrides: list[str], episodes: int = 3) -> float:
     env = make_env(cfg)
     rates = []
     for seed in range(episodes):
-        rec = run_episode(env, ExpertPolicy(), seed, cfg.reward.force_threshold)
+        rec = run_episode(env, ExpertPolicy(), seed, cfg.env.force_threshold)
         rates.append(rec.steps / rec.wall_time)
     env.close()
     return float(np.median(rates))

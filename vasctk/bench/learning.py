@@ -39,7 +39,7 @@ from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 from ..algos import Batch, make_agent
 from ..algos.networks import PixelEncoder, bf16_runs_natively
 from ..config.compose import compose
-from ..env.core import make_env
+from ..env.make import make_env
 from ..export import median_ms
 from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.compose import compose
-from ..env.core import GuidewireEnv, make_env
+from ..env.core import GuidewireEnv
+from ..env.make import assemble, make_env
 from ..evaluation.episodes import run_episode
 from ..evaluation.expert import ExpertPolicy
 from ..phantoms import ANATOMY_SETS
@@ -33,14 +34,14 @@ def _fork(left_deg: float, right_deg: float, side: int, trunk_goes_on: bool) -> 
 
 def _successes(env, seeds: range, max_aim_deg: float = 40.0) -> int:
     expert = ExpertPolicy(max_aim_deg=max_aim_deg)
-    threshold = compose([]).reward.force_threshold
+    threshold = compose([]).env.force_threshold
     return sum(run_episode(env, expert, s, threshold).success for s in seeds)
 
 
 def _on(tree: VesselTree, max_steps: int, overrides: tuple[str, ...] = ()) -> GuidewireEnv:
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
     backend = PyBulletBackend(tree, cfg.backend.wire)
-    return GuidewireEnv(tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env)
+    return assemble(tree, backend, cfg)
 
 
 def forks(

@@ -17,7 +17,7 @@ def _percentiles(xs: list[float]) -> tuple[float, float]:
 def pipeline_ms(frames: int = 50) -> dict[str, float]:
     """Mask and tip of rendered frames (fig1, wire inserted 60 mm), 480 × 480 px ROI."""
     from ..config.compose import compose
-    from ..env.core import make_env
+    from ..env.make import make_env
     from ..robot import vision
     from ..robot.render import CameraModel, FrameRenderer
 

@@ -195,7 +195,7 @@ class EmulatorConfig:
 
     watchdog_s: float = 0.5  # no command (or keep-alive) for this long: motors stop
     # physics in real time, in ticks of this; 0: the simulator's own time step (0.5 s /
-    # backend.wire.substeps), at which its contact forces, and so reward.force_threshold and
+    # backend.wire.substeps), at which its contact forces, and so env.force_threshold and
     # the current limit, were measured: at 20 ms ticks the same jam read 10-20x the force
     tick_s: float = 0.0
     substeps: int = 1  # simulator substeps per tick

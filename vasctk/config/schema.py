@@ -11,6 +11,7 @@ from omegaconf import MISSING
 
 from .. import DEFAULT_MAX_STEPS
 from .backends import BackendOptions, EmulatorConfig, SerialBackendConfig, WireParams
+from .rewards import RewardConfig
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
@@ -107,42 +108,18 @@ class ActionConfig:
 
 
 @dataclass
-class RewardConfig:
-    """Which terms are summed and their constants (paper Sec. 2.1; thesis Algorithm 3)."""
-
-    name: str = "full"
-    sparse: bool = True
-    dense: bool = True
-    safe: bool = True
-    path_following: bool = False
-    sparse_bonus: float = 400.0
-    target_radius_px: float = 5.0
-    wrong_branch: float = 20.0
-    # paid back on returning from a wrong branch to the correct path; the paper's 20 makes
-    # going in and out free, so a policy may oscillate at a fork (reward=shaped: 0)
-    wrong_branch_refund: float = 20.0
-    out_of_model: float = 50.0
-    safe_penalty: float = 200.0
-    force_threshold: float = 7e-4  # N; wall contact reads <= 6e-4 N, a jammed tip 7-13e-4 N
-    pf_goal: float = 50.0
-    pf_progress_gain: float = 10.0
-    pf_deviation_gain: float = 0.7
-    pf_bend_gain: float = 0.005
-    pf_step_penalty: float = 0.5
-    pf_scale: float = 0.1
-    # your own terms, summed with the ones above: "module:Class" import paths, each class
-    # built with no arguments, with a `name` and `__call__(prev, cur) -> float` on StepInfo
-    # (examples/custom_reward_term.py), e.g. reward.extra_terms=[my_terms:WallContact]
-    extra_terms: list[str] = field(default_factory=list)
-
-
-@dataclass
 class EnvConfig:
     action_interval: float = 0.5  # s, as in the paper
     max_steps: int = DEFAULT_MAX_STEPS  # the Gymnasium spec's limit too
     start_min_px: float = 10.0  # episode start: tip 10-15 px past the outset (paper)
     start_max_px: float = 15.0
-    # End the episode when the force exceeds reward.force_threshold (what a real robot's
+    # the task: success is the tip within this radius of the target (paper: 5 px); a
+    # robot-wire force above the threshold is unsafe (N; wall contact reads <= 6e-4 N, a
+    # jammed tip 7-13e-4 N), which the safe reward term, the safety metrics and
+    # end_on_unsafe read
+    target_radius_px: float = 5.0
+    force_threshold: float = 7e-4
+    # End the episode when the force exceeds env.force_threshold (what a real robot's
     # current limit does). The paper only penalises (-200 per step), so the default is off.
     end_on_unsafe: bool = False
 

@@ -96,13 +96,16 @@ RULES: dict[str, Range] = {
     "action.rotation_fast": POSITIVE,
     "action.max_translation": POSITIVE,
     "action.max_rotation": POSITIVE,
-    "reward.force_threshold": POSITIVE,
-    "reward.target_radius_px": POSITIVE,
-    "reward.sparse_bonus": NON_NEGATIVE,
-    "reward.wrong_branch": NON_NEGATIVE,
-    "reward.wrong_branch_refund": NON_NEGATIVE,
-    "reward.out_of_model": NON_NEGATIVE,
-    "reward.safe_penalty": NON_NEGATIVE,
+    "env.force_threshold": POSITIVE,
+    "env.target_radius_px": POSITIVE,
+    # the reward terms (a term left out, null, is not checked)
+    "reward.sparse.bonus": NON_NEGATIVE,
+    "reward.dense.wrong_branch": NON_NEGATIVE,
+    "reward.dense.refund": NON_NEGATIVE,
+    "reward.dense.out_of_model": NON_NEGATIVE,
+    "reward.safe.penalty": NON_NEGATIVE,
+    "reward.path_following.goal_radius_cm": NON_NEGATIVE,
+    "reward.path_following.progress_clip_cm": POSITIVE,
     # the simulated wire
     "backend.wire.link_length": POSITIVE,
     "backend.wire.tip_link_length": POSITIVE,
@@ -164,6 +167,12 @@ def validate(cfg: object) -> object:
         bad.append(
             f"env.start_min_px={env.start_min_px} is above env.start_max_px={env.start_max_px}"
         )
+    reward = getattr(cfg, "reward", None)
+    if reward is not None:
+        try:
+            reward.chosen()
+        except ValueError as e:
+            bad.append(str(e))
     logger_problem = unknown_loggers(list(getattr(cfg, "logger", None) or []))
     if logger_problem:
         bad.append(logger_problem)

@@ -1,18 +1,20 @@
-"""The guidewire-navigation environment, independent of any RL framework (numpy in, out)."""
+"""The guidewire-navigation environment, independent of any RL framework (numpy in, out),
+put together from the parts it is given (:mod:`vasctk.env.make` builds them from a config)."""
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.schema import ActionConfig, EnvConfig, ObsConfig, RewardConfig
+from ..config.schema import EnvConfig
 from ..phantoms.tracking import PathTracker, StepInfo
 from ..phantoms.tree import PAPER_PX_MM, VesselTree
 from ..physics.backend import Backend, StartState, Telemetry
-from .rewards import make_reward
-from .spaces import make_actions, make_observation
+from .rewards import Reward
+from .spaces import ContinuousActions, DiscreteActions, Observation
 
 log = logging.getLogger(__name__)
 
@@ -26,30 +28,52 @@ class StepResult:
     info: dict
 
 
+class Termination:
+    """When an episode ends. Terminated: at the target, out of the model, at the backend's
+    safety stop (a real robot's current limit), and with ``env.end_on_unsafe`` over the force
+    threshold. Truncated: at ``env.max_steps`` or at the end of a recording."""
+
+    def __init__(self, max_steps: int, force_threshold: float, end_on_unsafe: bool) -> None:
+        self.max_steps, self.force_threshold = max_steps, force_threshold
+        self.end_on_unsafe = end_on_unsafe
+
+    @classmethod
+    def from_config(cls, env: EnvConfig) -> Termination:
+        return cls(env.max_steps, env.force_threshold, env.end_on_unsafe)
+
+    def __call__(self, tel: Telemetry, cur: StepInfo, steps: int) -> tuple[bool, bool]:
+        unsafe = tel.safety_stop or (self.end_on_unsafe and tel.force > self.force_threshold)
+        terminated = cur.reached_target or not cur.in_model or unsafe
+        truncated = (not terminated) and (steps >= self.max_steps or tel.end_of_data)
+        return bool(terminated), bool(truncated)
+
+
 class GuidewireEnv:
-    """Phantom + backend + tracker + observation + reward + termination.
+    """Phantom + backend + tracker + observation + actions + reward + termination, each a
+    part it is given (:func:`vasctk.env.make.make_env` builds them from a config).
 
     Episodes start with the tip 10-15 px past the outset and a random rotation (paper Sec.
-    2.1); they end at the target or out of the model (terminated) or at ``max_steps``
-    (truncated).
+    2.1); ``termination`` says when they end. ``tracker_for`` and ``observation_for`` build
+    the target-dependent parts, so :meth:`set_target` can aim at another target.
     """
 
     def __init__(
         self,
         phantom: VesselTree,
         backend: Backend,
-        obs: ObsConfig,
-        action: ActionConfig,
-        reward: RewardConfig,
+        *,
+        actions: DiscreteActions | ContinuousActions,
+        reward: Reward,
+        termination: Termination,
+        tracker_for: Callable[[int], PathTracker],
+        observation_for: Callable[[PathTracker], Observation],
         env: EnvConfig,
         target_index: int = 0,
     ) -> None:
         self.phantom, self.backend, self.cfg = phantom, backend, env
-        self._obs_cfg, self._target_radius_px = obs, reward.target_radius_px
-        self._force_threshold = reward.force_threshold
+        self.actions, self.reward, self.termination = actions, reward, termination
+        self._tracker_for, self._observation_for = tracker_for, observation_for
         self.set_target(target_index)
-        self.actions = make_actions(action, env.action_interval)
-        self.reward = make_reward(reward)
         self.rng = np.random.default_rng()
         self.steps = 0
         self._info: StepInfo | None = None
@@ -60,8 +84,8 @@ class GuidewireEnv:
     def set_target(self, index: int) -> None:
         """Aim at another target of the same phantom (takes effect at the next reset)."""
         self.target_index = index
-        self.tracker = PathTracker(self.phantom, index, target_radius_px=self._target_radius_px)
-        self.observe = make_observation(self._obs_cfg, self.phantom, self.tracker)
+        self.tracker = self._tracker_for(index)
+        self.observe = self._observation_for(self.tracker)
         self._info = None
 
     @property
@@ -103,13 +127,9 @@ class GuidewireEnv:
         cur.rotation_change = float(tel.rotation - prev_tel.rotation)
         if cur.on_path:
             self._best_s = max(self._best_s, cur.path_s)
-        alignment = float(np.dot(tel.tip_direction, self.tracker.directions[cur.path_index]))
-        radius_cm = float(self.tracker.radius[cur.path_index]) / 10.0
-        total, parts = self.reward(prev, cur, alignment=alignment, radius_cm=radius_cm)
+        total, parts = self.reward(prev, cur)
         self.steps += 1
-        unsafe = tel.safety_stop or (self.cfg.end_on_unsafe and tel.force > self._force_threshold)
-        terminated = cur.reached_target or not cur.in_model or unsafe
-        truncated = (not terminated) and (self.steps >= self.cfg.max_steps or tel.end_of_data)
+        terminated, truncated = self.termination(tel, cur, self.steps)
         if tel.diverged:
             # the simulator blew up: not an outcome of the action, so no reward and no
             # terminal state to learn from, just the end of the episode
@@ -141,26 +161,3 @@ class GuidewireEnv:
 
     def close(self) -> None:
         self.backend.close()
-
-
-def make_env(cfg):
-    """The env a composed :class:`~vasctk.config.schema.Config` describes:
-    ``phantom.name=set:<train|val|test>`` gives a :class:`~vasctk.env.multi.AnatomySetEnv`
-    over that anatomy set, anything else one :class:`GuidewireEnv`."""
-    from .. import phantoms
-
-    if cfg.phantom.name.startswith("set:"):
-        from .multi import AnatomySetEnv
-
-        return AnatomySetEnv.from_config(cfg)
-    if cfg.backend.calibrated_phantom():
-        # the real plate is the calibrated one, whatever `phantom` says
-        backend = cfg.backend.build(None, cfg.action.kind)
-        tree = backend.phantom
-        tree.correct_path(cfg.phantom.target)
-    else:
-        tree = phantoms.load(cfg.phantom)
-        backend = cfg.backend.build(tree, cfg.action.kind)
-    return GuidewireEnv(
-        tree, backend, cfg.obs, cfg.action, cfg.reward, cfg.env, target_index=cfg.phantom.target
-    )

@@ -54,7 +54,7 @@ class GuidewireGymEnv(gym.Env):
             )
         if core is None:
             from ..config.compose import compose
-            from .core import make_env
+            from .make import make_env
 
             core = make_env(cfg if cfg is not None else compose(list(overrides), **chosen))
         self.core = core

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import phantoms
-from .core import GuidewireEnv, StepResult
+if TYPE_CHECKING:
+    from .core import GuidewireEnv, StepResult
 
 
 class AnatomySetEnv:
@@ -25,22 +25,6 @@ class AnatomySetEnv:
         self.rng = np.random.default_rng()
         self._next = 0
         self.current = envs[0]
-
-    @classmethod
-    def from_config(cls, cfg) -> AnatomySetEnv:
-        from .core import make_env
-
-        set_name = cfg.phantom.name.split(":", 1)[1]
-        envs, pairs = [], []
-        for i, name in enumerate(phantoms.anatomy_set(set_name)):
-            sub = dataclasses.replace(
-                cfg, phantom=dataclasses.replace(cfg.phantom, name=name, target=0)
-            )
-            env = make_env(sub)
-            envs.append(env)
-            n = min(cfg.phantom.set_targets, len(env.phantom.targets))
-            pairs += [(i, t) for t in range(n)]
-        return cls(envs, pairs, cfg.phantom.set_order)
 
     def __getattr__(self, name: str):
         # the rest of the GuidewireEnv interface (actions, phantom, tracker, telemetry,

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from ..config.schema import RewardConfig
+from ..config.rewards import RewardConfig
 from ..phantoms.tracking import StepInfo
 
 
@@ -20,7 +21,7 @@ from ..phantoms.tracking import StepInfo
 class SparseReward:
     """+bonus when the tip is within the target radius (paper: 400 within 5 px)."""
 
-    bonus: float = 400.0
+    bonus: float
     name: str = "sparse"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
@@ -32,14 +33,14 @@ class DenseReward:
     """Approach along the correct path (paper Sec. 2.1, sub-reward 2).
 
     On the path at both steps: the decrease in Dijkstra distance to the target (px).
-    Entering a wrong branch: −20; coming back from it to the correct path: +``refund``
-    (the paper: +20, so an excursion costs nothing; ``reward=shaped`` refunds 0).
-    Leaving the vascular model: −50.
+    Entering a wrong branch: −wrong_branch; coming back from it to the correct path:
+    +refund (the paper: 20 and 20, so an excursion costs nothing). Leaving the vascular
+    model: −out_of_model.
     """
 
-    wrong_branch: float = 20.0
-    out_of_model: float = 50.0
-    refund: float = 20.0
+    wrong_branch: float
+    refund: float
+    out_of_model: float
     name: str = "dense"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
@@ -56,10 +57,10 @@ class DenseReward:
 
 @dataclass
 class SafeReward:
-    """−penalty when the robot-wire force exceeds the safe threshold (paper: −200)."""
+    """−penalty when the robot-wire force exceeds the safe threshold (N)."""
 
-    penalty: float = 200.0
-    threshold: float = 7e-4  # N (reward.force_threshold)
+    penalty: float
+    threshold: float
     name: str = "safe"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
@@ -73,75 +74,56 @@ class PathFollowingReward:
     r = scale · (r_goal + 10·progress·alignment − 0.7·deviation[>radius] − k_bend·Σψ² − 0.5)
     """
 
-    goal: float = 50.0
-    goal_radius_cm: float = 0.5
-    progress_gain: float = 10.0
-    progress_clip: float = 4.0
-    deviation_gain: float = 0.7
-    bend_gain: float = 0.005
-    step_penalty: float = 0.5
-    scale: float = 0.1
+    goal: float
+    goal_radius_cm: float
+    progress_gain: float
+    progress_clip_cm: float
+    deviation_gain: float
+    bend_gain: float
+    step_penalty: float
+    scale: float
     name: str = "path_following"
 
-    def __call__(
-        self, prev: StepInfo, cur: StepInfo, alignment: float = 1.0, radius_cm: float = 0.2
-    ) -> float:
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
         r_goal = self.goal if cur.target_distance_euclid / 10.0 < self.goal_radius_cm else 0.0
-        progress = np.clip(
-            (cur.path_s - prev.path_s) / 10.0, -self.progress_clip, self.progress_clip
-        )
-        align = max(1.0 + 0.5 * float(np.clip(alignment, -1.0, 1.0)), 0.8)
+        clip = self.progress_clip_cm
+        progress = np.clip((cur.path_s - prev.path_s) / 10.0, -clip, clip)
+        align = max(1.0 + 0.5 * float(np.clip(cur.heading_alignment, -1.0, 1.0)), 0.8)
         r_progress = self.progress_gain * progress * align
         dev_cm = cur.deviation / 10.0
-        r_lat = -self.deviation_gain * dev_cm if dev_cm > radius_cm else 0.0
+        r_lat = -self.deviation_gain * dev_cm if dev_cm > cur.lumen_radius / 10.0 else 0.0
         r_bend = -self.bend_gain * cur.bend_energy
         return self.scale * (r_goal + r_progress + r_lat + r_bend - self.step_penalty)
 
 
-class Reward:
-    """Sum of the named terms; ``__call__`` returns (total, {term: value})."""
+class RewardTerm(Protocol):
+    """What a term is: a name and (previous step, this step) → its reward."""
 
-    def __init__(self, terms: list) -> None:
+    name: str
+
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> float: ...
+
+
+class Reward:
+    """Sum of the terms; ``__call__`` returns (total, {term: value})."""
+
+    def __init__(self, terms: list[RewardTerm]) -> None:
         if not terms:
-            raise ValueError("reward: no terms enabled; enable at least one in reward=...")
+            raise ValueError(
+                "reward: no terms enabled; list at least one in reward.terms (e.g. "
+                "reward.terms=[sparse,dense,safe]) or reward.extra_terms"
+            )
         self.terms = terms
 
-    def __call__(self, prev: StepInfo, cur: StepInfo, **context: float) -> tuple[float, dict]:
-        parts = {}
-        for term in self.terms:
-            if isinstance(term, PathFollowingReward):
-                parts[term.name] = float(term(prev, cur, **context))
-            else:
-                parts[term.name] = float(term(prev, cur))
+    def __call__(self, prev: StepInfo, cur: StepInfo) -> tuple[float, dict]:
+        parts = {term.name: float(term(prev, cur)) for term in self.terms}
         return float(sum(parts.values())), parts
 
 
-def make_reward(cfg: RewardConfig) -> Reward:
-    """The terms ``cfg`` switches on, then the user's own (``reward.extra_terms``)."""
-    terms = []
-    if cfg.sparse:
-        terms.append(SparseReward(bonus=cfg.sparse_bonus))
-    if cfg.dense:
-        terms.append(
-            DenseReward(
-                wrong_branch=cfg.wrong_branch,
-                out_of_model=cfg.out_of_model,
-                refund=cfg.wrong_branch_refund,
-            )
-        )
-    if cfg.safe:
-        terms.append(SafeReward(penalty=cfg.safe_penalty, threshold=cfg.force_threshold))
-    if cfg.path_following:
-        terms.append(
-            PathFollowingReward(
-                goal=cfg.pf_goal,
-                progress_gain=cfg.pf_progress_gain,
-                deviation_gain=cfg.pf_deviation_gain,
-                bend_gain=cfg.pf_bend_gain,
-                step_penalty=cfg.pf_step_penalty,
-                scale=cfg.pf_scale,
-            )
-        )
+def make_reward(cfg: RewardConfig, force_threshold: float) -> Reward:
+    """The terms ``cfg`` switches on, then the user's own (``reward.extra_terms``);
+    ``force_threshold`` (N, ``env.force_threshold``) is what the safe term calls unsafe."""
+    terms = [term.build(force_threshold) for term in cfg.chosen()]
     terms += [load_reward_term(path) for path in cfg.extra_terms]
     return Reward(terms)
 

@@ -249,7 +249,10 @@ class StateObservation:
         return np.concatenate(stack)
 
 
-def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker):
+Observation = ImageObservation | StateObservation
+
+
+def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker) -> Observation:
     if cfg.kind == "image":
         if cfg.image_size < 16:
             raise ValueError("obs.image_size must be at least 16 px")

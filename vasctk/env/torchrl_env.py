@@ -133,7 +133,7 @@ class EnvFactory:
 
         from torchrl.envs import Compose, RewardSum, StepCounter, TransformedEnv
 
-        from .core import make_env
+        from .make import make_env
 
         if self.main_pid is not None and os.getpid() != self.main_pid:
             torch.set_num_threads(1)
@@ -151,6 +151,6 @@ def make_torchrl_env(
     ``make_torchrl_env(obs="state", phantom="fig8")``, or with ``overrides`` for any key
     (``["env.max_steps=200"]``)."""
     from ..config.compose import compose
-    from .core import make_env
+    from .make import make_env
 
     return GuidewireTorchEnv(make_env(compose(list(overrides), **groups)), device=device)

@@ -18,7 +18,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from .. import phantoms
-from ..env.core import make_env
+from ..env.make import make_env
 from .episodes import METRICS, run_episode
 from .policies import Policy
 
@@ -102,7 +102,7 @@ def run_cases(
             try:
                 for seed in case.seeds:
                     video = EpisodeVideo(env) if videos_left > 0 else None
-                    rec = run_episode(env, policy, seed, cfg.reward.force_threshold, video)
+                    rec = run_episode(env, policy, seed, cfg.env.force_threshold, video)
                     if video is not None:
                         outcome = "success" if rec.success else "fail"
                         name = f"{case.split}_{case.phantom}_t{case.target}_seed{seed}_{outcome}"

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..config.schema import EnvConfig
 from ..physics.backend import Telemetry
 from .tree import PAPER_PX_MM, VesselTree, resample_polyline
 
@@ -28,8 +29,11 @@ class StepInfo:
     path_index: int
     force: float
     bend_energy: float
-    tip_movement: float = 0.0
-    rotation_change: float = 0.0
+    # cosine between the tip's heading and the correct path's direction at path_index
+    heading_alignment: float = 1.0
+    lumen_radius: float = 2.0  # the correct path's radius at path_index
+    tip_movement: float = 0.0  # set by the env: tip displacement since the last step
+    rotation_change: float = 0.0  # set by the env: wire rotation since the last step (rad)
 
     def as_dict(self) -> dict[str, float]:
         return {
@@ -53,7 +57,7 @@ class PathTracker:
         self,
         tree: VesselTree,
         target_index: int = 0,
-        target_radius_px: float = 5.0,
+        target_radius_px: float = EnvConfig.target_radius_px,
         spacing: float = 0.5,
         lumen_tolerance: float = 1.0,
     ) -> None:
@@ -120,6 +124,8 @@ class PathTracker:
             path_index=int(k),
             force=float(tel.force),
             bend_energy=bend_energy(tel),
+            heading_alignment=float(np.dot(tel.tip_direction, self.directions[k])),
+            lumen_radius=float(self.radius[k]),
         )
 
 

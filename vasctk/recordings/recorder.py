@@ -109,7 +109,7 @@ def record(cfg, out: Path, policy, episodes: int, progress: bool = True) -> Path
     """Run ``episodes`` episodes of ``policy`` (obs → action) and record them into ``out``."""
     from tqdm import tqdm
 
-    from ..env.core import make_env
+    from ..env.make import make_env
     from ..evaluation.policies import start_episode
 
     writer = RecordingWriter(out, recording_meta(cfg))

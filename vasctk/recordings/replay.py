@@ -142,7 +142,7 @@ class RecordedTransitions:
         import dataclasses
 
         from ..config.schema import ReplayBackendConfig
-        from ..env.core import make_env
+        from ..env.make import make_env
 
         cfg = self.cfg
         env = make_env(dataclasses.replace(cfg, backend=ReplayBackendConfig(path=self.path)))

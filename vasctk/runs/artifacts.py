@@ -11,6 +11,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from ..algos import Agent, make_agent, resolve_device
 from ..config.compose import compose_node
+from ..config.migrate import apply_switches, migrate_overrides, migrate_saved
 from ..config.validate import validate
 from . import checkpoint as ckpt
 
@@ -48,14 +49,16 @@ def load_run_config(run_dir: Path, extra: list[str] | None = None):
     keys the saved file lacks (added to vasctk after the run) take today's defaults and are
     logged."""
     run_dir, extra = Path(run_dir), list(extra or [])
-    node = compose_node(run_overrides(run_dir) + extra)
+    overrides, switches = migrate_overrides(run_overrides(run_dir))
+    node = compose_node(overrides + extra)
+    apply_switches(node, switches)
     saved_path = run_dir / "config.yaml"
     if not saved_path.is_file():
         log.warning(
             "%s has no config.yaml: recomposed from its overrides and today's conf/", run_dir
         )
         return validate(OmegaConf.to_object(node))
-    saved = OmegaConf.load(saved_path)
+    saved = migrate_saved(OmegaConf.load(saved_path))
     missing = sorted(set(_leaves(node)) - set(_leaves(saved)))
     if missing:
         log.info("%s/config.yaml predates %s: today's defaults used", run_dir, ", ".join(missing))

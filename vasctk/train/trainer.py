@@ -36,7 +36,7 @@ from tqdm import tqdm
 from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
 from ..algos.returns import n_step_targets
 from ..config.validate import validate
-from ..env.core import make_env
+from ..env.make import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy
@@ -433,7 +433,7 @@ class Trainer:
         """Deterministic episodes on fixed seeds (argmax / mean action), phase ``eval``."""
         policy = agent_policy(self.agent, discrete=self.cfg.action.kind == "discrete")
         seeds = [self.cfg.eval.seed + i for i in range(self.cfg.train.eval_episodes)]
-        episodes = run_episodes(self.eval_env, policy, seeds, self.cfg.reward.force_threshold)
+        episodes = run_episodes(self.eval_env, policy, seeds, self.cfg.env.force_threshold)
         summary = summarize(episodes)
         self.metrics.log(self.progress.env_steps, "eval", summary)
         score = (summary["success_rate"], summary["total_reward"])

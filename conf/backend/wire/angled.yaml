@@ -6,7 +6,7 @@
 # vessel that goes on are entered at 30° to 90° (docs/physics.md, "An angled tip").
 # 24 substeps: at 12 the long tip wedged across fig8's winding trunk made the solver fling the
 # wire in 5 of 8 expert episodes.
-# The robot stalls at 2e-3 N (about 3 × reward.force_threshold; the standard wire's robot
+# The robot stalls at 2e-3 N (about 3 × env.force_threshold; the standard wire's robot
 # pushes up to 0.5 N). Measured against 0.5 N (docs/physics.md, "A robot that stalls"): the
 # expert enters side branches at 30/45/60/90° in 4/4/4/4 of 4 episodes (1/4/4/0), and on
 # sharp-cornered masks no wire point gets further than 2.9 mm beyond the lumen (23.7 mm,
