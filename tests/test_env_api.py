@@ -251,3 +251,21 @@ def test_the_env_runs_on_the_parts_it_is_given():
     assert all(r.reward == 1.0 + r.info["progress"] and r.info["reward_tick"] for r in results)
     assert env.tracker.target_radius_mm == pytest.approx(0.01 * 150 / 140)
     env.close()
+
+
+def test_each_command_has_its_own_node_and_the_experiment_holds_none_of_them():
+    from dataclasses import fields
+
+    from vasctk.cli import COMMANDS, USAGE
+    from vasctk.config.commands import own_keys
+    from vasctk.config.schema import Config
+
+    experiment = {f.name for f in fields(Config)}
+    arguments = {"run", "video", "policy", "episodes", "out", "resume", "prefill", "rollout"}
+    assert not experiment & (arguments | {"emulator", "calibrate"})
+    for cmd in COMMANDS:
+        assert f"  {cmd.name} " in USAGE
+        assert not own_keys(cmd.schema) & experiment, cmd.name
+    # the commands that read results take Hydra-style keys too, a typo named
+    res = run_cli("export", "rn=somewhere")
+    assert res.returncode == 2 and "Key 'rn' not in 'ExportCommand'" in res.stderr

@@ -116,7 +116,7 @@ def test_sigkill_mid_episode_keeps_earlier_episodes_and_reports_the_partial_one(
     (partial,) = out.glob("*.partial")
     logged = partial.read_text()
     before = len(rec)
-    cfg = compose(["policy=forward_turning", "env.max_steps=150"])
+    cfg = compose(["env.max_steps=150"])
     record(cfg, out, scripted("forward_turning", True), episodes=1, progress=False)
     again = Recording(out)
     assert len(again) == before + 1
@@ -182,7 +182,7 @@ def test_prefill_loads_the_recorded_transitions_and_skips_a_damaged_episode(reco
     rec = Recording(recording)
     overrides = [*BASE, "reward=full", "experiment=smoke_train", "phantom=fig1",
                  "obs.image_size=64", "train.eval_every=0", "algo.pretrain_ae_steps=5"]  # fmt: skip
-    trainer = Trainer(compose([*overrides, f"prefill={recording}"]), tmp_path / "run")
+    trainer = Trainer(compose([*overrides, f"train.prefill={recording}"]), tmp_path / "run")
     steps = [rec.episode(k).steps for k in range(len(rec))]
     assert len(trainer.buffer) == sum(steps)
     stored = trainer.buffer.storage[: steps[0]]
@@ -195,7 +195,7 @@ def test_prefill_loads_the_recorded_transitions_and_skips_a_damaged_episode(reco
     bad = tmp_path / "bad"
     shutil.copytree(recording, bad)
     (bad / "ep_000001.npz").write_bytes(b"not an npz")
-    trainer = Trainer(compose([*overrides, f"prefill={bad}"]), tmp_path / "run2")
+    trainer = Trainer(compose([*overrides, f"train.prefill={bad}"]), tmp_path / "run2")
     assert len(trainer.buffer) == steps[0] + steps[2]  # the damaged episode skipped
     df = trainer.metrics.frame()
     skipped = df[(df.phase == "prefill") & (df.metric == "skipped_episodes")].value
@@ -221,7 +221,7 @@ def test_demonstrations_keep_their_own_buffer_and_share_of_each_batch(recording,
     overrides = [*BASE, "reward=full", "experiment=smoke_train", "phantom=fig1",
                  "obs.image_size=64", "train.eval_every=0", "algo.demo_fraction=0.25",
                  "algo.bc_weight=1.0",
-                 "algo.batch_size=16", f"prefill={recording}"]  # fmt: skip
+                 "algo.batch_size=16", f"train.prefill={recording}"]  # fmt: skip
     trainer = Trainer(compose(overrides), tmp_path / "run")
     assert len(trainer.demo_buffer) == n and len(trainer.buffer) == 0
     # new experience goes to the replay buffer only; a batch is 3/4 own, 1/4 demonstrations
@@ -244,7 +244,7 @@ def test_prefill_expert_records_demonstrations_once_and_refuses_a_bad_count(tmp_
 
     overrides = [*BASE, "experiment=smoke_train", "phantom=fork", "obs=state", "algo=sac_discrete",
                  "env.max_steps=60", "train.eval_every=0", "algo.demo_fraction=0.25",
-                 "prefill=expert:2"]  # fmt: skip
+                 "train.prefill=expert:2"]  # fmt: skip
     trainer = Trainer(compose(overrides), tmp_path / "run")
     demos = Recording(tmp_path / "run" / "demonstrations")
     assert len(demos) == 2 and demos.meta["phantom"]["name"] == "fork"
@@ -255,8 +255,8 @@ def test_prefill_expert_records_demonstrations_once_and_refuses_a_bad_count(tmp_
     again = Trainer(compose(overrides), tmp_path / "run")
     assert (tmp_path / "run" / "demonstrations" / "index.jsonl").stat().st_mtime_ns == mtime
     again.metrics.close()
-    with pytest.raises(TrainingError, match="prefill=expert:20"):
-        Trainer(compose([*overrides[:-1], "prefill=expert:many"]), tmp_path / "run3")
+    with pytest.raises(TrainingError, match=r"train\.prefill=expert:20"):
+        Trainer(compose([*overrides[:-1], "train.prefill=expert:many"]), tmp_path / "run3")
 
 
 def _copy(recording, tmp_path, name):

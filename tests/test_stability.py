@@ -234,16 +234,16 @@ def test_cpu_budget_trains_image_learners_with_the_recipe_that_solved_fig1():
         for a in ("dsac_ae", "sac_discrete")
     }
     for cfg in fig5.values():
-        assert (
-            cfg.prefill == "expert:20" and cfg.algo.bc_trains_encoder and cfg.algo.bc_weight == 1.0
-        )
+        assert cfg.train.prefill == "expert:20" and cfg.algo.bc_trains_encoder
+        assert cfg.algo.bc_weight == 1.0
         assert cfg.env.end_on_unsafe and cfg.reward.name == "full"  # the study's reward stays
     assert fig5["dsac_ae"].algo.aux_loss == "focal" and fig5["sac_discrete"].algo.aux_loss == "none"
     # the study's own settings are the paper's, not the recipe's
     paper = compose(["experiment=paper_fig5"])
-    assert not paper.prefill and not paper.algo.bc_trains_encoder and paper.algo.bc_weight == 0
+    assert not paper.train.prefill and not paper.algo.bc_trains_encoder
+    assert paper.algo.bc_weight == 0
     # fig8's expert jams in its tortuous trunk: at budget=cpu a jam does not end the episode
     assert not compose(["experiment=paper_fig8", "budget=cpu"]).env.end_on_unsafe
     # a learner without a recipe (the thesis's SAC on path features) keeps its own settings
     thesis = compose(["experiment=thesis_split", "budget=cpu"])
-    assert not thesis.prefill and thesis.algo.bc_weight == 0
+    assert not thesis.train.prefill and thesis.algo.bc_weight == 0

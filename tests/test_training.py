@@ -1,5 +1,6 @@
 """Real training runs through the `vasctk` CLI, as subprocesses, on small configs."""
 
+import dataclasses
 import signal
 import subprocess
 import sys
@@ -9,7 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+import yaml
 
+from vasctk.config.schema import Config
 from vasctk.env.make import make_env
 from vasctk.runs.artifacts import load_agent
 
@@ -44,6 +47,9 @@ def test_dsac_ae_learns_to_reach_the_target(dsac_run):
 
 def test_run_directory_holds_config_checkpoints_and_tidy_metrics(dsac_run):
     assert (dsac_run / "config.yaml").is_file()
+    # the experiment, none of the command's arguments (resume=, ...)
+    saved = yaml.safe_load((dsac_run / "config.yaml").read_text())
+    assert set(saved) == {f.name for f in dataclasses.fields(Config)}
     assert (dsac_run / ".hydra" / "config.yaml").is_file()
     ck = dsac_run / "checkpoints"
     assert {"last.pt", "best.pt", "step_00000300.pt", "step_00000600.pt"} <= {
@@ -116,8 +122,11 @@ def test_sac_continuous_learns_on_state_features(tmp_path):
         (["resume=/nonexistent/run"], "no checkpoints/last.pt"),
         (["train.mode=warp"], "train.mode='warp'"),
         (["train.host_memory=keep"], "train.host_memory='keep' is unknown: use reuse"),
-        (["algo.bc_weight=1"], "prefill=<recording>"),
-        (["algo.demo_fraction=1.0", "prefill=somewhere"], "algo.demo_fraction=1.0 is out of range"),
+        (["algo.bc_weight=1"], "train.prefill=<recording>"),
+        (
+            ["algo.demo_fraction=1.0", "train.prefill=somewhere"],
+            "algo.demo_fraction=1.0 is out of range",
+        ),
     ],
 )
 def test_bad_training_input_fails_at_start_with_the_fix(args, message):

@@ -16,13 +16,11 @@ import os
 from pathlib import Path
 
 import pandas as pd
-from omegaconf import OmegaConf
 
 os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")  # as the CLI: TorchRL's INFO lines off
 
-from .config.compose import compose, compose_node
+from .config.compose import compose
 from .config.schema import Config
-from .config.validate import validate
 
 __all__ = ["compose", "evaluate", "evaluate_policy", "make_env", "report", "train"]
 
@@ -42,13 +40,12 @@ def train(overrides: list[str], run_dir: str | Path) -> Path:
     from .train.trainer import Trainer
 
     run_dir = Path(run_dir)
-    node = compose_node(list(overrides))
-    cfg: Config = validate(OmegaConf.to_object(node))
+    cfg: Config = compose(list(overrides))
     trainer = Trainer(cfg, run_dir)  # refuses a directory that holds another run
     # what the CLI writes, and in .hydra/ what Hydra would (the report finds runs by it)
     for folder in (run_dir, run_dir / ".hydra"):
         folder.mkdir(parents=True, exist_ok=True)
-        write_run_record(folder, node, list(overrides))
+        write_run_record(folder, cfg, list(overrides))
     trainer.run()
     return run_dir
 
@@ -65,8 +62,7 @@ def evaluate_policy(policy: str, overrides: list[str], out_dir: str | Path) -> p
     """``vasctk eval policy=<expert|forward|random|...> <overrides>`` into ``out_dir``."""
     from .evaluation.command import evaluate_scripted
 
-    cfg = compose([*overrides, f"policy={policy}"])
-    return evaluate_scripted(cfg, Path(out_dir), progress=False)
+    return evaluate_scripted(compose(list(overrides)), policy, Path(out_dir), progress=False)
 
 
 def report(paths: list[str | Path], out: str | Path, note: str = "") -> Path:

@@ -1,89 +1,44 @@
-"""`vasctk <command> [hydra overrides]`: one entry point, composed by the configs in ``conf/``."""
+"""`vasctk <command> [key=value ...]`: one entry point, a table of commands (:data:`COMMANDS`),
+each with its own config node (:mod:`vasctk.config.commands`) composed by Hydra."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import os
 import sys
 from collections.abc import Callable
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from . import CONF_DIR
+from .config import commands as C
 from .config.schema import register_configs
 
 log = logging.getLogger("vasctk")
-
-USAGE = """usage: vasctk <command> [key=value ...] [-m] [--cfg job]
-
-commands:
-  phantom show|list   draw a phantom with its correct path (PNG) / list phantoms
-  rollout             run the env with a random or forward policy (trajectory PNG + CSV)
-  train               train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues
-  eval                evaluate run=<dir> or a scripted policy=expert|forward|... (eval=paper|split)
-  report PATH...      report on run / multirun dirs [out=DIR] [archive=true] (md, html, PNG, CSV)
-  export              run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]
-  record              record episodes: policy=random|forward|...|checkpoint:<run> episodes=N out=DIR
-  record info|check   summarise / validate a recording folder
-  robot emulate       a robot emulator on a pseudo-terminal, with a camera stream
-  robot calibrate     camera calibration from a reference frame (+ overlay PNG)
-  robot check         connect, report firmware and telemetry, bounded motion test
-
-Config groups: phantom, backend, obs, action, reward, algo, eval, experiment, budget
-(budget=cpu: the studies scaled down for a CPU; it brings conf/budget_recipe/ and
-conf/budget_phantom/ with it).
-Any command runs on the real robot with backend=serial (docs/robot.md).
-Examples: vasctk phantom show phantom=fig8
-          vasctk rollout obs=state action=continuous rollout.episodes=5
-          vasctk train --cfg job algo=dsac_ae reward=dense
-"""
-
-
-def _typed(cfg: DictConfig):
-    from .config.validate import validate
-
-    return validate(OmegaConf.to_object(cfg))
 
 
 def _run_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
-def _phantom_show(cfg: DictConfig) -> None:
-    from . import phantoms
-    from .phantoms.render import show_phantom
-
-    c = _typed(cfg)
-    with _exit_2_on(phantoms.PhantomError):
-        tree = phantoms.load(c.phantom)
-    out = Path(c.out) if c.out else _run_dir() / f"phantom_{tree.name}.png"
-    show_phantom(tree, out, target_index=c.phantom.target)
-    log.info(
-        "phantom %s: correct path %.1f mm, %d targets -> %s",
-        tree.name,
-        tree.correct_path(c.phantom.target).length,
-        len(tree.targets),
-        out,
-    )
+def _experiment_overrides(schema: type) -> list[str]:
+    """This command line's overrides of the experiment: the command's own keys aside."""
+    own = C.own_keys(schema)
+    return [o for o in HydraConfig.get().overrides.task if _key(o).split(".")[0] not in own]
 
 
-def _phantom_list(cfg: DictConfig) -> None:
-    from .phantoms import ANATOMY_SETS, available
-
-    log.info("phantoms: %s, mask", ", ".join(available()))
-    for name, seeds in ANATOMY_SETS.items():
-        log.info("anatomy set %-5s: %s", name, ", ".join(f"proc{s}" for s in seeds))
-
-
-def _rollout(cfg: DictConfig) -> None:
-    from .rollout import run_rollout
-
-    run_rollout(_typed(cfg), _run_dir())
+def _key(override: str) -> str:
+    return override.split("=", 1)[0].lstrip("+~")
 
 
 @contextmanager
@@ -106,49 +61,67 @@ def _robot_errors() -> tuple[type[Exception], ...]:
     return RobotLinkError, RobotFault, CameraError, CalibrationError
 
 
-def _plain_logging(fmt: str = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s") -> None:
-    """Logging for the commands that run without Hydra (report, export, record info)."""
-    logging.basicConfig(level=logging.INFO, format=fmt)
+# ---------------------------------------------------------------------- the commands
+
+
+def _phantom_show(c: C.PhantomShowCommand) -> None:
+    from . import phantoms
+    from .phantoms.render import show_phantom
+
+    with _exit_2_on(phantoms.PhantomError):
+        tree = phantoms.load(c.phantom)
+    out = Path(c.out) if c.out else _run_dir() / f"phantom_{tree.name}.png"
+    show_phantom(tree, out, target_index=c.phantom.target)
+    log.info(
+        "phantom %s: correct path %.1f mm, %d targets -> %s",
+        tree.name,
+        tree.correct_path(c.phantom.target).length,
+        len(tree.targets),
+        out,
+    )
+
+
+def _phantom_list(c: C.PhantomListCommand) -> None:
+    from .phantoms import ANATOMY_SETS, available
+
+    log.info("phantoms: %s, mask", ", ".join(available()))
+    for name, seeds in ANATOMY_SETS.items():
+        log.info("anatomy set %-5s: %s", name, ", ".join(f"proc{s}" for s in seeds))
+
+
+def _rollout(c: C.RolloutCommand) -> None:
+    from .rollout import run_rollout
+
+    with _exit_2_on(ValueError):
+        run_rollout(c, _run_dir(), c.policy, c.episodes)
 
 
 RESUMABLE = ("train.", "device=")
 
 
-def _resume_config(run_dir: Path):
-    """The run's own config plus this command's ``train.*`` and ``device`` overrides, so a
-    resumed run can be given more steps or another device, but not another experiment."""
-    from .runs.artifacts import load_run_config
-
-    extra = [o for o in HydraConfig.get().overrides.task if o.startswith(RESUMABLE)]
-    return load_run_config(run_dir, extra)
-
-
-def _train(cfg: DictConfig) -> None:
+def _train(c: C.TrainCommand) -> None:
     from .phantoms import PhantomError
     from .recordings import RecordingError
-    from .runs.artifacts import write_run_record
+    from .runs.artifacts import load_run_config, write_run_record
     from .runs.checkpoint import CheckpointError
     from .train.trainer import Trainer, TrainingError
 
-    resume = bool(cfg.resume)
     errors = (TrainingError, CheckpointError, PhantomError, RecordingError, ValueError)
     with _exit_2_on(*errors, *_robot_errors()):
+        overrides, resume = _experiment_overrides(C.TrainCommand), bool(c.resume)
         if resume:
-            run_dir = Path(cfg.resume)
-            if not (run_dir / "checkpoints" / "last.pt").is_file():
-                raise CheckpointError(
-                    f"resume={run_dir}: no checkpoints/last.pt there; give the directory of a "
-                    "run that was started with `vasctk train`"
-                )
-            c = _resume_config(run_dir)
+            # the run's own config plus this command's train.* and device overrides, so a
+            # resumed run can be given more steps or another device, not another experiment
+            run_dir = Path(c.resume)
+            c = load_run_config(run_dir, [o for o in overrides if o.startswith(RESUMABLE)])
         else:
-            run_dir, c = _run_dir(), _typed(cfg)
-        if not resume:
+            run_dir = _run_dir()
             log.info("%s -> %s", _summary(c), run_dir)
+        experiment = C.experiment_of(c)  # what the run saves: before the cores are shared
         _share_cores_among_parallel_jobs(c)
         trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
         if not resume:  # after the trainer claimed the directory: .hydra/ may be another's
-            write_run_record(run_dir, cfg, list(HydraConfig.get().overrides.task))
+            write_run_record(run_dir, experiment, overrides)
         trainer.run()
 
 
@@ -190,7 +163,7 @@ def _share_cores_among_parallel_jobs(c) -> None:
         )
 
 
-def _eval(cfg: DictConfig) -> None:
+def _eval(c: C.EvalCommand) -> None:
     from .evaluation.command import evaluate_run, evaluate_scripted
     from .evaluation.policies import SCRIPTED
     from .phantoms import PhantomError
@@ -199,10 +172,10 @@ def _eval(cfg: DictConfig) -> None:
 
     errors = (CheckpointError, PhantomError, RecordingError, ValueError, *_robot_errors())
     with _exit_2_on(*errors):
-        if cfg.run:
-            evaluate_run(cfg.run, list(HydraConfig.get().overrides.task), video=cfg.video)
-        elif cfg.policy:
-            evaluate_scripted(_typed(cfg), _run_dir())
+        if c.run:
+            evaluate_run(c.run, _experiment_overrides(C.EvalCommand), video=c.video)
+        elif c.policy:
+            evaluate_scripted(c, c.policy, _run_dir(), video=c.video)
         else:
             raise ValueError(
                 "vasctk eval needs run=<run dir or checkpoint .pt> or a scripted "
@@ -210,108 +183,32 @@ def _eval(cfg: DictConfig) -> None:
             )
 
 
-def _report(args: list[str]) -> int:
-    """`vasctk report PATH... [out=DIR] [note=TEXT] [archive=true]`: plain arguments, no
-    config needed."""
-    from .report import build_report
-
-    _plain_logging()
-    opts = dict(a.split("=", 1) for a in args if "=" in a)
-    paths = [Path(a) for a in args if "=" not in a]
-    unknown = set(opts) - {"out", "note", "archive"}
-    archive = opts.get("archive", "false").lower()
-    if not paths or unknown or archive not in ("true", "false"):
-        sys.stderr.write(
-            "usage: vasctk report PATH... [out=DIR] [note=TEXT] [archive=true|false]"
-            + (f"\nunknown option(s): {', '.join(sorted(unknown))}" if unknown else "")
-            + (
-                f"\narchive={opts['archive']}: use true or false"
-                if "archive" in opts and archive not in ("true", "false")
-                else ""
-            )
-            + "\n"
-        )
-        return 2
-    out = Path(opts["out"]) if "out" in opts else paths[0] / "report"
-    with _exit_2_on(FileNotFoundError):
-        build_report(paths, out, note=opts.get("note", ""), archive=archive == "true")
-    return 0
-
-
-def _export(args: list[str]) -> int:
-    """`vasctk export run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]`."""
-    from .export import export
-    from .runs.checkpoint import CheckpointError
-
-    _plain_logging()
-    opts = dict(a.split("=", 1) for a in args if "=" in a)
-    unknown = set(opts) - {"run", "format", "checkpoint", "out"}
-    if "run" not in opts or unknown or len(opts) != len(args):
-        sys.stderr.write(
-            "usage: vasctk export run=<run dir> format=torchscript|onnx "
-            "[checkpoint=best|last|step_<N>] [out=FILE]\n"
-        )
-        return 2
-    with _exit_2_on(CheckpointError, ValueError, RuntimeError):
-        export(
-            Path(opts["run"]),
-            opts.get("format", "torchscript"),
-            opts.get("checkpoint", "best"),
-            Path(opts["out"]) if "out" in opts else None,
-        )
-    return 0
-
-
-def _record(cfg: DictConfig) -> None:
+def _record(c: C.RecordCommand) -> None:
     from .evaluation.policies import agent_policy, scripted
     from .recordings import RecordingError
     from .recordings.recorder import record
     from .runs.artifacts import load_agent
     from .runs.checkpoint import CheckpointError
 
-    c = _typed(cfg)
     with _exit_2_on(RecordingError, CheckpointError, ValueError, *_robot_errors()):
         if not c.out:
             raise ValueError("vasctk record needs out=<recording folder>")
-        name = c.policy or "random"
         discrete = c.action.kind == "discrete"
-        if name.startswith("checkpoint:"):  # the run's best checkpoint (last if none)
-            agent, _ = load_agent(Path(name.split(":", 1)[1]), "best")
+        if c.policy.startswith("checkpoint:"):  # the run's best checkpoint (last if none)
+            agent, _ = load_agent(Path(c.policy.split(":", 1)[1]), "best")
             policy = agent_policy(agent, discrete)
         else:
-            policy = scripted(name, discrete, seed=c.seed)
+            policy = scripted(c.policy, discrete, seed=c.seed)
         record(c, Path(c.out), policy, c.episodes)
 
 
-def _record_inspect(action: str, args: list[str]) -> int:
-    """`vasctk record info|check <path>`."""
-    from .recordings import Recording, RecordingError
-
-    _plain_logging("%(message)s")
-    if len(args) != 1:
-        sys.stderr.write(f"usage: vasctk record {action} <recording folder>\n")
-        return 2
-    with _exit_2_on(RecordingError):
-        rec = Recording(Path(args[0]))
-        if action == "info":
-            sys.stdout.write(json.dumps(rec.info(), indent=2) + "\n")
-            return 0
-        problems = rec.check()
-    for p in problems:
-        log.error("%s", p)
-    log.info("%s: %d episodes checked, %d problems", args[0], len(rec), len(problems))
-    return 1 if problems else 0
-
-
-def _robot_emulate(cfg: DictConfig) -> None:
+def _robot_emulate(c: C.RobotEmulateCommand) -> None:
     import signal
 
     from . import phantoms
     from .robot.emulator import RobotEmulator
 
-    c = _typed(cfg)
-    wire = c.backend.simulated_wire()
-    emulator = RobotEmulator(phantoms.load(c.phantom), c.emulator, wire)
+    emulator = RobotEmulator(phantoms.load(c.phantom), c.emulator, c.backend.simulated_wire())
 
     def stop(signum, frame):  # SIGTERM ends the emulator as Ctrl-C does
         raise KeyboardInterrupt
@@ -325,12 +222,11 @@ def _robot_emulate(cfg: DictConfig) -> None:
         log.info("emulator stopped")
 
 
-def _robot_calibrate(cfg: DictConfig) -> None:
+def _robot_calibrate(c: C.RobotCalibrateCommand) -> None:
     from .phantoms import PhantomError, pixel_pair
     from .robot.calibration import CalibrationError, calibrate
     from .robot.camera import Camera, CameraError
 
-    c = _typed(cfg)
     k = c.calibrate
     source = c.backend.camera_source()
     roi, outset, targets, width = k.roi, k.outset_px, k.targets_px, k.plate_width_mm
@@ -356,31 +252,233 @@ def _robot_calibrate(cfg: DictConfig) -> None:
         )  # fmt: skip
 
 
-def _robot_check(cfg: DictConfig) -> None:
+def _robot_check(c: C.RobotCheckCommand) -> None:
     from .robot.check import check_robot
 
     with _exit_2_on(ValueError, *_robot_errors()):
-        check_robot(_typed(cfg).backend)
+        check_robot(c.backend)
 
 
-def _hydra(task: Callable[[DictConfig], None], prog: str, args: list[str]) -> int:
-    from .config.validate import ConfigError
+def _report(c: C.ReportCommand) -> int:
+    from .report import build_report
 
-    def guarded(cfg: DictConfig) -> None:  # a value out of range ends every command the same way
+    if not c.paths:
+        raise _Usage("give the run or multirun directories to report on")
+    paths = [Path(p) for p in c.paths]
+    out = Path(c.out) if c.out else paths[0] / "report"
+    with _exit_2_on(FileNotFoundError):
+        build_report(paths, out, note=c.note, archive=c.archive)
+    return 0
+
+
+def _export(c: C.ExportCommand) -> int:
+    from .export import export
+    from .runs.checkpoint import CheckpointError
+
+    if not c.run:
+        raise _Usage("give run=<run dir>")
+    with _exit_2_on(CheckpointError, ValueError, RuntimeError):
+        export(Path(c.run), c.format, c.checkpoint, Path(c.out) if c.out else None)
+    return 0
+
+
+def _record_info(c: C.RecordInspectCommand) -> int:
+    from .recordings import Recording, RecordingError
+
+    if not c.path:
+        raise _Usage("give the recording folder")
+    with _exit_2_on(RecordingError):
+        sys.stdout.write(json.dumps(Recording(Path(c.path)).info(), indent=2) + "\n")
+    return 0
+
+
+def _record_check(c: C.RecordInspectCommand) -> int:
+    from .recordings import Recording, RecordingError
+
+    if not c.path:
+        raise _Usage("give the recording folder")
+    with _exit_2_on(RecordingError):
+        rec = Recording(Path(c.path))
+        problems = rec.check()
+    for p in problems:
+        log.error("%s", p)
+    log.info("%s: %d episodes checked, %d problems", c.path, len(rec), len(problems))
+    return 1 if problems else 0
+
+
+# ---------------------------------------------------------------------- the table
+
+
+@dataclass(frozen=True)
+class Command:
+    """One command: its words, what it runs, the schema of its config node and its help.
+
+    ``run_dir``: it runs an experiment in a Hydra run directory (logs, ``.hydra/``, sweeps
+    with ``-m``); otherwise it reads results and composes its node alone. ``one_job``: an
+    experiment preset's seed sweep does not apply (it would repeat the same episodes).
+    ``positional``: the key that words without ``=`` fill (report's paths)."""
+
+    words: tuple[str, ...]
+    run: Callable[[Any], int | None]
+    schema: type
+    help: str
+    run_dir: bool = True
+    one_job: bool = False
+    positional: str | None = None
+
+    @property
+    def name(self) -> str:
+        return " ".join(self.words)
+
+    def usage(self) -> str:
+        """The schema docstring's first ``vasctk ...`` span, else the command's name."""
+        spans = (self.schema.__doc__ or "").split("``")[1::2]
+        shown = next((s for s in spans if s.startswith(f"vasctk {self.name}")), None)
+        return f"usage: {shown or 'vasctk ' + self.name + ' [key=value ...]'}"
+
+
+COMMANDS: list[Command] = [
+    Command(("phantom", "show"), _phantom_show, C.PhantomShowCommand,
+            "draw a phantom with its correct path (PNG) [out=FILE]"),
+    Command(("phantom", "list"), _phantom_list, C.PhantomListCommand, "list the phantoms"),
+    Command(("rollout",), _rollout, C.RolloutCommand,
+            "run the env with a scripted policy=random|forward|... episodes=N (PNG + CSV)"),
+    Command(("train",), _train, C.TrainCommand,
+            "train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues"),
+    Command(("eval",), _eval, C.EvalCommand,
+            "evaluate run=<dir> or a scripted policy=expert|forward|... (eval=paper|split)",
+            one_job=True),
+    Command(("report",), _report, C.ReportCommand,
+            "report on run / multirun dirs [out=DIR] [note=TEXT] [archive=true]",
+            run_dir=False, positional="paths"),
+    Command(("export",), _export, C.ExportCommand,
+            "run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]", run_dir=False),
+    Command(("record",), _record, C.RecordCommand,
+            "record episodes: policy=random|...|checkpoint:<run> episodes=N out=DIR",
+            one_job=True),
+    Command(("record", "info"), _record_info, C.RecordInspectCommand,
+            "summarise a recording folder", run_dir=False, positional="path"),
+    Command(("record", "check"), _record_check, C.RecordInspectCommand,
+            "validate a recording folder", run_dir=False, positional="path"),
+    Command(("robot", "emulate"), _robot_emulate, C.RobotEmulateCommand,
+            "a robot emulator on a pseudo-terminal, with a camera stream"),
+    Command(("robot", "calibrate"), _robot_calibrate, C.RobotCalibrateCommand,
+            "camera calibration from a reference frame (+ overlay PNG)"),
+    Command(("robot", "check"), _robot_check, C.RobotCheckCommand,
+            "connect, report firmware and telemetry, bounded motion test"),
+]  # fmt: skip
+
+USAGE = (
+    "usage: vasctk <command> [key=value ...] [-m] [--cfg job]\n\ncommands:\n"
+    + "".join(f"  {c.name:<18}  {c.help}\n" for c in COMMANDS)
+    + """
+Every command takes Hydra-style key=value arguments: its own (run=, out=, ...) and, for
+those that run an experiment, the config groups phantom, backend, obs, action, reward,
+algo, eval, experiment, budget (budget=cpu: the studies scaled down for a CPU; it brings
+conf/budget_recipe/ and conf/budget_phantom/ with it).
+Any command runs on the real robot with backend=serial (docs/robot.md).
+Examples: vasctk phantom show phantom=fig8
+          vasctk rollout obs=state action=continuous episodes=5
+          vasctk train --cfg job algo=dsac_ae reward=dense
+"""
+)
+
+
+HYDRA_LOG_FORMAT = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
+
+
+class _Usage(Exception):
+    """The command line lacks what the command needs: its usage, status 2."""
+
+
+def _strict_switches(schema: type, args: list[str]) -> str | None:
+    """A command's own switches take true or false (OmegaConf would read ``yes`` too)."""
+    switches = {f.name for f in dataclasses.fields(schema) if f.type in (bool, "bool")}
+    for a in args:
+        key, eq, value = a.partition("=")
+        if eq and key in switches and value.lower() not in ("true", "false"):
+            return f"{key}={value}: use true or false"
+    return None
+
+
+def _hydra(cmd: Command, args: list[str]) -> int:
+    from .config.validate import ConfigError, validate
+
+    def guarded(node: DictConfig) -> None:  # a value out of range ends every command alike
         try:
             with _exit_2_on(ConfigError):
-                task(cfg)
+                cmd.run(validate(OmegaConf.to_object(node)))
         except KeyboardInterrupt:  # Ctrl-C outside training (which saves and exits itself)
             log.warning("interrupted (Ctrl-C): stopped")
             raise SystemExit(130) from None
 
-    register_configs()
-    sys.argv = [prog, *args]
+    register_configs(cmd.schema)
+    sys.argv = [f"vasctk-{'-'.join(cmd.words)}", *args]
     try:
         hydra.main(version_base=None, config_path=str(CONF_DIR), config_name="config")(guarded)()
     except SystemExit as e:
         return int(e.code or 0)
     return 0
+
+
+def _alone(cmd: Command, args: list[str]) -> int:
+    """A command that reads results: its node composed by Hydra from ``args`` alone, no run
+    directory, plain logging."""
+    from hydra import compose, initialize
+    from hydra.core.config_store import ConfigStore
+
+    from .config.validate import ConfigError, validate
+
+    plain = "%(message)s" if cmd.words[0] == "record" else None  # record info prints JSON
+    logging.basicConfig(level=logging.INFO, format=plain or HYDRA_LOG_FORMAT)
+    bare = [a for a in args if "=" not in a and not a.startswith("-")]
+    if bare and cmd.positional is None:
+        return _usage_error(cmd, f"unexpected argument(s) {' '.join(bare)}")
+    overrides = [a for a in args if a not in bare]
+    if bare:
+        quoted = [_quote(b) for b in bare]
+        value = f"[{','.join(quoted)}]" if cmd.positional == "paths" else quoted[0]
+        if cmd.positional != "paths" and len(bare) > 1:
+            return _usage_error(cmd, f"one {cmd.positional}, not {len(bare)}")
+        overrides.append(f"{cmd.positional}={value}")
+    problem = _strict_switches(cmd.schema, overrides)
+    if problem:
+        return _usage_error(cmd, problem)
+    overrides = _quote_text(cmd.schema, overrides)
+    name = f"command_{cmd.schema.__name__}"
+    ConfigStore.instance().store(name=name, node=cmd.schema)
+    try:
+        with initialize(version_base=None, config_path=None):
+            c = validate(OmegaConf.to_object(compose(config_name=name, overrides=overrides)))
+        return int(cmd.run(c) or 0)
+    except (HydraException, OmegaConfBaseException, ConfigError) as e:
+        # Hydra's "To append to your config use +key=..." would add a key the command ignores
+        why = [str(e).splitlines()[0]] + ([str(e.__cause__).splitlines()[0]] if e.__cause__ else [])
+        return _usage_error(cmd, " ".join(why))
+    except _Usage as e:
+        return _usage_error(cmd, str(e))
+
+
+def _quote_text(schema: type, overrides: list[str]) -> list[str]:
+    """A text value as the shell passed it (``note=tiny budget, not the paper's``): quoted for
+    Hydra, whose grammar would read the comma as a sweep and the apostrophe as a quote. The
+    commands that read results run one job, so their text keys never sweep."""
+    text = {f.name for f in dataclasses.fields(schema) if f.type in (str, "str")}
+    out = []
+    for o in overrides:
+        key, eq, value = o.partition("=")
+        quoted = value[:1] in ("'", '"')
+        out.append(f"{key}={_quote(value)}" if eq and key in text and not quoted else o)
+    return out
+
+
+def _quote(value: str) -> str:
+    return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def _usage_error(cmd: Command, problem: str) -> int:
+    sys.stderr.write(f"vasctk {cmd.name}: {problem}\n{cmd.usage()}\n")
+    return 2
 
 
 def _one_job(args: list[str]) -> list[str]:
@@ -392,6 +490,23 @@ def _one_job(args: list[str]) -> list[str]:
     return [*args, "hydra.mode=RUN"]
 
 
+def _find(argv: list[str]) -> tuple[Command | None, list[str], str | None]:
+    """The command the first words name (the longest match), the rest, and what is wrong."""
+    for n in (2, 1):
+        for cmd in COMMANDS:
+            if tuple(argv[:n]) == cmd.words:
+                return cmd, argv[n:], None
+    group = [c for c in COMMANDS if c.words[0] == argv[0]]
+    if not group:
+        return None, [], f"vasctk: unknown command '{argv[0]}'\n\n{USAGE}"
+    if argv[0] == "phantom" and (len(argv) == 1 or "=" in argv[1] or argv[1].startswith("-")):
+        return group[0], argv[1:], None  # `vasctk phantom phantom=fig8`: show
+    actions = "|".join(c.words[1] for c in group if len(c.words) > 1)
+    if len(argv) > 1 and "=" not in argv[1]:
+        return None, [], f"vasctk {argv[0]}: unknown action '{argv[1]}' (use {actions})\n"
+    return None, [], f"usage: vasctk {argv[0]} {actions} [key=value ...]\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     # TorchRL logs every storage it allocates at INFO; RL_LOGGING_LEVEL=INFO brings it back
@@ -399,19 +514,16 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] in ("-h", "--help", "help"):
         sys.stdout.write(USAGE)
         return 0
-    cmd, rest = argv[0], argv[1:]
-    if cmd == "phantom":
-        action = "show"
-        if rest and "=" not in rest[0] and not rest[0].startswith("-"):
-            action, rest = rest[0], rest[1:]
-        tasks = {"show": _phantom_show, "list": _phantom_list}
-        if action not in tasks:
-            sys.stderr.write(f"vasctk phantom: unknown action '{action}' (use show or list)\n")
-            return 2
-        return _hydra(tasks[action], f"vasctk-phantom-{action}", rest)
-    if cmd == "rollout":
-        return _hydra(_rollout, "vasctk-rollout", rest)
-    if cmd == "train":
+    cmd, rest, problem = _find(argv)
+    if cmd is None:
+        sys.stderr.write(problem or "")
+        return 2
+    if not cmd.run_dir:
+        return _alone(cmd, rest)
+    problem = _strict_switches(cmd.schema, rest)
+    if problem:
+        return _usage_error(cmd, problem)
+    if cmd.words == ("train",):
         resume = [a.split("=", 1)[1] for a in rest if a.startswith("resume=")]
         if resume and resume[0]:
             if not (Path(resume[0]) / "checkpoints" / "last.pt").is_file():
@@ -423,25 +535,7 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
             # log into the resumed run's directory, keeping its own .hydra/ untouched
             rest = [*rest, f"hydra.run.dir={resume[0]}", "hydra.output_subdir=.hydra_resume"]
-        return _hydra(_train, "vasctk-train", rest)
-    if cmd == "eval":
-        return _hydra(_eval, "vasctk-eval", _one_job(rest))
-    if cmd == "report":
-        return _report(rest)
-    if cmd == "export":
-        return _export(rest)
-    if cmd == "record":
-        if rest and rest[0] in ("info", "check"):
-            return _record_inspect(rest[0], rest[1:])
-        return _hydra(_record, "vasctk-record", _one_job(rest))
-    if cmd == "robot":
-        tasks = {"emulate": _robot_emulate, "calibrate": _robot_calibrate, "check": _robot_check}
-        if not rest or rest[0] not in tasks:
-            sys.stderr.write("usage: vasctk robot emulate|calibrate|check [key=value ...]\n")
-            return 2
-        return _hydra(tasks[rest[0]], f"vasctk-robot-{rest[0]}", rest[1:])
-    sys.stderr.write(f"vasctk: unknown command '{cmd}'\n\n{USAGE}")
-    return 2
+    return _hydra(cmd, _one_job(rest) if cmd.one_job else rest)
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 from tqdm import tqdm
@@ -12,17 +13,21 @@ from .env.make import make_env
 from .evaluation.policies import scripted, start_episode
 from .phantoms.render import show_phantom
 
+if TYPE_CHECKING:
+    from .config.schema import Config
+
 log = logging.getLogger(__name__)
 
 
-def run_rollout(cfg, out_dir: Path) -> pd.DataFrame:
-    """Run ``cfg.rollout.episodes`` episodes; writes rollout.csv and a trajectory PNG."""
+def run_rollout(cfg: Config, out_dir: Path, policy: str, episodes: int) -> pd.DataFrame:
+    """Run ``episodes`` episodes of the scripted ``policy``; writes rollout.csv and a
+    trajectory PNG."""
     env = make_env(cfg)
-    act = scripted(cfg.rollout.policy, cfg.action.kind == "discrete", seed=cfg.seed)
+    act = scripted(policy, cfg.action.kind == "discrete", seed=cfg.seed)
     rows = []
-    total = cfg.rollout.episodes * cfg.env.max_steps
+    total = episodes * cfg.env.max_steps
     with tqdm(total=total, desc="rollout", unit="step", leave=False) as bar:
-        for ep in range(cfg.rollout.episodes):
+        for ep in range(episodes):
             obs, _ = env.reset(seed=cfg.seed + ep)
             start_episode(act, env)
             ep_return, steps = 0.0, 0

@@ -8,7 +8,8 @@
 # - rewards scaled by 0.1; initial temperature 0.1 with
 #   learning rate 3e-4 and a target entropy of 0.5 ln 10.
 # On fig1 a jam also ends the episode (conf/budget_phantom/cpu_fig1.yaml).
-prefill: expert:20
+train:
+  prefill: expert:20
 algo:
   buffer_size: 50000
   hidden_units: 256

@@ -19,7 +19,6 @@ defaults:
   - override /action: discrete
   - override /reward: shaped
 
-prefill: expert:20
 phantom:
   target: 1
 obs:
@@ -43,6 +42,7 @@ algo:
   demo_fraction: 0.25
   bc_weight: 1.0
 train:
+  prefill: expert:20
   mode: sync
   total_steps: 20000
   eval_every: 2500

@@ -21,7 +21,7 @@
 #   robot's fast turn is 30°, and with 0.3 rad the scripted expert turned too slowly at
 #   fig1's forks: 90 % success, median 218 steps, against 100 % and 131 steps at 0.53
 #   (the same moves as the discrete expert; 20 episodes, seeds 10000-10019);
-# - 20 scripted-expert episodes recorded into the run first (prefill=expert:20), a quarter
+# - 20 scripted-expert episodes recorded into the run first (train.prefill=expert:20), a quarter
 #   of every batch, with behaviour cloning on them (‖tanh μ(s) − a_demo‖², weight 1);
 # - the last 4 signed feature vectors as the observation (obs.frames=4), normalised;
 # - a jammed tip ends the episode; episodes of 400 steps (the expert needs 131, median);
@@ -36,7 +36,6 @@ defaults:
   - override /action: continuous
   - override /reward: path_following
 
-prefill: expert:20
 obs:
   signed_features: true
   frames: 4
@@ -57,6 +56,7 @@ algo:
   demo_fraction: 0.25
   bc_weight: 1.0
 train:
+  prefill: expert:20
   mode: sync
   total_steps: 40000
   eval_every: 2500

@@ -15,7 +15,7 @@
 #   20° apart differ by at least 14 pixels at 64 px, as at 96 px (heading_visibility, fig1);
 # - a 3-layer encoder (16, 32, 32 channels), 256-unit heads, batch 64, one update per env
 #   step, target EMA 5e-3 (Table I: 3e-5), 1k random steps (2k), buffer 50k (10k);
-# - 20 expert episodes recorded into the run first (prefill=expert:20), kept in their own
+# - 20 expert episodes recorded into the run first (train.prefill=expert:20), kept in their own
 #   buffer as a quarter of each batch, with behaviour cloning (weight 1) on them that also
 #   trains the encoder (algo.bc_trains_encoder; SAC-AE's rule otherwise keeps every policy
 #   loss out of it). A first run at 96 px without it: 0 % at 2.5k and 5k steps, BC loss

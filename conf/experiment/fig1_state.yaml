@@ -17,7 +17,7 @@
 # scaled by 0.1 and an initial temperature of 0.1 (at 0.01 and 0.05 the entropy bonus
 # outweighed the dense reward over fig1's route: 0-5 % at 7.5k steps, against 50 % at
 # 0.1); the signed state features (obs.signed_features); 20 scripted-expert episodes
-# recorded into the run first (prefill=expert:20), a quarter of every batch, with behaviour
+# recorded into the run first (train.prefill=expert:20), a quarter of every batch, with behaviour
 # cloning on them (weight 1): without them 2 of 3 seeds never left the first forks; and the
 # last 4 feature vectors as the observation (obs.frames=4): without that memory the argmax
 # policy looped in and out at a fork it had failed at (7-16 wrong-branch entries per
@@ -29,7 +29,6 @@ defaults:
   - override /action: discrete
   - override /reward: shaped
 
-prefill: expert:20
 obs:
   signed_features: true
   frames: 4
@@ -51,6 +50,7 @@ algo:
   demo_fraction: 0.25
   bc_weight: 1.0
 train:
+  prefill: expert:20
   mode: sync
   total_steps: 25000
   eval_every: 2500

@@ -1,7 +1,5 @@
 # @package _global_
-# A quick look at the simulated world: a few random-policy episodes on the Fig. 1 phantom.
-rollout:
-  policy: random
-  episodes: 3
+# A quick look at the simulated world (`vasctk rollout experiment=smoke`): short episodes on
+# the Fig. 1 phantom.
 env:
   max_steps: 100

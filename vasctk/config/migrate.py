@@ -3,7 +3,8 @@ anyone a run (``vasctk eval run=``, ``report`` and ``resume=`` reload saved conf
 
 Until session 21 the reward was one flat node: four switches (``reward.sparse: true``, ...)
 and its terms' constants side by side (``reward.sparse_bonus``, ``reward.pf_goal``), with
-the task's target radius and force threshold in it too.
+the task's target radius and force threshold in it too; and the root held the commands'
+arguments (``run``, ``video``, ``rollout.*``, ...) beside the experiment, ``prefill`` too.
 """
 
 from __future__ import annotations
@@ -27,7 +28,12 @@ RENAMED = {
     "reward.pf_scale": "reward.path_following.scale",
     "reward.target_radius_px": "env.target_radius_px",
     "reward.force_threshold": "env.force_threshold",
+    "prefill": "train.prefill",
 }
+# the commands' arguments, saved with runs before they had nodes of their own: not the run's
+COMMAND_KEYS = (
+    "run", "policy", "video", "episodes", "out", "resume", "rollout", "emulator", "calibrate",
+)  # fmt: skip
 
 
 def _old_reward(node: DictConfig) -> bool:
@@ -37,6 +43,10 @@ def _old_reward(node: DictConfig) -> bool:
 
 def migrate_saved(node: DictConfig) -> DictConfig:
     """A saved ``config.yaml`` in today's keys (changed in place and returned)."""
+    for key in COMMAND_KEYS:
+        node.pop(key, None)
+    if "prefill" in node:
+        OmegaConf.update(node, "train.prefill", node.pop("prefill"), merge=True, force_add=True)
     if not _old_reward(node):
         return node
     reward = node.reward
@@ -44,8 +54,8 @@ def migrate_saved(node: DictConfig) -> DictConfig:
     for k in SWITCHES:
         reward.pop(k, None)
     for old, new in RENAMED.items():
-        leaf = old.split(".", 1)[1]
-        if leaf in reward:
+        leaf = old.removeprefix("reward.")
+        if old.startswith("reward.") and leaf in reward:
             value = reward.pop(leaf)
             OmegaConf.update(node, new, value, merge=True, force_add=True)
     reward.terms = terms
@@ -61,6 +71,8 @@ def migrate_overrides(overrides: list[str]) -> tuple[list[str], dict[str, bool]]
         bare = key.lstrip("+~")
         if eq and bare.startswith("reward.") and bare.split(".", 1)[1] in SWITCHES:
             switches[bare.split(".", 1)[1]] = value.strip().lower() == "true"
+            continue
+        if bare.split(".", 1)[0] in COMMAND_KEYS:
             continue
         if eq and bare in RENAMED:
             o = key[: len(key) - len(bare)] + RENAMED[bare] + "=" + value

@@ -10,7 +10,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from .. import DEFAULT_MAX_STEPS
-from .backends import BackendOptions, EmulatorConfig, SerialBackendConfig, WireParams
+from .backends import BackendOptions, SerialBackendConfig, WireParams
 from .rewards import RewardConfig
 
 if TYPE_CHECKING:
@@ -134,7 +134,7 @@ class StabilityOptions:
     reward_scale: float = 1.0  # the critic learns Q of scale · r
     critic_loss: str = "mse"  # mse (the paper's) | huber
     normalize_obs: bool = False  # obs=state: running mean/std normaliser of the features
-    # prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
+    # train.prefill=<recording>: > 0 keeps the demonstrations in their own buffer, this share of
     # every batch; 0 puts them in the replay buffer, where new experience flushes them
     demo_fraction: float = 0.0
     bc_weight: float = 0.0  # behaviour cloning on the demonstrations, added to J(π)
@@ -265,6 +265,9 @@ class TrainConfig:
     tensorboard: bool = False  # the older switch: same as adding tensorboard to `logger`
     progress: bool = True
     ray_address: str = ""  # "" = start a local Ray instance
+    # recorded transitions into the replay buffer first: a recording folder, or expert:<N>
+    # (N episodes of the scripted expert, recorded into the run's demonstrations/ once)
+    prefill: str = ""
 
 
 @dataclass
@@ -293,29 +296,11 @@ class EvalConfig:
 
 
 @dataclass
-class CalibrateConfig:
-    """``vasctk robot calibrate``: the plate's ROI [x, y, width, height] in the camera frame,
-    outset and targets [column, row] inside the ROI. ``endpoint``: take camera, ROI, outset
-    and targets from a running emulator's endpoint file instead."""
-
-    roi: list[int] = field(default_factory=list)
-    outset_px: list[float] = field(default_factory=list)
-    # [[col,row], ...]; Any: OmegaConf refuses ints in a nested list[list[float]]
-    targets_px: list[Any] = field(default_factory=list)
-    plate_width_mm: float = 150.0
-    endpoint: str = ""
-
-
-@dataclass
-class RolloutConfig:
-    """``vasctk rollout``: drive the env with a simple policy and look at what it did."""
-
-    policy: str = "random"
-    episodes: int = 3
-
-
-@dataclass
 class Config:
+    """The experiment: what a run is (and saves in ``config.yaml``). Each command's own
+    arguments (``run=``, ``video=``, ``out=``, ...) extend it in
+    :mod:`vasctk.config.commands`, so none of them is saved with a run."""
+
     phantom: PhantomConfig = MISSING
     backend: Any = MISSING
     obs: ObsConfig = MISSING
@@ -324,16 +309,7 @@ class Config:
     algo: Any = MISSING
     eval: EvalConfig = MISSING
     env: EnvConfig = field(default_factory=EnvConfig)
-    rollout: RolloutConfig = field(default_factory=RolloutConfig)
-    emulator: EmulatorConfig = field(default_factory=EmulatorConfig)
-    calibrate: CalibrateConfig = field(default_factory=CalibrateConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
-    resume: str = ""  # `vasctk train resume=<run dir>` continues that run
-    run: str = ""  # `vasctk eval run=<run dir>`: the run to evaluate
-    policy: str = ""  # `vasctk eval policy=forward|backward|random|forward_turning`: scripted
-    video: bool = False  # `vasctk eval ... video=true`: episode videos next to the tables
-    episodes: int = 10  # `vasctk record ... episodes=N`
-    prefill: str = ""  # `vasctk train prefill=<recording>`: recorded transitions first
     budget_note: str = ""  # set by config group `budget`; printed at the top of reports
     # experiment trackers beside metrics.parquet: any of csv, tensorboard, wandb, mlflow
     # (vasctk/train/loggers.py), e.g. logger=[csv,wandb]; W&B project / MLflow experiment name
@@ -341,12 +317,13 @@ class Config:
     logger_project: str = "vasctk"
     seed: int = 0
     device: str = "auto"
-    out: str = ""  # output file for `vasctk phantom show` (default: in the run directory)
 
 
-def register_configs() -> None:
+def register_configs(root: type = Config) -> None:
+    """Store every group's schema, and ``root`` (the experiment, or a command's node that
+    extends it) as the schema of ``conf/config.yaml``."""
     cs = ConfigStore.instance()
-    cs.store(name="config_schema", node=Config)
+    cs.store(name="config_schema", node=root)
     cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
     cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
     cs.store(group="backend", name="replay_schema", node=ReplayBackendConfig)

@@ -6,6 +6,7 @@ import hashlib
 import logging
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
@@ -14,11 +15,14 @@ from ..runs.artifacts import load_agent, load_run_config, resolve_checkpoint
 from .policies import agent_policy, scripted
 from .protocols import cases, run_cases, select_checkpoint, write_outputs
 
+if TYPE_CHECKING:
+    from ..config.schema import Config
+
 log = logging.getLogger(__name__)
 
 # what an eval command may change in the run's own config
 EVAL_OVERRIDES = ("eval", "device=", "backend", "+backend")
-COMMAND_ARGS = ("run=", "video=", "hydra.", "hydra/")  # the command's own, not the run's
+HYDRA_ARGS = ("hydra.", "hydra/")  # Hydra's own, not the run's
 
 
 def resolve_run(run: str) -> tuple[Path, str | None]:
@@ -104,7 +108,7 @@ def _refuse_changes_to_the_run(
     """Any other override (``phantom=fig8``, ``obs.image_size=96``) would have been dropped,
     and the evaluation silently made under the run's own settings. One that agrees with the
     run (the same serial settings as at training) is harmless; one that changes it stops."""
-    foreign = [o for o in overrides if not o.startswith(EVAL_OVERRIDES + COMMAND_ARGS)]
+    foreign = [o for o in overrides if not o.startswith(EVAL_OVERRIDES + HYDRA_ARGS)]
     changed = [o for o in foreign if load_run_config(run_dir, [*given, o]) != cfg]
     if changed:
         raise ValueError(
@@ -114,14 +118,15 @@ def _refuse_changes_to_the_run(
         )
 
 
-def evaluate_scripted(cfg, out_dir: Path, progress: bool = True) -> pd.DataFrame:
-    policy = scripted(cfg.policy, cfg.action.kind == "discrete", seed=cfg.eval.seed)
-    video_dir = out_dir / "videos" if cfg.video else None
-    episodes = run_cases(cfg, policy, cases(cfg), cfg.policy, progress, video_dir)
-    episodes.insert(0, "checkpoint", f"scripted:{cfg.policy}")
-    summary = write_outputs(
-        out_dir, episodes, f"scripted policy '{cfg.policy}', eval={cfg.eval.name}"
-    )
+def evaluate_scripted(
+    cfg: Config, name: str, out_dir: Path, progress: bool = True, video: bool = False
+) -> pd.DataFrame:
+    """The scripted policy ``name`` (expert, forward, random, ...) under ``cfg.eval``."""
+    policy = scripted(name, cfg.action.kind == "discrete", seed=cfg.eval.seed)
+    video_dir = out_dir / "videos" if video else None
+    episodes = run_cases(cfg, policy, cases(cfg), name, progress, video_dir)
+    episodes.insert(0, "checkpoint", f"scripted:{name}")
+    summary = write_outputs(out_dir, episodes, f"scripted policy '{name}', eval={cfg.eval.name}")
     _log_summary(summary, out_dir)
     return episodes
 

@@ -12,6 +12,7 @@ from omegaconf.errors import OmegaConfBaseException
 from ..algos import Agent, make_agent, resolve_device
 from ..config.compose import compose_node
 from ..config.migrate import apply_switches, migrate_overrides, migrate_saved
+from ..config.schema import Config
 from ..config.validate import validate
 from . import checkpoint as ckpt
 
@@ -32,10 +33,11 @@ def run_overrides(run_dir: Path) -> list[str]:
     return [o for o in yaml.safe_load(saved.read_text()) or [] if not o.startswith("resume=")]
 
 
-def write_run_record(run_dir: Path, node: DictConfig, overrides: list[str]) -> None:
-    """What `vasctk eval`, `report` and `resume=` read back: the composed config and the
-    command-line overrides, written once the trainer owns the directory."""
-    (Path(run_dir) / "config.yaml").write_text(OmegaConf.to_yaml(node))
+def write_run_record(run_dir: Path, cfg: Config, overrides: list[str]) -> None:
+    """What `vasctk eval`, `report` and `resume=` read back: the experiment's config (no
+    command's arguments) and its command-line overrides, written once the trainer owns the
+    directory."""
+    (Path(run_dir) / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
     (Path(run_dir) / "overrides.yaml").write_text(OmegaConf.to_yaml(OmegaConf.create(overrides)))
 
 

@@ -240,10 +240,10 @@ class Trainer:
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
         set_host_memory(cfg.train.host_memory)  # before the first large tensor
         a = cfg.algo
-        if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.prefill:
+        if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.train.prefill:
             raise TrainingError(
                 "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
-                "prefill=<recording> (e.g. from `vasctk record policy=expert`)"
+                "train.prefill=<recording> (e.g. from `vasctk record policy=expert`)"
             )
         if a.bc_trains_the_encoder() and (a.bc_weight <= 0 or cfg.obs.kind != "image"):
             raise TrainingError(
@@ -298,8 +298,8 @@ class Trainer:
         # demonstrations in their own buffer (algo.demo_fraction > 0) are never flushed by new
         # experience; they are not in checkpoints, so a resumed run reads them again
         self.demo_buffer: TensorDictReplayBuffer | None = None
-        if cfg.prefill and (not resume or cfg.algo.demo_fraction > 0):
-            self.prefill(self._demonstrations(cfg.prefill), fresh=not resume)
+        if cfg.train.prefill and (not resume or cfg.algo.demo_fraction > 0):
+            self.prefill(self._demonstrations(cfg.train.prefill), fresh=not resume)
         self._returns: deque[float] = deque(maxlen=10)  # the paper's "last 10 trajectories"
         self._successes: deque[float] = deque(maxlen=10)
         self._loss_sums: dict[str, torch.Tensor] = {}  # summed on the learner's device
@@ -342,7 +342,7 @@ class Trainer:
     # ------------------------------------------------------------------ offline data
 
     def _demonstrations(self, spec: str) -> str:
-        """``prefill=expert:N``: N episodes of the scripted expert, recorded once into the
+        """``train.prefill=expert:N``: N episodes of the scripted expert, recorded once into the
         run's ``demonstrations/`` (a resumed run reads the same ones), on seeds 500 000 +
         ``seed`` · 1 000 onwards, apart from the evaluation seeds; any other value is the
         path of a recording."""
@@ -354,7 +354,8 @@ class Trainer:
             episodes = 0
         if episodes < 1:
             raise TrainingError(
-                f"prefill='{spec}': give the number of expert episodes, e.g. prefill=expert:20"
+                f"train.prefill='{spec}': give the number of expert episodes, e.g. "
+                "train.prefill=expert:20"
             )
         from dataclasses import replace
 
