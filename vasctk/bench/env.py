@@ -3,13 +3,20 @@ how much of the tip's heading an image shows."""
 
 from __future__ import annotations
 
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from ..config.compose import compose
 from ..env.make import make_env
+from ..env.visibility import heading_visibility
+from ..evaluation.episodes import run_episode
+from ..evaluation.expert import ExpertPolicy
+from ..recordings.format import RecordingWriter
+from ..recordings.recorder import RecordingEnv, recording_meta
 
 
 def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 3) -> float:
@@ -31,8 +38,6 @@ def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 
 def expert_steps_per_second(overrides: list[str], episodes: int = 3) -> float:
     """Env steps/s under the scripted expert on ``phantom=fig1`` with images: the wire goes
     deep, where random actions leave it near the outset (median over episodes)."""
-    from ..evaluation.episodes import run_episode
-    from ..evaluation.expert import ExpertPolicy
 
     cfg = compose(["obs=image", *overrides])
     env = make_env(cfg)
@@ -48,7 +53,6 @@ def heading_visibility_px() -> dict[str, float]:
     """Wire pixels that change between tip headings ≥ 20° apart (min and median over pairs),
     with the paper's one-pixel wire and with a tip marker: the table of
     docs/results/learning.md."""
-    from ..env.visibility import heading_visibility
 
     out = {}
     for phantom, insertion, size, marker in (
@@ -114,10 +118,6 @@ def rerun_state_cost(steps: int = 200) -> dict[str, float]:
 
 def recording_overhead(episodes: int = 5) -> dict[str, float]:
     """What recording adds to a step: median per step and the cost at an episode's end."""
-    import tempfile
-
-    from ..recordings.format import RecordingWriter
-    from ..recordings.recorder import RecordingEnv, recording_meta
 
     cfg = compose(["obs=image", "env.max_steps=100"])
     with tempfile.TemporaryDirectory() as d:
@@ -143,8 +143,6 @@ def recording_overhead(episodes: int = 5) -> dict[str, float]:
 
 
 def run() -> dict[str, float]:
-    import torch
-
     torch.set_num_threads(1)
     return {
         "env_steps_per_s_image": env_steps_per_second(["obs=image"]),

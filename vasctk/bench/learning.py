@@ -26,6 +26,7 @@ from __future__ import annotations
 import copy
 import functools
 import logging
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -34,6 +35,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from tensordict import TensorDict
+from torch.utils.flop_counter import FlopCounterMode
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
 from ..algos import Batch, make_agent
@@ -41,6 +43,7 @@ from ..algos.networks import PixelEncoder, bf16_runs_natively
 from ..config.compose import compose
 from ..env.make import make_env
 from ..export import median_ms
+from ..train.actor_runtime import onnxruntime_available, resolve_actor_runtime
 from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy
 from ..train.trainer import Trainer, _spaces
@@ -138,7 +141,6 @@ def _unfuse(modules) -> None:
 
 def update_flops(overrides: list[str]) -> float:
     """FLOPs of one ``agent.update`` at these settings (forward, backward, all networks)."""
-    from torch.utils.flop_counter import FlopCounterMode
 
     cfg = compose([*overrides, "algo.precision=fp32"])
     size, batch, channels = cfg.obs.image_size, cfg.algo.batch_size, 1 + cfg.obs.frames
@@ -171,8 +173,6 @@ def precision_floor(overrides: list[str], updates: int) -> dict[str, float]:
 
 
 def _peak_rss_gb() -> float:
-    import resource
-
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB on Linux
 
 
@@ -211,9 +211,6 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     floor (its counted FLOPs at the 1-thread fp32 matrix rate); p50s of the path-feature
     actor of ``experiment=fig1_state`` too. ONNX Runtime: the first action (export and
     session), a session rebuilt from new weights, and the session's ``run`` alone."""
-    from torch.utils.flop_counter import FlopCounterMode
-
-    from ..train.actor_runtime import onnxruntime_available, resolve_actor_runtime
 
     torch.set_num_threads(1)
     cfg = compose([])

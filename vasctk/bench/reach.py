@@ -11,6 +11,7 @@ from ..env.make import assemble, make_env
 from ..evaluation.episodes import run_episode
 from ..evaluation.expert import ExpertPolicy
 from ..phantoms import ANATOMY_SETS
+from ..phantoms.mask import from_mask, sharp_corner_mask
 from ..phantoms.tree import Branch, VesselTree
 from ..physics.pybullet_backend import PyBulletBackend
 
@@ -131,7 +132,6 @@ def wall_crossing(
     """On hand-traced masks with sharp corners: how far (mm) any wire point got beyond the
     lumen (the model's radius), the blow-ups, and the steps in which the robot was held at
     a wall (``backend.wire.wall_limit_mm``), under random actions and the expert."""
-    from ..phantoms.mask import from_mask, sharp_corner_mask
 
     worst, diverged, steps, held = {"random": 0.0, "expert": 0.0}, 0, 0, 0
     for m in range(masks):

@@ -9,6 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.compose import compose
+from ..env.make import make_env
+from ..robot import vision
+from ..robot.camera import Camera
+from ..robot.driver import SerialRobot
+from ..robot.emulator import spawn
+from ..robot.render import CameraModel, FrameRenderer
+
 
 def _percentiles(xs: list[float]) -> tuple[float, float]:
     return float(np.percentile(xs, 50)), float(np.percentile(xs, 99))
@@ -16,10 +24,6 @@ def _percentiles(xs: list[float]) -> tuple[float, float]:
 
 def pipeline_ms(frames: int = 50) -> dict[str, float]:
     """Mask and tip of rendered frames (fig1, wire inserted 60 mm), 480 × 480 px ROI."""
-    from ..config.compose import compose
-    from ..env.make import make_env
-    from ..robot import vision
-    from ..robot.render import CameraModel, FrameRenderer
 
     env = make_env(compose(["phantom=fig1", "obs=state"]))
     env.reset(seed=0)
@@ -44,9 +48,6 @@ def pipeline_ms(frames: int = 50) -> dict[str, float]:
 
 def link(commands: int = 300) -> dict[str, float]:
     """STATUS round trips and frame latency against `vasctk robot emulate` on a pty."""
-    from ..robot.camera import Camera
-    from ..robot.driver import SerialRobot
-    from ..robot.emulator import spawn
 
     with tempfile.TemporaryDirectory() as d:
         proc, ep = spawn(Path(d))

@@ -10,7 +10,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..config.compose import compose
 from .core import GuidewireEnv
+from .make import make_env
 from .spaces import DiscreteActions
 
 
@@ -53,9 +55,6 @@ class GuidewireGymEnv(gym.Env):
                 f"({chosen}, {list(overrides)}), not both"
             )
         if core is None:
-            from ..config.compose import compose
-            from .make import make_env
-
             core = make_env(cfg if cfg is not None else compose(list(overrides), **chosen))
         self.core = core
         self.render_mode = render_mode

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import ctypes
+import os
+import signal
+import sys
+
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, OneHot, Unbounded
-from torchrl.envs import EnvBase
+from torchrl.envs import Compose, EnvBase, RewardSum, StepCounter, TransformedEnv
 
+from ..config.compose import compose
 from .core import GuidewireEnv
+from .make import make_env
 from .spaces import DiscreteActions
 
 
@@ -98,13 +105,9 @@ def _die_with(parent_pid: int) -> None:
     """End this worker the moment the learner's process ends, even by SIGKILL: without it a
     killed trainer's actor process ran on for several seconds, stepping a simulator (or a
     robot) nobody reads (Linux only: prctl's parent-death signal)."""
-    import os
-    import signal
-    import sys
 
     if not sys.platform.startswith("linux"):
         return
-    import ctypes
 
     pr_set_pdeathsig = 1
     ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGKILL))
@@ -128,13 +131,6 @@ class EnvFactory:
         self.cfg, self.seed, self.main_pid, self.env = cfg, seed, main_pid, env
 
     def __call__(self) -> EnvBase:
-        import os
-        import signal
-
-        from torchrl.envs import Compose, RewardSum, StepCounter, TransformedEnv
-
-        from .make import make_env
-
         if self.main_pid is not None and os.getpid() != self.main_pid:
             torch.set_num_threads(1)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -150,7 +146,5 @@ def make_torchrl_env(
     """The TorchRL env from the config tree, as ``gym.make`` builds the Gymnasium one:
     ``make_torchrl_env(obs="state", phantom="fig8")``, or with ``overrides`` for any key
     (``["env.max_steps=200"]``)."""
-    from ..config.compose import compose
-    from .make import make_env
 
     return GuidewireTorchEnv(make_env(compose(list(overrides), **groups)), device=device)

@@ -8,7 +8,9 @@ import numpy as np
 import torch
 
 from ..algos import Agent
+from ..env.make import make_env
 from ..env.spaces import BACKWARD, FORWARD, ROTATION_OFFSET
+from .expert import ExpertPolicy
 
 Policy = Callable[[np.ndarray], object]
 SCRIPTED = ("forward", "backward", "random", "forward_turning", "expert")
@@ -21,8 +23,6 @@ def scripted(name: str, discrete: bool, seed: int = 0) -> Policy:
     (:class:`~vasctk.evaluation.expert.ExpertPolicy`)."""
     rng = np.random.default_rng(seed)
     if name == "expert":
-        from .expert import ExpertPolicy
-
         return ExpertPolicy()
     if name == "forward":
         return (lambda obs: FORWARD) if discrete else (lambda obs: np.array([1.0, 0.0]))
@@ -58,7 +58,6 @@ def agent_policy(agent: Agent, discrete: bool, stochastic: bool = False) -> Poli
 def sample_observations(cfg, n: int, seed: int = 0, policy: str = "random") -> np.ndarray:
     """``n`` observations along episodes of a scripted policy (a new episode when one ends):
     realistic inputs for checking an exported actor or showing reconstructions."""
-    from ..env.make import make_env
 
     env = make_env(cfg)
     act = scripted(policy, cfg.action.kind == "discrete", seed=seed)

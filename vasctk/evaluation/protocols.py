@@ -21,6 +21,7 @@ from .. import phantoms
 from ..env.make import make_env
 from .episodes import METRICS, run_episode
 from .policies import Policy
+from .video import VIDEO_FORMAT_HINT, VIDEO_FORMATS, EpisodeVideo
 
 log = logging.getLogger(__name__)
 
@@ -87,7 +88,6 @@ def run_cases(
     """Every episode of every case, one row each. With ``video_dir``, the first
     ``eval.video_episodes`` episodes (0: all) are also written there as videos, named by
     case, seed and outcome."""
-    from .video import VIDEO_FORMAT_HINT, VIDEO_FORMATS, EpisodeVideo
 
     rows = []
     total = sum(len(c.seeds) for c in case_list)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 
 from .builtin import BUILTIN
+from .mask import from_mask
 from .procedural import ANATOMY_SETS, GeneratorParams, anatomy_set, generate
 from .tree import PhantomError, VesselTree
 
@@ -40,8 +41,6 @@ def load(cfg) -> VesselTree:
         )
         tree = generate(int(m.group(1)), params)
     elif name == "mask":
-        from .mask import from_mask
-
         if not cfg.mask_path:
             raise PhantomError("phantom=mask needs phantom.mask_path=<file.png>")
         if len(cfg.outset_px) != 2 or not cfg.targets_px:

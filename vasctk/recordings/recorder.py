@@ -9,8 +9,11 @@ from pathlib import Path
 
 import numpy as np
 from omegaconf import OmegaConf
+from tqdm import tqdm
 
 from ..env.core import GuidewireEnv, StepResult
+from ..env.make import make_env
+from ..evaluation.policies import start_episode
 from ..physics.backend import Telemetry
 from .format import RecordingWriter
 
@@ -107,10 +110,6 @@ class RecordingEnv:
 
 def record(cfg, out: Path, policy, episodes: int, progress: bool = True) -> Path:
     """Run ``episodes`` episodes of ``policy`` (obs → action) and record them into ``out``."""
-    from tqdm import tqdm
-
-    from ..env.make import make_env
-    from ..evaluation.policies import start_episode
 
     writer = RecordingWriter(out, recording_meta(cfg))
     first = writer.next_index

@@ -11,10 +11,13 @@ disagreement. A damaged episode is skipped with a warning and counted.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 
 import numpy as np
 
+from ..config.schema import ReplayBackendConfig
+from ..env.make import make_env
 from ..phantoms.tree import VesselTree
 from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
 from .format import Episode, Recording, RecordingError, episode_problems
@@ -139,11 +142,6 @@ class RecordedTransitions:
         self.skipped = 0
 
     def __iter__(self):
-        import dataclasses
-
-        from ..config.schema import ReplayBackendConfig
-        from ..env.make import make_env
-
         cfg = self.cfg
         env = make_env(dataclasses.replace(cfg, backend=ReplayBackendConfig(path=self.path)))
         backend: ReplayBackend = env.backend

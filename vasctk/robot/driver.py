@@ -17,6 +17,8 @@ import threading
 import time
 from dataclasses import dataclass
 
+import serial
+
 from . import protocol as P
 
 log = logging.getLogger(__name__)
@@ -52,8 +54,6 @@ class SerialRobot:
         keepalive_s: float = 0.2,
         limits: Limits | None = None,
     ) -> None:
-        import serial
-
         self.port, self.timeout_s, self.retries = port, timeout_s, retries
         self.keepalive_s, self.limits = keepalive_s, limits or Limits()
         try:

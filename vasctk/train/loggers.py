@@ -17,10 +17,14 @@ At start every logger receives the flattened config as hyperparameters (``algo.l
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 from pathlib import Path
 from typing import Any
+
+import yaml
+from torchrl.record import loggers as tl
 
 from ..config.validate import unknown_loggers
 
@@ -90,8 +94,6 @@ class Trackers:
             log.info("loggers: %s (in %s)", ", ".join(self.loggers), self.run_dir)
 
     def _make(self, kind: str, name: str, project: str, previous_id: str | None) -> Any:
-        from torchrl.record import loggers as tl
-
         if kind == "csv":
             return tl.CSVLogger(exp_name="csv", log_dir=str(self.run_dir))
         if kind == "tensorboard":
@@ -145,14 +147,10 @@ class Trackers:
                 f.write_text("".join(f"{ln}\n" for ln in kept))
 
     def _read_ids(self) -> dict[str, str]:
-        import yaml
-
         f = self.run_dir / ID_FILE
         return (yaml.safe_load(f.read_text()) or {}) if f.is_file() else {}
 
     def _write_ids(self, ids: dict[str, str]) -> None:
-        import yaml
-
         (self.run_dir / ID_FILE).write_text(yaml.safe_dump(ids))
 
     def log_scalar(self, name: str, value: float, step: int) -> None:
@@ -182,7 +180,6 @@ class Trackers:
 def make_trackers(cfg: Any, run_dir: Path, resume_at: int | None = None) -> Trackers | None:
     """The loggers ``cfg.logger`` names (``train.tensorboard=true``, the older switch, adds
     ``tensorboard``); ``None`` when there are none."""
-    import dataclasses
 
     names = list(cfg.logger) + (["tensorboard"] if cfg.train.tensorboard else [])
     if not names:
@@ -191,8 +188,6 @@ def make_trackers(cfg: Any, run_dir: Path, resume_at: int | None = None) -> Trac
     if saved.is_file():
         text = saved.read_text()
     else:
-        import yaml
-
         text = yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False)
     return Trackers(
         names,

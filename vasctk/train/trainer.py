@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import multiprocessing as mp
 import os
 import random
 import shutil
@@ -23,6 +24,7 @@ import socket
 import threading
 import time
 from collections import deque
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +41,10 @@ from ..config.validate import validate
 from ..env.make import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
-from ..evaluation.policies import agent_policy
+from ..evaluation.policies import agent_policy, scripted
+from ..recordings.format import read_index
+from ..recordings.recorder import record
+from ..recordings.replay import RecordedTransitions
 from ..runs import checkpoint as ckpt
 from .actor_runtime import resolve_actor_runtime
 from .host_memory import set_host_memory
@@ -104,7 +109,6 @@ def _standard_start_method() -> None:
     whose process launcher TorchRL's actor processes cannot use (they failed with
     "'_ProcessNoWarn' object has no attribute 'env'"). Such a worker is a process of its own,
     so its global setting can go back to spawn, TorchRL's default."""
-    import multiprocessing as mp
 
     if mp.get_start_method(allow_none=True) not in (None, "fork", "spawn", "forkserver"):
         mp.set_start_method("spawn", force=True)
@@ -357,16 +361,10 @@ class Trainer:
                 f"train.prefill='{spec}': give the number of expert episodes, e.g. "
                 "train.prefill=expert:20"
             )
-        from dataclasses import replace
-
-        from ..recordings.format import read_index
 
         out = self.run_dir / "demonstrations"
         have = len(read_index(out)) if (out / "index.jsonl").exists() else 0
         if have < episodes:  # a run stopped while recording goes on where it stopped
-            from ..evaluation.policies import scripted
-            from ..recordings.recorder import record
-
             cfg = replace(self.cfg, seed=500_000 + 1_000 * self.cfg.seed + have)
             log.info("prefill: recording %d expert episodes into %s", episodes - have, out)
             expert = scripted("expert", self.cfg.action.kind == "discrete")
@@ -380,7 +378,6 @@ class Trainer:
         (``fresh=False``) reads them again only into the demonstration buffer: the
         normaliser and the pre-trained auto-encoder, restored from the checkpoint, have
         seen them already."""
-        from ..recordings.replay import RecordedTransitions
 
         transitions = RecordedTransitions(self.cfg, path)
         demos: list[TensorDictBase] = []
