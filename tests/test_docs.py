@@ -31,7 +31,7 @@ def test_the_gallery_draws_every_built_in_phantom():
         assert f"phantom_{name}.png" in gallery, name
 
 
-def _documented_commands() -> list[tuple[str, list[str]]]:
+def _documented_commands() -> list[tuple[str, tuple[str, ...], list[str]]]:
     """Every ``vasctk <command> key=value ...`` line in the README, docs/ and examples/ that
     names concrete values (lines with placeholders like ``<run dir>`` or ``...`` are left)."""
     import re
@@ -47,7 +47,8 @@ def _documented_commands() -> list[tuple[str, list[str]]]:
                 continue
             words = m.group(1).split()
             args = [w for w in words[2:] if "=" in w and not w.startswith("-")]
-            found.append((f"{page.name}: {m.group(1).strip()}", args))
+            named = tuple(words[1:3]) if words[1] in ("phantom", "robot") else (words[1],)
+            found.append((f"{page.name}: {m.group(1).strip()}", named, args))
     return found
 
 
@@ -69,14 +70,17 @@ def test_every_command_the_docs_show_composes():
     example once failed on integer pixels)."""
     from omegaconf import OmegaConf
 
+    from vasctk.cli import COMMANDS
     from vasctk.config.compose import compose_node
     from vasctk.config.validate import validate
 
     commands = _documented_commands()
     assert len(commands) >= 15
-    for where, args in commands:
+    for where, words, args in commands:
+        # each command composes its own node (the experiment and the command's arguments)
+        schema = next(c.schema for c in COMMANDS if c.words == words)
         overrides = [_first_of_sweep(a) for a in args if not a.startswith("hydra")]
         try:
-            validate(OmegaConf.to_object(compose_node(overrides)))
+            validate(OmegaConf.to_object(compose_node(overrides, schema)))
         except Exception as e:  # report which documented command fails
             raise AssertionError(f"{where}\n  {type(e).__name__}: {e}") from e

@@ -208,9 +208,12 @@ def test_each_backend_config_answers_for_itself_what_the_env_and_trainer_ask():
     sim = compose([]).backend
     assert sim.simulated_wire() is sim.wire and not sim.one_robot()
     assert not sim.calibrated_phantom() and sim.episodes_held() is None
-    robot = compose(["backend=serial", "backend.camera=cam.mp4"]).backend
+    assert sim.calibration_folder() is None
+    robot = compose(["backend=serial", "backend.camera=cam.mp4", "backend.calibration=cal"])
+    robot = robot.backend
     assert robot.one_robot() and robot.calibrated_phantom()
     assert robot.simulated_wire() is None and robot.camera_source() == "cam.mp4"
+    assert robot.calibration_folder() == "cal"
     replay = compose(["backend=replay"]).backend
     assert replay.episodes_held() is None and replay.camera_source() == ""
 

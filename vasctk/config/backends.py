@@ -46,6 +46,11 @@ class BackendOptions:
         None: as many as asked."""
         return None
 
+    def calibration_folder(self) -> str | None:
+        """The camera calibration the backend sees the plate through (a recording keeps
+        it); None for a backend without one."""
+        return None
+
 
 @dataclass
 class WireParams:
@@ -170,6 +175,9 @@ class SerialBackendConfig(BackendOptions):
 
     def camera_source(self) -> str:
         return self.camera
+
+    def calibration_folder(self) -> str | None:
+        return self.calibration or None
 
 
 @dataclass

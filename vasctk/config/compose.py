@@ -12,9 +12,11 @@ from .schema import Config, register_configs
 from .validate import validate
 
 
-def compose_node(overrides: list[str] | None = None) -> DictConfig:
-    """The config tree `vasctk` would build from these overrides, before typing."""
-    register_configs()
+def compose_node(overrides: list[str] | None = None, schema: type = Config) -> DictConfig:
+    """The config tree `vasctk` would build from these overrides, before typing; ``schema``:
+    the experiment's :class:`Config` or a command's node that extends it
+    (:mod:`vasctk.config.commands`)."""
+    register_configs(schema)
     if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
         return hydra_compose(config_name="config", overrides=list(overrides or []))
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):

@@ -51,7 +51,7 @@ def recording_meta(cfg) -> dict:
         "action": dataclasses.asdict(cfg.action),
         "reward": cfg.reward.name,
         "action_interval": cfg.env.action_interval,
-        "calibration": getattr(cfg.backend, "calibration", None) or None,
+        "calibration": cfg.backend.calibration_folder(),
         "config": OmegaConf.to_yaml(OmegaConf.structured(cfg)),
     }
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+import markdown
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -330,45 +331,23 @@ def _md_table(df: pd.DataFrame) -> str:
 
 
 def _markdown_to_html(md: str, out_dir: Path) -> str:
-    """Just enough Markdown (headings, tables, images, paragraphs) for a standalone page."""
-    body, table = [], []
+    """A standalone page: Python-Markdown with tables, each image inlined as a data URI so
+    the page can be mailed or attached on its own."""
 
-    def flush_table() -> None:
-        if not table:
-            return
-        rows = [r for r in table if not re.fullmatch(r"\|(\s*-+\s*\|)+", r.replace("---", "-"))]
-        out = ["<table>"]
-        for i, r in enumerate(rows):
-            tag = "th" if i == 0 else "td"
-            cells = [html.escape(c.strip()) for c in r.strip("|").split("|")]
-            out.append("<tr>" + "".join(f"<{tag}>{c}</{tag}>" for c in cells) + "</tr>")
-        out.append("</table>")
-        body.append("\n".join(out))
-        table.clear()
+    def inline(m: re.Match) -> str:
+        data = base64.b64encode((out_dir / html.unescape(m.group(1))).read_bytes()).decode()
+        return f'src="data:image/png;base64,{data}"'
 
-    for line in md.splitlines():
-        if line.startswith("|"):
-            table.append(line)
-            continue
-        flush_table()
-        if m := re.fullmatch(r"(#+) (.*)", line):
-            level = len(m.group(1))
-            body.append(f"<h{level}>{html.escape(m.group(2))}</h{level}>")
-        elif m := re.fullmatch(r"!\[(.*)\]\((.*)\)", line):
-            data = base64.b64encode((out_dir / m.group(2)).read_bytes()).decode()
-            body.append(
-                f'<p><img alt="{html.escape(m.group(1))}" src="data:image/png;base64,{data}"></p>'
-            )
-        elif line.strip():
-            body.append(f"<p>{html.escape(line)}</p>")
-    flush_table()
+    # the report holds no HTML of its own: a "<run dir>" in a note or an override is text
+    page = markdown.markdown(md.replace("<", "&lt;"), extensions=["tables"])
+    body = re.sub(r'src="([^":]+\.png)"', inline, page)
     style = (
         "body{font-family:sans-serif;max-width:1000px;margin:2em auto}"
         "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 6px}"
         "img{max-width:100%}"
     )
     head = f"<meta charset='utf-8'><title>vasctk report</title><style>{style}</style>"
-    return f"<!doctype html><html><head>{head}</head><body>{''.join(body)}</body></html>\n"
+    return f"<!doctype html><html><head>{head}</head><body>{body}</body></html>\n"
 
 
 def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool = False) -> Path:
