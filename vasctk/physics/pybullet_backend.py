@@ -23,6 +23,7 @@ import logging
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ._quiet import c_output_silenced
 
@@ -153,7 +154,7 @@ class PyBulletBackend(Backend):
         # Base frame: local z along the insertion axis, local x along the plate normal, so a
         # bend about local x lies in the plate while the tip is not rolled.
         rot = np.stack([zw, np.cross(u, zw), u], axis=1)
-        self._base_quat = _matrix_to_quat(rot)
+        self._base_quat = [float(v) for v in Rotation.from_matrix(rot).as_quat()]  # x y z w
         height = 0.5 * tree.depth
         outset = np.array([*tree.nodes[tree.outset], height])
         # With the prismatic joint at q, the tip of the straight wire lies q mm past the outset.
@@ -522,25 +523,3 @@ def _tip_gains(prm: WireParams) -> list[float]:
 
 def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2 * np.pi) - np.pi)
-
-
-def _matrix_to_quat(m: np.ndarray) -> list[float]:
-    """Rotation matrix → quaternion (x, y, z, w)."""
-    t = np.trace(m)
-    if t > 0:
-        s = np.sqrt(t + 1.0) * 2
-        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
-        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        w, x = (m[2, 1] - m[1, 2]) / s, 0.25 * s
-        y, z = (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        w, x = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s
-        y, z = 0.25 * s, (m[1, 2] + m[2, 1]) / s
-    else:
-        s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        w, x = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s
-        y, z = (m[0, 1] + m[1, 0]) / s, 0.25 * s
-    return [float(x), float(y), float(z), float(w)]
