@@ -14,6 +14,7 @@ from .backends import BackendOptions, SerialBackendConfig, WireParams
 from .rewards import RewardConfig
 
 if TYPE_CHECKING:
+    from ..algos.base import Agent
     from ..phantoms.tree import VesselTree
     from ..physics.backend import Backend
 
@@ -168,6 +169,15 @@ class LearnerOptions(StabilityOptions):
         """P(a random action's translation is forced forward): uniform here."""
         return 0.0
 
+    def agent_class(self) -> type[Agent]:
+        """The learner this config builds (imported only when asked: the config is a leaf)."""
+        raise NotImplementedError
+
+    def fit_problem(self, obs_kind: str, action_kind: str) -> str | None:
+        """Why this algorithm cannot run on these observations and actions (the fix
+        included), or None."""
+        raise NotImplementedError
+
 
 @dataclass
 class DiscreteSACConfig(LearnerOptions):
@@ -210,6 +220,33 @@ class DiscreteSACConfig(LearnerOptions):
     def bc_trains_the_encoder(self) -> bool:
         return self.bc_trains_encoder
 
+    def agent_class(self) -> type[Agent]:
+        from ..algos.discrete_sac import DiscreteSAC
+
+        return DiscreteSAC
+
+    def fit_problem(self, obs_kind: str, action_kind: str) -> str | None:
+        name = self.name
+        if name not in ("dsac_ae", "sac_discrete"):
+            return f"algo.name='{name}' is unknown: use dsac_ae, sac_discrete or sac"
+        if action_kind != "discrete":
+            return f"algo={name} chooses among the 10 discrete actions: use action=discrete"
+        if self.aux_loss not in ("focal", "ce", "none"):
+            return f"algo.aux_loss='{self.aux_loss}' is unknown: use focal, ce or none"
+        if name == "dsac_ae" and self.aux_loss == "none":
+            return (
+                "algo=dsac_ae needs a reconstruction loss (algo.aux_loss=focal or ce); "
+                "without one it is algo=sac_discrete"
+            )
+        if name == "sac_discrete" and self.aux_loss != "none":
+            return "algo=sac_discrete has no decoder: leave algo.aux_loss=none"
+        if name == "dsac_ae" and obs_kind != "image":
+            return (
+                "algo=dsac_ae reconstructs the paper's 2-channel images: use obs=image "
+                "(for obs=state use algo=sac_discrete, or algo=sac action=continuous)"
+            )
+        return None
+
 
 @dataclass
 class ContinuousSACConfig(LearnerOptions):
@@ -238,6 +275,18 @@ class ContinuousSACConfig(LearnerOptions):
 
     def random_forward_bias(self) -> float:
         return self.forward_bias
+
+    def agent_class(self) -> type[Agent]:
+        from ..algos.continuous_sac import ContinuousSAC
+
+        return ContinuousSAC
+
+    def fit_problem(self, obs_kind: str, action_kind: str) -> str | None:
+        if self.name != "sac":
+            return f"algo.name='{self.name}' is unknown: use dsac_ae, sac_discrete or sac"
+        if action_kind != "continuous":
+            return "algo=sac outputs continuous commands: use action=continuous"
+        return None
 
 
 @dataclass
