@@ -128,7 +128,8 @@ def _train(c: C.TrainCommand) -> None:
 def _summary(c) -> str:
     """One line of what is about to train: the choices a reader of the log needs first."""
     choices = HydraConfig.get().runtime.choices
-    algo = c.algo.name + (f" ({c.algo.aux_loss})" if c.algo.name == "dsac_ae" else "")
+    loss = c.algo.reconstruction()
+    algo = c.algo.name + (f" ({loss})" if loss != "none" else "")
     obs = f"{c.obs.kind} {c.obs.image_size} px" if c.obs.kind == "image" else c.obs.kind
     chosen = [g for g in ("experiment", "budget") if choices.get(g) not in (None, "null")]
     preset = ", ".join(f"{g}={choices[g]}" for g in chosen)

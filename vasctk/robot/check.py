@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from ..config.backends import SerialBackendConfig
 from .camera import Camera
 from .driver import RobotFault, SerialRobot
 
@@ -20,7 +21,7 @@ def check_robot(cfg) -> None:
     """Firmware and protocol, telemetry, the motion test against the encoders, the motor
     current during it, and (with ``cfg.camera``) one camera frame. Raises on any failure:
     ``RobotLinkError``, ``RobotFault`` or ``CameraError``, each naming what failed."""
-    if cfg.name != "serial" or not cfg.port:
+    if not isinstance(cfg, SerialBackendConfig) or not cfg.port:
         raise ValueError("vasctk robot check needs backend=serial backend.port=<port>")
     robot = SerialRobot.from_config(cfg)
     try:
