@@ -272,3 +272,9 @@ def test_each_command_has_its_own_node_and_the_experiment_holds_none_of_them():
     # the commands that read results take Hydra-style keys too, a typo named
     res = run_cli("export", "rn=somewhere")
     assert res.returncode == 2 and "Key 'rn' not in 'ExportCommand'" in res.stderr
+    res = run_cli("report", "--help")
+    assert (
+        res.returncode == 0
+        and "archive=False" in res.stdout
+        and "usage: vasctk report" in res.stdout
+    )

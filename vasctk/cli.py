@@ -430,6 +430,10 @@ def _alone(cmd: Command, args: list[str]) -> int:
 
     from .config.validate import ConfigError, validate
 
+    if any(a in ("-h", "--help") for a in args):
+        keys = "".join(f"  {k}={v!r}\n" for k, v in dataclasses.asdict(cmd.schema()).items())
+        sys.stdout.write(f"{cmd.usage()}\n\n{cmd.help}\nkeys and their defaults:\n{keys}")
+        return 0
     plain = "%(message)s" if cmd.words[0] == "record" else None  # record info prints JSON
     logging.basicConfig(level=logging.INFO, format=plain or HYDRA_LOG_FORMAT)
     bare = [a for a in args if "=" not in a and not a.startswith("-")]
