@@ -169,6 +169,15 @@ def test_a_scripted_baseline_under_a_seed_sweeping_preset_runs_once(tmp_path):
     assert {p.name for p in sweep.iterdir() if p.is_dir()} >= {"0", "1"}
 
 
+def test_an_eval_sweep_over_runs_evaluates_every_one(dsac_run, tmp_path):
+    # each job composes under the eval command's own node, even after the first job
+    # reloaded its run's config (which composes the experiment alone)
+    res = vasctk("eval", "-m", f"run={dsac_run},{dsac_run}", "eval.episodes=1",
+                 "eval.seed=777", f"hydra.sweep.dir={tmp_path / 'sweep'}")  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert (res.stdout + res.stderr).count("paper: success") == 2
+
+
 def test_eval_refuses_a_video_format_it_cannot_write(tmp_path):
     res = vasctk("eval", "policy=forward", *STRAIGHT, "eval.episodes=1", "video=true",
                  "eval.video_format=avi", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip

@@ -8,19 +8,24 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
 from .. import CONF_DIR
-from .schema import Config, register_configs
+from .schema import Config, register_configs, registered_root
 from .validate import validate
 
 
 def compose_node(overrides: list[str] | None = None, schema: type = Config) -> DictConfig:
     """The config tree `vasctk` would build from these overrides, before typing; ``schema``:
     the experiment's :class:`Config` or a command's node that extends it
-    (:mod:`vasctk.config.commands`)."""
+    (:mod:`vasctk.config.commands`). The schema registered before is restored after: a
+    running command's own (``vasctk eval -m run=a,b`` composes its next job under it)."""
+    previous = registered_root()
     register_configs(schema)
-    if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
-        return hydra_compose(config_name="config", overrides=list(overrides or []))
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        return hydra_compose(config_name="config", overrides=list(overrides or []))
+    try:
+        if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
+            return hydra_compose(config_name="config", overrides=list(overrides or []))
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+            return hydra_compose(config_name="config", overrides=list(overrides or []))
+    finally:
+        register_configs(previous)
 
 
 def compose(overrides: list[str] | None = None, **groups: str | None) -> Config:

@@ -368,11 +368,20 @@ class Config:
     device: str = "auto"
 
 
+_root: list[type] = [Config]  # the schema conf/config.yaml composes under now
+
+
+def registered_root() -> type:
+    """The schema :func:`register_configs` last gave ``conf/config.yaml``."""
+    return _root[0]
+
+
 def register_configs(root: type = Config) -> None:
     """Store every group's schema, and ``root`` (the experiment, or a command's node that
     extends it) as the schema of ``conf/config.yaml``."""
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=root)
+    _root[0] = root
     cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
     cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
     cs.store(group="backend", name="replay_schema", node=ReplayBackendConfig)
