@@ -455,11 +455,13 @@ def _alone(cmd: Command, args: list[str]) -> int:
     try:
         with initialize(version_base=None, config_path=None):
             c = validate(OmegaConf.to_object(compose(config_name=name, overrides=overrides)))
-        return int(cmd.run(c) or 0)
     except (HydraException, OmegaConfBaseException, ConfigError) as e:
-        # Hydra's "To append to your config use +key=..." would add a key the command ignores
+        # the first lines: Hydra's "To append to your config use +key=..." would add a key
+        # the command ignores
         why = [str(e).splitlines()[0]] + ([str(e.__cause__).splitlines()[0]] if e.__cause__ else [])
         return _usage_error(cmd, " ".join(why))
+    try:
+        return int(cmd.run(c) or 0)
     except _Usage as e:
         return _usage_error(cmd, str(e))
 
