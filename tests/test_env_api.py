@@ -260,15 +260,21 @@ def test_each_command_has_its_own_node_and_the_experiment_holds_none_of_them():
     from dataclasses import fields
 
     from vasctk.cli import COMMANDS, USAGE
-    from vasctk.config.commands import own_keys
     from vasctk.config.schema import Config
 
-    experiment = {f.name for f in fields(Config)}
+    experiment = {f.name: f for f in fields(Config)}
     arguments = {"run", "video", "policy", "episodes", "out", "resume", "prefill", "rollout"}
-    assert not experiment & (arguments | {"emulator", "calibrate"})
+    assert not set(experiment) & (arguments | {"emulator", "calibrate"})
     for cmd in COMMANDS:
         assert f"  {cmd.name} " in USAGE
-        assert not own_keys(cmd.schema) & experiment, cmd.name
+        # the commands that run an experiment extend it; the others compose their node alone
+        assert issubclass(cmd.schema, Config) == cmd.run_dir, cmd.name
+        # no command redefines an experiment key (its default or type would differ per command)
+        for f in fields(cmd.schema):
+            if f.name in experiment:
+                ours = (f.type, f.default, f.default_factory)
+                theirs = experiment[f.name]
+                assert ours == (theirs.type, theirs.default, theirs.default_factory), f.name
     # the commands that read results take Hydra-style keys too, a typo named
     res = run_cli("export", "rn=somewhere")
     assert res.returncode == 2 and "Key 'rn' not in 'ExportCommand'" in res.stderr

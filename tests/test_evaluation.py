@@ -17,7 +17,7 @@ STRAIGHT = ["phantom=straight", "env.max_steps=60"]
 def test_forward_succeeds_on_the_straight_phantom_with_exact_metrics():
     cfg = compose(STRAIGHT)
     env = make_env(cfg)
-    rec = run_episode(env, scripted("forward", True), seed=1, force_threshold=7e-4)
+    rec = run_episode(env, scripted("forward", True), seed=1)
     assert rec.success and rec.terminated and not rec.truncated
     assert rec.progress == 1.0
     assert rec.wrong_branch_entries == 0 and rec.safety_violations == 0
@@ -32,7 +32,7 @@ def test_forward_succeeds_on_the_straight_phantom_with_exact_metrics():
 
 def test_backward_fails_with_no_progress():
     env = make_env(compose(STRAIGHT))
-    rec = run_episode(env, scripted("backward", True), seed=1, force_threshold=7e-4)
+    rec = run_episode(env, scripted("backward", True), seed=1)
     assert not rec.success and rec.terminated  # retracted out of the model
     assert rec.progress == pytest.approx(0.0, abs=0.02)
     assert rec.total_reward < -50  # the out-of-model penalty

@@ -29,10 +29,9 @@ def test_sac_discrete_learns_to_steer_into_the_side_daughter(tmp_path):
     env = make_env(cfg)
     # episodes the checkpoint was not selected on (training evaluates on seeds 10000+)
     seeds = [20_000 + i for i in range(30)]
-    threshold = cfg.env.force_threshold
 
     def success(policy) -> float:
-        return float(run_episodes(env, policy, seeds, threshold)["success"].mean())
+        return float(run_episodes(env, policy, seeds)["success"].mean())
 
     learned = success(agent_policy(agent, discrete=True))
     forward = success(scripted("forward", True))

@@ -7,7 +7,7 @@ import pytest
 
 from vasctk.config.compose import compose
 from vasctk.env.core import GuidewireEnv
-from vasctk.env.make import make_env
+from vasctk.env.make import assemble, make_env
 from vasctk.phantoms.tree import Branch, VesselTree
 from vasctk.physics.backend import RobotCommand, StartState
 from vasctk.physics.pybullet_backend import PyBulletBackend
@@ -137,7 +137,7 @@ def _expert_successes(overrides: list[str], seeds: range, max_steps: int = 400) 
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
     env = make_env(cfg)
     expert = ExpertPolicy()
-    wins = sum(run_episode(env, expert, s, cfg.env.force_threshold).success for s in seeds)
+    wins = sum(run_episode(env, expert, s).success for s in seeds)
     env.close()
     return wins
 
@@ -424,7 +424,7 @@ def test_the_expert_makes_the_same_moves_through_continuous_actions():
     for action in (["action=discrete"], ["action=continuous", "action.max_rotation=0.53"]):
         cfg = compose(["phantom=fork", "obs=state", "env.max_steps=200", *action])
         env = make_env(cfg)
-        records.append(run_episode(env, ExpertPolicy(), 3, cfg.env.force_threshold))
+        records.append(run_episode(env, ExpertPolicy(), 3))
         env.close()
     discrete, continuous = records
     assert discrete.success and continuous.success
@@ -536,9 +536,8 @@ def test_the_expert_reaches_the_arch_branches_that_always_forward_misses():
             ["phantom=arch", f"phantom.target={target}", "obs=state", "env.max_steps=300"]
         )
         env = make_env(cfg)
-        threshold = cfg.env.force_threshold
-        expert = run_episode(env, ExpertPolicy(), 20000, threshold)
-        forward = run_episode(env, lambda obs: 0, 20000, threshold)
+        expert = run_episode(env, ExpertPolicy(), 20000)
+        forward = run_episode(env, lambda obs: 0, 20000)
         env.close()
         assert expert.success and not forward.success, (target, expert.steps, forward.progress)
         assert expert.progress > forward.progress
@@ -576,10 +575,9 @@ def test_the_introducer_on_the_plate_counts_as_lumen_so_the_robot_is_not_held_th
         [Branch(np.array([[75.0, 40.0], [75.0, 120.0]]), 2.0, None)],
         targets_mm=[(75.0, 110.0)],
     )
-    from vasctk.bench.reach import _on
-
-    env = _on(tree, 200, (HELD,))
-    backend = env.backend
+    cfg = compose(["obs=state", "env.max_steps=200", HELD])
+    backend = PyBulletBackend(tree, cfg.backend.wire)
+    env = assemble(tree, backend, cfg)
     env.reset(seed=0)
     assert tree.beyond_the_lumen(env.telemetry.wire_points) < 0.0
     rng = np.random.default_rng(0)

@@ -206,7 +206,7 @@ def test_eval_on_replay_reports_agreement_with_the_recorded_actions(recording):
     from vasctk.evaluation.episodes import run_episode
 
     env = replay_env(recording)
-    forward = run_episode(env, scripted("forward", True), seed=0, force_threshold=7e-4)
+    forward = run_episode(env, scripted("forward", True), seed=0)
     a = Recording(recording).episode(0).arrays
     expected = np.mean(a["action"][: forward.steps] == 0)
     assert forward.action_agreement == pytest.approx(expected)

@@ -263,8 +263,6 @@ def _robot_check(c: C.RobotCheckCommand) -> None:
 def _report(c: C.ReportCommand) -> int:
     from .report import build_report
 
-    if not c.paths:
-        raise _Usage("give the run or multirun directories to report on")
     paths = [Path(p) for p in c.paths]
     out = Path(c.out) if c.out else paths[0] / "report"
     with _exit_2_on(FileNotFoundError):
@@ -276,8 +274,6 @@ def _export(c: C.ExportCommand) -> int:
     from .export import export
     from .runs.checkpoint import CheckpointError
 
-    if not c.run:
-        raise _Usage("give run=<run dir>")
     with _exit_2_on(CheckpointError, ValueError, RuntimeError):
         export(Path(c.run), c.format, c.checkpoint, Path(c.out) if c.out else None)
     return 0
@@ -286,8 +282,6 @@ def _export(c: C.ExportCommand) -> int:
 def _record_info(c: C.RecordInspectCommand) -> int:
     from .recordings import Recording, RecordingError
 
-    if not c.path:
-        raise _Usage("give the recording folder")
     with _exit_2_on(RecordingError):
         sys.stdout.write(json.dumps(Recording(Path(c.path)).info(), indent=2) + "\n")
     return 0
@@ -296,8 +290,6 @@ def _record_info(c: C.RecordInspectCommand) -> int:
 def _record_check(c: C.RecordInspectCommand) -> int:
     from .recordings import Recording, RecordingError
 
-    if not c.path:
-        raise _Usage("give the recording folder")
     with _exit_2_on(RecordingError):
         rec = Recording(Path(c.path))
         problems = rec.check()
@@ -317,7 +309,8 @@ class Command:
     ``run_dir``: it runs an experiment in a Hydra run directory (logs, ``.hydra/``, sweeps
     with ``-m``); otherwise it reads results and composes its node alone. ``one_job``: an
     experiment preset's seed sweep does not apply (it would repeat the same episodes).
-    ``positional``: the key that words without ``=`` fill (report's paths)."""
+    ``positional``: the key that words without ``=`` fill (report's paths). ``needs``: the
+    key that must be given, and what to give (the commands that read results)."""
 
     words: tuple[str, ...]
     run: Callable[[Any], int | None]
@@ -326,6 +319,7 @@ class Command:
     run_dir: bool = True
     one_job: bool = False
     positional: str | None = None
+    needs: tuple[str, str] | None = None
 
     @property
     def name(self) -> str:
@@ -351,16 +345,20 @@ COMMANDS: list[Command] = [
             one_job=True),
     Command(("report",), _report, C.ReportCommand,
             "report on run / multirun dirs [out=DIR] [note=TEXT] [archive=true]",
-            run_dir=False, positional="paths"),
+            run_dir=False, positional="paths",
+            needs=("paths", "the run or multirun directories to report on")),
     Command(("export",), _export, C.ExportCommand,
-            "run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]", run_dir=False),
+            "run=<dir> format=torchscript|onnx [checkpoint=best] [out=FILE]", run_dir=False,
+            needs=("run", "run=<run dir>")),
     Command(("record",), _record, C.RecordCommand,
             "record episodes: policy=random|...|checkpoint:<run> episodes=N out=DIR",
             one_job=True),
     Command(("record", "info"), _record_info, C.RecordInspectCommand,
-            "summarise a recording folder", run_dir=False, positional="path"),
+            "summarise a recording folder", run_dir=False, positional="path",
+            needs=("path", "the recording folder")),
     Command(("record", "check"), _record_check, C.RecordInspectCommand,
-            "validate a recording folder", run_dir=False, positional="path"),
+            "validate a recording folder", run_dir=False, positional="path",
+            needs=("path", "the recording folder")),
     Command(("robot", "emulate"), _robot_emulate, C.RobotEmulateCommand,
             "a robot emulator on a pseudo-terminal, with a camera stream"),
     Command(("robot", "calibrate"), _robot_calibrate, C.RobotCalibrateCommand,
@@ -388,13 +386,13 @@ Examples: vasctk phantom show phantom=fig8
 HYDRA_LOG_FORMAT = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
 
 
-class _Usage(Exception):
-    """The command line lacks what the command needs: its usage, status 2."""
+def _keys_of_type(schema: type, kind: type) -> set[str]:
+    return {f.name for f in dataclasses.fields(schema) if f.type in (kind, kind.__name__)}
 
 
 def _strict_switches(schema: type, args: list[str]) -> str | None:
     """A command's own switches take true or false (OmegaConf would read ``yes`` too)."""
-    switches = {f.name for f in dataclasses.fields(schema) if f.type in (bool, "bool")}
+    switches = _keys_of_type(schema, bool)
     for a in args:
         key, eq, value = a.partition("=")
         if eq and key in switches and value.lower() not in ("true", "false"):
@@ -460,17 +458,16 @@ def _alone(cmd: Command, args: list[str]) -> int:
         # the command ignores
         why = [str(e).splitlines()[0]] + ([str(e.__cause__).splitlines()[0]] if e.__cause__ else [])
         return _usage_error(cmd, " ".join(why))
-    try:
-        return int(cmd.run(c) or 0)
-    except _Usage as e:
-        return _usage_error(cmd, str(e))
+    if cmd.needs and not getattr(c, cmd.needs[0]):
+        return _usage_error(cmd, f"give {cmd.needs[1]}")
+    return int(cmd.run(c) or 0)
 
 
 def _quote_text(schema: type, overrides: list[str]) -> list[str]:
     """A text value as the shell passed it (``note=tiny budget, not the paper's``): quoted for
     Hydra, whose grammar would read the comma as a sweep and the apostrophe as a quote. The
     commands that read results run one job, so their text keys never sweep."""
-    text = {f.name for f in dataclasses.fields(schema) if f.type in (str, "str")}
+    text = _keys_of_type(schema, str)
     out = []
     for o in overrides:
         key, eq, value = o.partition("=")

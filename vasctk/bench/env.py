@@ -38,12 +38,11 @@ def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 
 def expert_steps_per_second(overrides: list[str], episodes: int = 3) -> float:
     """Env steps/s under the scripted expert on ``phantom=fig1`` with images: the wire goes
     deep, where random actions leave it near the outset (median over episodes)."""
-
     cfg = compose(["obs=image", *overrides])
     env = make_env(cfg)
     rates = []
     for seed in range(episodes):
-        rec = run_episode(env, ExpertPolicy(), seed, cfg.env.force_threshold)
+        rec = run_episode(env, ExpertPolicy(), seed)
         rates.append(rec.steps / rec.wall_time)
     env.close()
     return float(np.median(rates))
@@ -53,7 +52,6 @@ def heading_visibility_px() -> dict[str, float]:
     """Wire pixels that change between tip headings ≥ 20° apart (min and median over pairs),
     with the paper's one-pixel wire and with a tip marker: the table of
     docs/results/learning.md."""
-
     out = {}
     for phantom, insertion, size, marker in (
         ("fork", 14.0, 64, 0), ("fork", 14.0, 64, 6), ("fig1", 25.0, 64, 0),
@@ -118,7 +116,6 @@ def rerun_state_cost(steps: int = 200) -> dict[str, float]:
 
 def recording_overhead(episodes: int = 5) -> dict[str, float]:
     """What recording adds to a step: median per step and the cost at an episode's end."""
-
     cfg = compose(["obs=image", "env.max_steps=100"])
     with tempfile.TemporaryDirectory() as d:
         env = RecordingEnv(make_env(cfg), RecordingWriter(Path(d), recording_meta(cfg)))

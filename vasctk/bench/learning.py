@@ -141,7 +141,6 @@ def _unfuse(modules) -> None:
 
 def update_flops(overrides: list[str]) -> float:
     """FLOPs of one ``agent.update`` at these settings (forward, backward, all networks)."""
-
     cfg = compose([*overrides, "algo.precision=fp32"])
     size, batch, channels = cfg.obs.image_size, cfg.algo.batch_size, 1 + cfg.obs.frames
     agent = make_agent(cfg.algo, (channels, size, size), 10, CPU)
@@ -211,7 +210,6 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     floor (its counted FLOPs at the 1-thread fp32 matrix rate); p50s of the path-feature
     actor of ``experiment=fig1_state`` too. ONNX Runtime: the first action (export and
     session), a session rebuilt from new weights, and the session's ``run`` alone."""
-
     torch.set_num_threads(1)
     cfg = compose([])
     size = cfg.obs.image_size

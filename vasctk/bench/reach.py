@@ -35,8 +35,7 @@ def _fork(left_deg: float, right_deg: float, side: int, trunk_goes_on: bool) -> 
 
 def _successes(env, seeds: range, max_aim_deg: float = 40.0) -> int:
     expert = ExpertPolicy(max_aim_deg=max_aim_deg)
-    threshold = compose([]).env.force_threshold
-    return sum(run_episode(env, expert, s, threshold).success for s in seeds)
+    return sum(run_episode(env, expert, s).success for s in seeds)
 
 
 def _on(tree: VesselTree, max_steps: int, overrides: tuple[str, ...] = ()) -> GuidewireEnv:
@@ -132,7 +131,6 @@ def wall_crossing(
     """On hand-traced masks with sharp corners: how far (mm) any wire point got beyond the
     lumen (the model's radius), the blow-ups, and the steps in which the robot was held at
     a wall (``backend.wire.wall_limit_mm``), under random actions and the expert."""
-
     worst, diverged, steps, held = {"random": 0.0, "expert": 0.0}, 0, 0, 0
     for m in range(masks):
         img, outset, target = sharp_corner_mask(m)

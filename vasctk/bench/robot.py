@@ -24,7 +24,6 @@ def _percentiles(xs: list[float]) -> tuple[float, float]:
 
 def pipeline_ms(frames: int = 50) -> dict[str, float]:
     """Mask and tip of rendered frames (fig1, wire inserted 60 mm), 480 × 480 px ROI."""
-
     env = make_env(compose(["phantom=fig1", "obs=state"]))
     env.reset(seed=0)
     for _ in range(25):
@@ -48,7 +47,6 @@ def pipeline_ms(frames: int = 50) -> dict[str, float]:
 
 def link(commands: int = 300) -> dict[str, float]:
     """STATUS round trips and frame latency against `vasctk robot emulate` on a pty."""
-
     with tempfile.TemporaryDirectory() as d:
         proc, ep = spawn(Path(d))
         try:

@@ -124,7 +124,8 @@ class ExportCommand:
 
 @dataclass
 class RecordInspectCommand:
-    """``vasctk record info|check PATH``: the bare path is ``path``."""
+    """``vasctk record info PATH`` (a summary) and ``vasctk record check PATH`` (a
+    validation): the bare path is ``path``."""
 
     path: str = ""
 

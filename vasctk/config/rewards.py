@@ -11,27 +11,33 @@ and as an unsafe force is the task's, not a reward's: ``env.target_radius_px`` a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..env.rewards import DenseReward, PathFollowingReward, SafeReward, SparseReward
+    from ..env.rewards import RewardTerm
+
+
+class _Term:
+    """A term's constants; ``build`` gives its reward function, the class of that name in
+    ``env/rewards.py``, which extends this config with the formula (so each constant is
+    declared, and defaulted, here only)."""
+
+    def build(self, force_threshold: float) -> RewardTerm:
+        from ..env import rewards
+
+        return getattr(rewards, type(self).__name__.replace("Term", "Reward"))(**asdict(self))
 
 
 @dataclass
-class SparseTerm:
+class SparseTerm(_Term):
     """+bonus when the tip is within the target radius (paper Sec. 2.1: 400 within 5 px)."""
 
     bonus: float = 400.0
 
-    def build(self, force_threshold: float) -> SparseReward:
-        from ..env.rewards import SparseReward
-
-        return SparseReward(bonus=self.bonus)
-
 
 @dataclass
-class DenseTerm:
+class DenseTerm(_Term):
     """Approach along the correct path; −wrong_branch entering a wrong branch, +refund coming
     back (the paper's 20 makes an excursion free; ``reward=shaped`` refunds 0), −out_of_model
     leaving the vessel (paper Sec. 2.1, sub-reward 2)."""
@@ -40,29 +46,22 @@ class DenseTerm:
     refund: float = 20.0
     out_of_model: float = 50.0
 
-    def build(self, force_threshold: float) -> DenseReward:
-        from ..env.rewards import DenseReward
-
-        return DenseReward(
-            wrong_branch=self.wrong_branch, refund=self.refund, out_of_model=self.out_of_model
-        )
-
 
 @dataclass
-class SafeTerm:
+class SafeTerm(_Term):
     """−penalty on every step whose robot-wire force exceeds ``env.force_threshold``
     (paper: −200)."""
 
     penalty: float = 200.0
 
-    def build(self, force_threshold: float) -> SafeReward:
+    def build(self, force_threshold: float) -> RewardTerm:
         from ..env.rewards import SafeReward
 
-        return SafeReward(penalty=self.penalty, threshold=force_threshold)
+        return SafeReward(**asdict(self), threshold=force_threshold)
 
 
 @dataclass
-class PathFollowingTerm:
+class PathFollowingTerm(_Term):
     """The thesis's reward for one device (its Algorithm 3), distances in cm as there:
     scale · (goal[within goal_radius_cm] + progress_gain · progress · alignment
     − deviation_gain · deviation[beyond the lumen] − bend_gain · Σψ² − step_penalty)."""
@@ -75,20 +74,6 @@ class PathFollowingTerm:
     bend_gain: float = 0.005
     step_penalty: float = 0.5
     scale: float = 0.1
-
-    def build(self, force_threshold: float) -> PathFollowingReward:
-        from ..env.rewards import PathFollowingReward
-
-        return PathFollowingReward(
-            goal=self.goal,
-            goal_radius_cm=self.goal_radius_cm,
-            progress_gain=self.progress_gain,
-            progress_clip_cm=self.progress_clip_cm,
-            deviation_gain=self.deviation_gain,
-            bend_gain=self.bend_gain,
-            step_penalty=self.step_penalty,
-            scale=self.scale,
-        )
 
 
 TermConfig = SparseTerm | DenseTerm | SafeTerm | PathFollowingTerm
@@ -113,12 +98,12 @@ class RewardConfig:
     def chosen(self) -> list[TermConfig]:
         """The configs of the terms ``terms`` lists, in its order; a clear error for a name
         that is no term or is listed twice."""
-        known = BUILT_IN_TERMS
-        unknown = [t for t in self.terms if t not in known]
+        unknown = [t for t in self.terms if t not in BUILT_IN_TERMS]
         if unknown:
             raise ValueError(
                 f"reward.terms={list(self.terms)}: {', '.join(map(str, unknown))} is no reward "
-                f"term; choose from {', '.join(known)} (your own go in reward.extra_terms)"
+                f"term; choose from {', '.join(BUILT_IN_TERMS)} (your own go in "
+                "reward.extra_terms)"
             )
         twice = sorted({t for t in self.terms if list(self.terms).count(t) > 1})
         if twice:

@@ -98,7 +98,7 @@ RULES: dict[str, Range] = {
     "action.max_rotation": POSITIVE,
     "env.force_threshold": POSITIVE,
     "env.target_radius_px": POSITIVE,
-    # the reward terms (a term left out, null, is not checked)
+    # the reward terms' constants (checked whether reward.terms lists the term or not)
     "reward.sparse.bonus": NON_NEGATIVE,
     "reward.dense.wrong_branch": NON_NEGATIVE,
     "reward.dense.refund": NON_NEGATIVE,

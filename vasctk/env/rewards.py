@@ -1,35 +1,33 @@
 """Reward terms of the DSAC-AE paper (Sec. 2.1) and the thesis's path-following reward.
 
 Each term maps (previous step, current step) to a number; a :class:`Reward` sums the terms a
-preset names and reports each term, so an ablation can be read off the logs.
+preset names and reports each term, so an ablation can be read off the logs. Each term
+extends its config (``config/rewards.py``), where its constants and their defaults are.
 Distances in the paper's terms are in its pixels (140 px across the 15 cm plate).
 """
 
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
-from ..config.rewards import RewardConfig
+from ..config.rewards import DenseTerm, PathFollowingTerm, RewardConfig, SafeTerm, SparseTerm
 from ..phantoms.tracking import StepInfo
 
 
-@dataclass
-class SparseReward:
+class SparseReward(SparseTerm):
     """+bonus when the tip is within the target radius (paper: 400 within 5 px)."""
 
-    bonus: float
-    name: str = "sparse"
+    name = "sparse"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
         return self.bonus if cur.reached_target else 0.0
 
 
-@dataclass
-class DenseReward:
+class DenseReward(DenseTerm):
     """Approach along the correct path (paper Sec. 2.1, sub-reward 2).
 
     On the path at both steps: the decrease in Dijkstra distance to the target (px).
@@ -38,10 +36,7 @@ class DenseReward:
     model: −out_of_model.
     """
 
-    wrong_branch: float
-    refund: float
-    out_of_model: float
-    name: str = "dense"
+    name = "dense"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
         if not cur.in_model:
@@ -56,33 +51,23 @@ class DenseReward:
 
 
 @dataclass
-class SafeReward:
-    """−penalty when the robot-wire force exceeds the safe threshold (N)."""
+class SafeReward(SafeTerm):
+    """−penalty when the robot-wire force exceeds the safe threshold (N, the task's)."""
 
-    penalty: float
-    threshold: float
-    name: str = "safe"
+    threshold: float = field(kw_only=True)
+    name = "safe"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
         return -self.penalty if cur.force > self.threshold else 0.0
 
 
-@dataclass
-class PathFollowingReward:
+class PathFollowingReward(PathFollowingTerm):
     """The thesis's reward (its Algorithm 3) for one device; distances in cm as there.
 
     r = scale · (r_goal + 10·progress·alignment − 0.7·deviation[>radius] − k_bend·Σψ² − 0.5)
     """
 
-    goal: float
-    goal_radius_cm: float
-    progress_gain: float
-    progress_clip_cm: float
-    deviation_gain: float
-    bend_gain: float
-    step_penalty: float
-    scale: float
-    name: str = "path_following"
+    name = "path_following"
 
     def __call__(self, prev: StepInfo, cur: StepInfo) -> float:
         r_goal = self.goal if cur.target_distance_euclid / 10.0 < self.goal_radius_cm else 0.0

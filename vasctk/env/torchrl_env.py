@@ -105,7 +105,6 @@ def _die_with(parent_pid: int) -> None:
     """End this worker the moment the learner's process ends, even by SIGKILL: without it a
     killed trainer's actor process ran on for several seconds, stepping a simulator (or a
     robot) nobody reads (Linux only: prctl's parent-death signal)."""
-
     if not sys.platform.startswith("linux"):
         return
 
@@ -146,5 +145,4 @@ def make_torchrl_env(
     """The TorchRL env from the config tree, as ``gym.make`` builds the Gymnasium one:
     ``make_torchrl_env(obs="state", phantom="fig8")``, or with ``overrides`` for any key
     (``["env.max_steps=200"]``)."""
-
     return GuidewireTorchEnv(make_env(compose(list(overrides), **groups)), device=device)

@@ -50,10 +50,11 @@ def run_episode(
     env: GuidewireEnv,
     policy: Callable[[np.ndarray], object],
     seed: int,
-    force_threshold: float,
     video=None,
 ) -> EpisodeRecord:
-    """One episode; ``video`` (an :class:`~vasctk.evaluation.video.EpisodeVideo`) records it."""
+    """One episode; ``video`` (an :class:`~vasctk.evaluation.video.EpisodeVideo`) records it.
+    Safety violations are the steps over the force threshold the env's termination reads
+    (``env.force_threshold``)."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
     start_episode(policy, env)
@@ -96,7 +97,7 @@ def run_episode(
         wall_time=time.perf_counter() - t0,
         max_force=float(f.max()),
         mean_force=float(f.mean()),
-        safety_violations=int((f > force_threshold).sum()),
+        safety_violations=int((f > env.termination.force_threshold).sum()),
         wrong_branch_entries=wrong,
         tip_path_length=path_len,
         bend_energy=float(np.mean(bends)),
@@ -111,9 +112,8 @@ def run_episodes(
     env: GuidewireEnv,
     policy: Callable[[np.ndarray], object],
     seeds: list[int],
-    force_threshold: float,
 ) -> pd.DataFrame:
-    return pd.DataFrame([asdict(run_episode(env, policy, s, force_threshold)) for s in seeds])
+    return pd.DataFrame([asdict(run_episode(env, policy, s)) for s in seeds])
 
 
 # the per-episode columns that summaries average (success as a rate)

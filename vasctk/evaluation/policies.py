@@ -58,7 +58,6 @@ def agent_policy(agent: Agent, discrete: bool, stochastic: bool = False) -> Poli
 def sample_observations(cfg, n: int, seed: int = 0, policy: str = "random") -> np.ndarray:
     """``n`` observations along episodes of a scripted policy (a new episode when one ends):
     realistic inputs for checking an exported actor or showing reconstructions."""
-
     env = make_env(cfg)
     act = scripted(policy, cfg.action.kind == "discrete", seed=seed)
     obs, _ = env.reset(seed=seed)

@@ -88,7 +88,6 @@ def run_cases(
     """Every episode of every case, one row each. With ``video_dir``, the first
     ``eval.video_episodes`` episodes (0: all) are also written there as videos, named by
     case, seed and outcome."""
-
     rows = []
     total = sum(len(c.seeds) for c in case_list)
     videos_left = 0
@@ -102,7 +101,7 @@ def run_cases(
             try:
                 for seed in case.seeds:
                     video = EpisodeVideo(env) if videos_left > 0 else None
-                    rec = run_episode(env, policy, seed, cfg.env.force_threshold, video)
+                    rec = run_episode(env, policy, seed, video)
                     if video is not None:
                         outcome = "success" if rec.success else "fail"
                         name = f"{case.split}_{case.phantom}_t{case.target}_seed{seed}_{outcome}"

@@ -110,7 +110,6 @@ class RecordingEnv:
 
 def record(cfg, out: Path, policy, episodes: int, progress: bool = True) -> Path:
     """Run ``episodes`` episodes of ``policy`` (obs → action) and record them into ``out``."""
-
     writer = RecordingWriter(out, recording_meta(cfg))
     first = writer.next_index
     if first:  # appending: go on with the numbering and the seeds, never repeat an episode

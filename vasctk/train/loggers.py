@@ -180,7 +180,6 @@ class Trackers:
 def make_trackers(cfg: Any, run_dir: Path, resume_at: int | None = None) -> Trackers | None:
     """The loggers ``cfg.logger`` names (``train.tensorboard=true``, the older switch, adds
     ``tensorboard``); ``None`` when there are none."""
-
     names = list(cfg.logger) + (["tensorboard"] if cfg.train.tensorboard else [])
     if not names:
         return None

@@ -12,7 +12,6 @@ Modes (``train.mode``):
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import multiprocessing as mp
@@ -109,7 +108,6 @@ def _standard_start_method() -> None:
     whose process launcher TorchRL's actor processes cannot use (they failed with
     "'_ProcessNoWarn' object has no attribute 'env'"). Such a worker is a process of its own,
     so its global setting can go back to spawn, TorchRL's default."""
-
     if mp.get_start_method(allow_none=True) not in (None, "fork", "spawn", "forkserver"):
         mp.set_start_method("spawn", force=True)
 
@@ -169,7 +167,7 @@ def _one_robot(cfg):
     t = cfg.train
     if t.mode != "sync" or t.num_collectors != 1:
         log.info("backend=%s: one robot, so train.mode=sync with one collector", cfg.backend.name)
-        t = dataclasses.replace(t, mode="sync", num_collectors=1)
+        t = replace(t, mode="sync", num_collectors=1)
     if t.eval_every:
         log.info(
             "backend=%s: periodic evaluation is off (it would interrupt the collector's "
@@ -177,8 +175,8 @@ def _one_robot(cfg):
             cfg.backend.name,
             cfg.backend.name,
         )
-        t = dataclasses.replace(t, eval_every=0)
-    return dataclasses.replace(cfg, train=t)
+        t = replace(t, eval_every=0)
+    return replace(cfg, train=t)
 
 
 class Terminated(KeyboardInterrupt):
@@ -378,7 +376,6 @@ class Trainer:
         (``fresh=False``) reads them again only into the demonstration buffer: the
         normaliser and the pre-trained auto-encoder, restored from the checkpoint, have
         seen them already."""
-
         transitions = RecordedTransitions(self.cfg, path)
         demos: list[TensorDictBase] = []
         n = episodes = 0
@@ -431,7 +428,7 @@ class Trainer:
         """Deterministic episodes on fixed seeds (argmax / mean action), phase ``eval``."""
         policy = agent_policy(self.agent, discrete=self.cfg.action.kind == "discrete")
         seeds = [self.cfg.eval.seed + i for i in range(self.cfg.train.eval_episodes)]
-        episodes = run_episodes(self.eval_env, policy, seeds, self.cfg.env.force_threshold)
+        episodes = run_episodes(self.eval_env, policy, seeds)
         summary = summarize(episodes)
         self.metrics.log(self.progress.env_steps, "eval", summary)
         score = (summary["success_rate"], summary["total_reward"])
