@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from vasctk import phantoms
-from vasctk.config.backends import EmulatorConfig, FaultConfig, WireParams
+from vasctk.config.backends import EmulatorConfig, FaultConfig, MujocoWireParams, WireParams
 from vasctk.config.schema import PhantomConfig
 from vasctk.robot import protocol as P
 from vasctk.robot.emulator.camera_server import CameraServer
@@ -111,14 +111,16 @@ def test_the_fault_injector_strikes_as_configured(tmp_path):
     assert names == ["fault_drop", "overcurrent_injected", "fault_drop_reply", "fault_disconnect"]
 
 
-@pytest.fixture
-def motors(tmp_path):
+@pytest.fixture(params=[WireParams, MujocoWireParams], ids=["pybullet", "mujoco"])
+def motors(tmp_path, request):
+    """The motors driving either simulator's wire."""
+    wire = request.param()
     tree = phantoms.load(PhantomConfig(name="straight"))
-    cfg = EmulatorConfig(tick_s=0.5 / WireParams().substeps, watchdog_s=0.5)
+    cfg = EmulatorConfig(tick_s=0.5 / wire.substeps, watchdog_s=0.5)
     event = EventLog(tmp_path / "events.jsonl")
     rng = np.random.default_rng(0)
     faults = FaultInjector(cfg.faults, rng, event)
-    m = Motors(tree, cfg, WireParams(), faults, rng, event)
+    m = Motors(tree, cfg, wire, faults, rng, event)
     yield m
     m.sim.close()
 

@@ -79,6 +79,18 @@ def test_eval_cli_on_a_trained_run_writes_tables(dsac_run):
     assert len(held_out) == 2 and len(pd.read_parquet(out / "episodes.parquet")) == 4
 
 
+def test_a_run_trained_on_pybullet_evaluates_on_mujoco_as_a_named_transfer(dsac_run):
+    res = vasctk("eval", f"run={dsac_run}", "eval.episodes=2", "backend=mujoco")
+    assert res.returncode == 0, res.stderr[-3000:]
+    out = dsac_run / "eval" / "transfer-pybullet-to-mujoco-paper-best-episodes2-backendmujoco"
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert len(episodes) == 2 and set(episodes.backend) == {"mujoco"}
+    assert (
+        "trained on backend=pybullet, evaluated on backend=mujoco"
+        in (out / "summary.md").read_text()
+    )
+
+
 def test_eval_cli_split_protocol_with_checkpoint_selection(dsac_run):
     res = vasctk(
         "eval", f"run={dsac_run}", "eval=split", "eval.episodes=1", "eval.targets_per_anatomy=1",

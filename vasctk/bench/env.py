@@ -69,6 +69,32 @@ def heading_visibility_px() -> dict[str, float]:
     return out
 
 
+def mujoco_profile(steps: int = 300) -> dict[str, float]:
+    """Where an image env step on ``backend=mujoco`` spends its time (medians over seeded
+    random actions on the default phantom): MuJoCo's own steps (collision, the constraint
+    solve and the integration, summed over the substeps) against the whole env step."""
+    env = make_env(compose(["obs=image", "backend=mujoco"]))
+    backend = env.backend
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    whole, physics, contacts = [], [], []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        res = env.step(int(rng.integers(10)))
+        whole.append(time.perf_counter() - t0)
+        physics.append(backend.last_physics_seconds)
+        contacts.append(backend.data.ncon)
+        if res.terminated or res.truncated:
+            env.reset()
+    env.close()
+    return {
+        "mujoco_env_step_ms_median": float(np.median(whole) * 1e3),
+        "mujoco_physics_ms_median": float(np.median(physics) * 1e3),
+        "mujoco_physics_share_median": float(np.median(np.asarray(physics) / whole)),
+        "mujoco_contacts_median": float(np.median(contacts)),
+    }
+
+
 def render_ms(n: int = 2000) -> float:
     env = make_env(compose(["obs=image"]))
     env.reset(seed=0)
@@ -169,6 +195,11 @@ def run() -> dict[str, float]:
         # fig1, where more of the wire is in the phantom
         "expert_steps_per_s_image": expert_steps_per_second([]),
         "expert_steps_per_s_image_angled_wire": expert_steps_per_second(["backend/wire=angled"]),
+        # the wire in MuJoCo (backend=mujoco), same run: its random and expert steps
+        "env_steps_per_s_image_mujoco": env_steps_per_second(["obs=image", "backend=mujoco"]),
+        "env_steps_per_s_state_mujoco": env_steps_per_second(["obs=state", "backend=mujoco"]),
+        "expert_steps_per_s_image_mujoco": expert_steps_per_second(["backend=mujoco"]),
+        **mujoco_profile(),
         "render_observation_ms": render_ms(),
         **heading_visibility_px(),
         **rerun_state_cost(),

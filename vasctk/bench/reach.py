@@ -13,7 +13,6 @@ from ..evaluation.expert import ExpertPolicy
 from ..phantoms import ANATOMY_SETS
 from ..phantoms.mask import from_mask, sharp_corner_mask
 from ..phantoms.tree import Branch, VesselTree
-from ..physics.pybullet_backend import PyBulletBackend
 
 
 def _fork(left_deg: float, right_deg: float, side: int, trunk_goes_on: bool) -> VesselTree:
@@ -40,8 +39,7 @@ def _successes(env, seeds: range, max_aim_deg: float = 40.0) -> int:
 
 def _on(tree: VesselTree, max_steps: int, overrides: tuple[str, ...] = ()) -> GuidewireEnv:
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
-    backend = PyBulletBackend(tree, cfg.backend.wire)
-    return assemble(tree, backend, cfg)
+    return assemble(tree, cfg.backend.build(tree), cfg)
 
 
 def forks(
@@ -166,9 +164,18 @@ def wall_crossing(
 
 
 ANGLED = ("backend/wire=angled",)
+MUJOCO = ("backend=mujoco",)
 
 
 def run() -> dict:
+    # every measure on both simulators, side by side (docs/physics.md, "MuJoCo")
+    mujoco = {
+        **forks(overrides=MUJOCO),
+        **phantoms(overrides=MUJOCO),
+        **anatomy_sets(overrides=MUJOCO),
+        **blow_ups(overrides=MUJOCO, substeps=(10, 20)),
+        **wall_crossing(overrides=MUJOCO),
+    }
     angled = {
         **forks(overrides=ANGLED),
         **phantoms(overrides=ANGLED),
@@ -190,4 +197,5 @@ def run() -> dict:
             for k, v in wall_crossing(overrides=("backend.wire.wall_limit_mm=0.2",)).items()
         },
         **{f"angled wire: {k}": v for k, v in angled.items()},
+        **{f"mujoco: {k}": v for k, v in mujoco.items()},
     }

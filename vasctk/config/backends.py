@@ -136,6 +136,80 @@ class WireParams:
 
 
 @dataclass
+class MujocoWireParams:
+    """The wire in MuJoCo (``backend=mujoco``; mm, g, s; torques in g·mm²/s²).
+
+    A planar chain of capsules joined by hinges about the plate normal. Each hinge is an
+    elastic joint (``stiffness`` k = EI / L towards its rest angle) integrated implicitly by
+    MuJoCo's ``discrete`` integrator, so a stiff shaft costs no finer time step, where
+    PyBullet's joint motors each add a constraint row per substep."""
+
+    link_length: float = 4.0  # shaft links within distal_length of the tip
+    proximal_link_length: float = 6.0  # shaft links behind them (0: link_length)
+    tip_link_length: float = 3.0  # the roll segment and the pre-bent links
+    wire_radius: float = 0.45  # 0.035 inch wire
+    # The tip: tip_links joints at the distal end, pre-bent by tip_angle_deg in all. angled:
+    # the whole bend at the first of them and straight links beyond (a "hockey stick", whose
+    # reach across the lumen holds it pressed to the wall, so it springs into an ostium it
+    # passes); arc: the bend spread evenly over them (a curved tip). The robot's roll sets
+    # the bend in the plate to tip_angle × cos(roll): one roll points it left, right or
+    # straight ahead.
+    tip_shape: str = "angled"
+    tip_angle_deg: float = 55.0
+    tip_links: int = 3
+    # Bending stiffness EI (g·mm³/s²) of the shaft, of its floppy distal segment (the
+    # distal_length mm behind the tip) and of the tip's joints; a joint between links of
+    # length L gets k = EI / L. Graded like a real wire: the distal segment follows the
+    # tip into a branch while the body behind it pushes.
+    shaft_ei: float = 4.0e5
+    distal_ei: float = 2.0e4
+    tip_ei: float = 6.0e4
+    distal_length: float = 30.0
+    # Damping of each hinge (g·mm²/s per rad) and of the fluid on each link (its mass ×
+    # this, 1/s): the wire moves quasi-statically at the robot's speeds.
+    joint_damping: float = 200.0
+    # g per link of link_length (the same mass a mm). Lighter links sank into the walls: at
+    # 0.1 the expert took wire points 2 mm beyond the lumen in side branches (0.04 at 0.5)
+    link_mass: float = 0.5
+    friction: float = 0.1  # wire on wall
+    # The robot's insertion: a velocity servo of gain robot_gain that stalls at
+    # robot_max_force (g·mm/s²: 2000 is 2 mN, about 3 × env.force_threshold), rather than
+    # push a jammed tip through a wall.
+    # (2e3 lagged 6 % behind the commanded speed against the walls' friction)
+    robot_gain: float = 2.0e4
+    robot_max_force: float = 2000.0
+    substeps: int = 20  # time steps per action (0.5 s / 20 = 25 ms)
+    integrator: str = "discrete"  # discrete | implicitfast (MuJoCo's names)
+    # Contact softness: MuJoCo's solref (time constant s, damping ratio) and solimp (dmin,
+    # dmax, width mm). The time constant is not clamped to twice the time step (refsafe
+    # off), so the walls stay stiff at coarse steps.
+    contact_timeconst: float = 0.01
+    contact_dampratio: float = 1.0
+    contact_dmin: float = 0.95
+    contact_dmax: float = 0.99
+    contact_width: float = 0.01
+    # Contacts are found this far (mm) before the surfaces touch, and act only once they
+    # touch (MuJoCo's margin and gap: margin alone made the wire as thick as the margin, and
+    # it jammed in the introducer)
+    margin: float = 0.1
+    solver_iterations: int = 50
+    walls: str = "box"  # box: a box behind each wall segment | mesh: the slabs' convex hulls
+    wall_thickness: float = 2.5  # mm, of each wall piece at most (less where a lumen is near)
+    # The introducer's half-width is the wire's radius + this. At PyBullet's 0.3 the outline's
+    # raster left 0.1-0.2 mm each side and the shaft jammed in it on fig1 (stalled at 15 mm)
+    channel_clearance: float = 0.6
+    n_links: int = 0  # 0: long enough for every target of the phantom
+    # How the robot's rotation reaches the tip: rigid (1:1) or elastic (through the shaft,
+    # held back by the walls' friction, physics/torsion.py), as in backend=pybullet
+    torsion: str = "rigid"
+    torsional_rigidity: float = 1.0e4
+    torsion_friction: float = 0.3
+    torsion_kinetic_ratio: float = 0.6
+    divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
+    max_refinements: int = 2  # a step that blows up is rerun with twice the substeps
+
+
+@dataclass
 class SerialBackendConfig(BackendOptions):
     """``backend=serial``. ``port``: a device (``/dev/ttyUSB0``) or a pyserial URL;
     ``camera``: a device index, video file or stream URL; ``calibration``: the folder

@@ -10,7 +10,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from .. import DEFAULT_MAX_STEPS
-from .backends import BackendOptions, SerialBackendConfig, WireParams
+from .backends import BackendOptions, MujocoWireParams, SerialBackendConfig, WireParams
 from .rewards import RewardConfig
 
 if TYPE_CHECKING:
@@ -54,6 +54,22 @@ class PyBulletBackendConfig(BackendOptions):
         return PyBulletBackend(phantom, self.wire)
 
     def simulated_wire(self) -> WireParams:
+        return self.wire
+
+
+@dataclass
+class MujocoBackendConfig(BackendOptions):
+    """``backend=mujoco``: the wire as a chain of elastic hinges in MuJoCo."""
+
+    name: str = "mujoco"
+    wire: MujocoWireParams = field(default_factory=MujocoWireParams)
+
+    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
+        from ..physics.mujoco_backend import MujocoBackend
+
+        return MujocoBackend(phantom, self.wire)
+
+    def simulated_wire(self) -> MujocoWireParams:
         return self.wire
 
 
@@ -384,6 +400,7 @@ def register_configs(root: type = Config) -> None:
     _root[0] = root
     cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
     cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
+    cs.store(group="backend", name="mujoco_schema", node=MujocoBackendConfig)
     cs.store(group="backend", name="replay_schema", node=ReplayBackendConfig)
     cs.store(group="backend", name="serial_schema", node=SerialBackendConfig)
     cs.store(group="obs", name="obs_schema", node=ObsConfig)

@@ -91,11 +91,21 @@ def evaluate_run(
         log.info("selected checkpoint %s on val", chosen)
     elif chosen is None:
         chosen = resolve_checkpoint(run_dir, ev.checkpoint)
-    out_dir = run_dir / "eval" / evaluation_name(ev.name, chosen, given)
+    name, title = evaluation_name(ev.name, chosen, given), f"{cfg.algo.name} on eval={ev.name}"
+    trained_on = load_run_config(run_dir, []).backend.name
+    if cfg.backend.name != trained_on:
+        # a policy evaluated in another simulator than it learned in: a sim-to-sim transfer
+        name = f"transfer-{trained_on}-to-{cfg.backend.name}-{name}"
+        title += f", trained on backend={trained_on}, evaluated on backend={cfg.backend.name}"
+        log.info(
+            "transfer evaluation: trained on %s, evaluated on %s", trained_on, cfg.backend.name
+        )
+    out_dir = run_dir / "eval" / name
     video_dir = out_dir / "videos" if video else None
     episodes = run_cases(cfg, policy_for(chosen), cases(cfg), chosen, progress, video_dir)
     episodes.insert(0, "checkpoint", chosen)
-    summary = write_outputs(out_dir, episodes, f"{cfg.algo.name} on eval={ev.name}, {chosen}")
+    episodes.insert(1, "backend", cfg.backend.name)
+    summary = write_outputs(out_dir, episodes, f"{title}, {chosen}")
     if selection is not None:
         selection.to_csv(out_dir / "selection.csv", index=False)
     _log_summary(summary, out_dir)

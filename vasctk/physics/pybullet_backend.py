@@ -35,6 +35,7 @@ from ..config.backends import WireParams
 from .backend import Backend, RobotCommand, StartState, Telemetry
 from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
+from .wire import shaft_lengths, tip_rest, wrap_angle
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
@@ -76,7 +77,7 @@ class PyBulletBackend(Backend):
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         needed = longest + 10.0 - tip_len
-        self._shaft_lengths = _shaft_lengths(prm, needed)
+        self._shaft_lengths = shaft_lengths(prm, needed)
         self.n_shaft = len(self._shaft_lengths)
         if self.n_shaft + prm.tip_links + 2 > MAX_DOF:
             raise ValueError(
@@ -236,7 +237,7 @@ class PyBulletBackend(Backend):
             for b in self.wire_links:
                 if a < b:
                     c.setCollisionFilterPair(self.wire, self.wire, a, b, 0)
-        self._tip_rest = _tip_rest(prm)
+        self._tip_rest = tip_rest(prm)
         self._bend_joints = self.shaft_joints + self.tip_joints
         self._bend_rest = [0.0] * len(self.shaft_joints) + self._tip_rest.tolist()
         # shaft joint i sits (n_shaft - i) links behind the roll segment
@@ -254,7 +255,7 @@ class PyBulletBackend(Backend):
         # one node per shaft link and one for the tip (roll segment and bent links)
         lengths = np.append(self._shaft_lengths, prm.tip_link_length)
         # a contact on tip link m twists the roll axis with the lever of the bend's reach
-        bends = np.cumsum(_tip_rest(prm))
+        bends = np.cumsum(tip_rest(prm))
         self._tip_reach = np.concatenate(([0.0], np.cumsum(prm.tip_link_length * np.sin(bends))))
         return TorsionChain(prm.torsional_rigidity / lengths, prm.torsion_kinetic_ratio)
 
@@ -303,7 +304,7 @@ class PyBulletBackend(Backend):
         self._rotation = self.tip_roll = float(start.rotation)
         if self._torsion is not None:
             self._torsion.reset(self._rotation)
-        roll_angle = 0.0 if self.params.tip_model == "planar" else _wrap(self._rotation)
+        roll_angle = 0.0 if self.params.tip_model == "planar" else wrap_angle(self._rotation)
         c.resetJointState(self.wire, self.roll_joint, roll_angle, 0.0)
         self._time = 0.0
         self._apply_motors(0.0)
@@ -324,7 +325,7 @@ class PyBulletBackend(Backend):
         if self.params.tip_model == "planar":
             self._set_planar_tip()
             return
-        self.client.resetJointState(self.wire, self.roll_joint, _wrap(self.tip_roll), 0.0)
+        self.client.resetJointState(self.wire, self.roll_joint, wrap_angle(self.tip_roll), 0.0)
 
     def _set_planar_tip(self) -> None:
         """The bent joints' rest angles for this roll: the plate's projection of the tip."""
@@ -494,32 +495,8 @@ class PyBulletBackend(Backend):
             self.client = None
 
 
-def _shaft_lengths(prm: WireParams, needed: float) -> np.ndarray:
-    """Each shaft link's length, proximal first: ``link_length`` within ``distal_length`` of
-    the tip, ``proximal_link_length`` (if set) behind that, ``needed`` mm in all (or
-    ``n_links`` links of ``link_length``)."""
-    L, Lp = prm.link_length, prm.proximal_link_length or prm.link_length
-    if prm.n_links:
-        return np.full(prm.n_links, L)
-    n_distal = int(np.ceil(min(prm.distal_length, needed) / L))
-    n_proximal = max(0, int(np.ceil((needed - n_distal * L) / Lp)))
-    return np.array([Lp] * n_proximal + [L] * n_distal, dtype=float)
-
-
-def _tip_rest(prm: WireParams) -> np.ndarray:
-    """Rest angle of each pre-bent joint, proximal first (rad)."""
-    k, total = prm.tip_links, np.radians(prm.tip_angle_deg)
-    if prm.tip_shape == "angled":
-        return np.array([total] + [0.0] * (k - 1))
-    return np.full(k, total / k)
-
-
 def _tip_gains(prm: WireParams) -> list[float]:
     """Position gain of each pre-bent joint, proximal first."""
     if prm.tip_shape == "angled":
         return [prm.bend_position_gain] + [prm.tip_straight_gain] * (prm.tip_links - 1)
     return [prm.bend_position_gain] * prm.tip_links
-
-
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)

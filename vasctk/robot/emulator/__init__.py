@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...config.backends import EmulatorConfig, WireParams
+from ...config.backends import EmulatorConfig, MujocoWireParams, WireParams
 from ...phantoms.tree import VesselTree
 from ..render import CameraModel, FrameRenderer
 from .camera_server import CameraServer
@@ -45,7 +45,12 @@ class RobotEmulator:
     """The parts put together: host lines from the link go to the firmware, its replies
     through the fault injector back; the physics and camera threads run beside."""
 
-    def __init__(self, tree: VesselTree, cfg: EmulatorConfig, wire: WireParams | None = None):
+    def __init__(
+        self,
+        tree: VesselTree,
+        cfg: EmulatorConfig,
+        wire: WireParams | MujocoWireParams | None = None,
+    ):
         wire = wire or WireParams()
         if cfg.tick_s <= 0:  # tick at the simulator's own time step
             cfg = dataclasses.replace(cfg, tick_s=0.5 / wire.substeps)

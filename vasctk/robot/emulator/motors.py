@@ -9,10 +9,10 @@ import time
 
 import numpy as np
 
-from ...config.backends import EmulatorConfig, WireParams
+from ...config.backends import EmulatorConfig, MujocoWireParams, WireParams
 from ...phantoms.tree import VesselTree
 from ...physics.backend import RobotCommand, StartState, Telemetry
-from ...physics.pybullet_backend import PyBulletBackend
+from ...physics.simulators import make_simulator
 from .events import EventLog
 from .faults import FaultInjector
 
@@ -35,13 +35,13 @@ class Motors:
         self,
         tree: VesselTree,
         cfg: EmulatorConfig,
-        wire: WireParams,
+        wire: WireParams | MujocoWireParams,
         faults: FaultInjector,
         rng: np.random.Generator,
         event: EventLog,
     ) -> None:
         self.cfg, self.faults, self.rng, self.event = cfg, faults, rng, event
-        self.sim = PyBulletBackend(tree, dataclasses.replace(wire, substeps=cfg.substeps))
+        self.sim = make_simulator(tree, dataclasses.replace(wire, substeps=cfg.substeps))
         # the wire starts withdrawn into the introducer, out of the camera's view
         self.tel: Telemetry = self.sim.reset(StartState(insertion=-5.0, rotation=0.0))
         self.travel = cfg.travel_mm or self.sim.wire_length - 5.0

@@ -1,0 +1,141 @@
+"""The wire in real MuJoCo (``backend=mujoco``): the backend contract PyBullet's tests hold
+it to, and the fidelity it was built for (side branches, Y forks, walls that hold)."""
+
+import numpy as np
+import pytest
+
+from vasctk.bench.reach import _fork
+from vasctk.config.compose import compose
+from vasctk.env.make import assemble, make_env
+from vasctk.evaluation.episodes import run_episode
+from vasctk.evaluation.expert import ExpertPolicy
+from vasctk.phantoms.mask import from_mask, sharp_corner_mask
+from vasctk.phantoms.tree import Branch, VesselTree
+from vasctk.physics.backend import RobotCommand, StartState
+from vasctk.physics.mujoco_backend import MujocoBackend
+
+MUJOCO = "backend=mujoco"
+
+
+def _dead_end() -> VesselTree:
+    """A straight vessel 6 mm wide that ends closed 40 mm past the outset: wider than the
+    angled tip reaches across (in a 4 mm vessel it scrapes both walls, a push of 1 mN)."""
+    return VesselTree.from_branches(
+        "dead_end",
+        [Branch(np.array([[50.0, 0.0], [50.0, 40.0]]), 3.0, None)],
+        targets_mm=[(50.0, 35.0)],
+        plate_size=(100.0, 100.0),
+    )
+
+
+def test_the_mujoco_backend_is_composed_by_its_config_group():
+    cfg = compose([MUJOCO])
+    assert cfg.backend.name == "mujoco"
+    assert cfg.backend.simulated_wire() is cfg.backend.wire
+    with pytest.raises(ValueError, match=r"backend.wire.tip_shape='hook'.*angled, arc"):
+        MujocoBackend(_dead_end(), compose([MUJOCO, "backend.wire.tip_shape=hook"]).backend.wire)
+
+
+def test_telemetry_has_the_shapes_and_units_of_the_backend_contract():
+    backend = MujocoBackend(_dead_end())
+    tel = backend.reset(StartState(insertion=8.0, rotation=0.3))
+    n = len(tel.wire_points)
+    assert tel.wire_points.shape == (n, 2) and n == backend.n_shaft + backend.params.tip_links + 2
+    np.testing.assert_allclose(tel.tip, tel.wire_points[-1])
+    assert np.linalg.norm(tel.tip_direction) == pytest.approx(1.0)
+    assert tel.bend_angles.shape == (n - 2,) and np.all(tel.bend_angles >= 0.0)
+    # the tip lies `insertion` mm past the outset (50, 0), up the vessel
+    assert tel.insertion == pytest.approx(8.0, abs=0.1)
+    assert 4.0 < tel.tip[1] < 9.0 and abs(tel.tip[0] - 50.0) < 3.0  # the bent tip: aside
+    assert tel.rotation == 0.3 and tel.time == 0.0 and tel.force == 0.0
+    moved = backend.step(RobotCommand(4.0, 0.0), 0.5)
+    assert moved.time == 0.5 and moved.insertion - tel.insertion == pytest.approx(2.0, abs=0.2)
+    assert moved.tip[1] > tel.tip[1] + 1.0
+    assert 0.0 < moved.force <= 2e-3  # newtons, at most the robot's stall (2 mN)
+    assert not moved.diverged
+    backend.close()
+
+
+def test_force_grows_against_a_closed_end_and_the_wall_holds_the_tip():
+    backend = MujocoBackend(_dead_end())
+    backend.reset(StartState(insertion=5.0, rotation=0.0))
+    free = [backend.step(RobotCommand(4.0, 0.0), 0.5).force for _ in range(5)]
+    for _ in range(25):  # the tip reaches the end wall after ~17 actions
+        tel = backend.step(RobotCommand(4.0, 0.0), 0.5)
+    assert tel.tip[1] < 43.0  # end cap: 40 mm + 3 mm radius
+    # stalled at the robot's limit, several times the push along the free vessel
+    assert tel.force == pytest.approx(backend.params.robot_max_force * 1e-6, rel=0.01)
+    assert tel.force > 3 * np.median(free)
+    assert _dead_end().beyond_the_lumen(tel.wire_points) < 0.2
+
+
+def test_a_seeded_episode_is_the_same_on_a_fresh_backend_and_after_another_episode():
+    cfg = compose([MUJOCO, "obs=state", "phantom=fork"])
+
+    def tips(env, seed: int) -> np.ndarray:
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        return np.array([env.step(int(rng.integers(10))) and env.telemetry.tip for _ in range(25)])
+
+    fresh = make_env(cfg)
+    first = tips(fresh, 3)
+    reused = make_env(cfg)
+    tips(reused, 7)
+    np.testing.assert_array_equal(first, tips(reused, 3))
+    assert not np.array_equal(first, tips(reused, 4))
+
+
+def test_a_step_that_blows_up_is_reported_and_truncates_the_episode_without_reward():
+    env = make_env(compose([MUJOCO, "obs=state", "phantom=fork", "backend.wire.max_refinements=0"]))
+    env.reset(seed=0)
+    before = env.telemetry.wire_points.copy()
+    env.backend.data.qvel[:] = 1e12  # what a solver blow-up leaves behind
+    res = env.step(0)
+    assert "diverged" in res.info
+    assert res.truncated and not res.terminated and res.reward == 0.0
+    # the wire is reported where the step started, not where the blow-up flung it
+    np.testing.assert_allclose(env.telemetry.wire_points, before, atol=1e-6)
+
+
+@pytest.mark.parametrize("angle", [30, 45, 60, 90])
+def test_the_expert_enters_a_side_branch_off_a_vessel_that_goes_on(angle):
+    """Measured: 3 of 3 seeds at every angle (the bench's `reach` section runs more)."""
+    tree = _fork(0, angle, +1, trunk_goes_on=True)
+    cfg = compose([MUJOCO, "obs=state", "env.max_steps=150"])
+    env = assemble(tree, cfg.backend.build(tree), cfg)
+    assert run_episode(env, ExpertPolicy(max_aim_deg=40.0), seed=0).success
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+def test_the_expert_enters_either_daughter_of_a_y_fork(side):
+    tree = _fork(30, 30, side, trunk_goes_on=False)
+    cfg = compose([MUJOCO, "obs=state", "env.max_steps=150"])
+    env = assemble(tree, cfg.backend.build(tree), cfg)
+    assert run_episode(env, ExpertPolicy(max_aim_deg=40.0), seed=1).success
+
+
+def test_random_pushes_into_sharp_corners_stay_near_the_lumen():
+    """A sharp-cornered mask the bench does not use (it takes 0-2). Measured over these 300
+    random actions: 0.54 mm beyond the lumen and one blow-up, caught (the bench's three
+    masks: 0.75 mm)."""
+    img, outset, target = sharp_corner_mask(3)
+    tree = from_mask(img, outset, [target])
+    cfg = compose([MUJOCO, "obs=state", "env.max_steps=300"])
+    env = assemble(tree, cfg.backend.build(tree), cfg)
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    worst, blow_ups = 0.0, 0
+    for _ in range(300):
+        res = env.step(int(rng.integers(10)))
+        blow_ups += "diverged" in res.info
+        worst = max(worst, tree.beyond_the_lumen(env.telemetry.wire_points))
+        if res.terminated or res.truncated:
+            env.reset()
+    assert worst < 0.8 and blow_ups <= 1, (worst, blow_ups)
+
+
+@pytest.mark.parametrize("name", ["proc3", "proc101"])
+def test_the_expert_reaches_the_targets_of_generated_anatomies(name):
+    env = make_env(compose([MUJOCO, "obs=state", "phantom=straight", f"phantom.name={name}",
+                            "env.max_steps=400"]))  # fmt: skip
+    assert run_episode(env, ExpertPolicy(), seed=0).success

@@ -1,0 +1,26 @@
+"""The simulated wire a backend config describes, built from its parameters' type, for the
+parts that run a simulator of their own (the robot's emulator)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..config.backends import MujocoWireParams, WireParams
+
+if TYPE_CHECKING:
+    from ..phantoms.tree import VesselTree
+    from .backend import Backend
+
+
+def make_simulator(tree: VesselTree, wire: WireParams | MujocoWireParams) -> Backend:
+    """PyBullet for :class:`WireParams`, MuJoCo for :class:`MujocoWireParams`; each
+    simulator is imported only when asked for."""
+    if isinstance(wire, MujocoWireParams):
+        from .mujoco_backend import MujocoBackend
+
+        return MujocoBackend(tree, wire)
+    if isinstance(wire, WireParams):
+        from .pybullet_backend import PyBulletBackend
+
+        return PyBulletBackend(tree, wire)
+    raise TypeError(f"no simulator takes wire parameters of type {type(wire).__name__}")
