@@ -146,7 +146,10 @@ class MujocoWireParams:
 
     link_length: float = 4.0  # shaft links within distal_length of the tip
     proximal_link_length: float = 6.0  # shaft links behind them (0: link_length)
-    tip_link_length: float = 3.0  # the roll segment and the pre-bent links
+    # the roll segment and the pre-bent links: 2 mm (a 4 mm straight part beyond the bend,
+    # reaching 3.3 mm across the lumen); 3 mm wedged the tip across fig8's narrowing trunk
+    # (0 of 8 expert episodes, 2 at 2 mm) and reached 17 of 24 anatomy pairs (21 at 2 mm)
+    tip_link_length: float = 2.0
     wire_radius: float = 0.45  # 0.035 inch wire
     # The tip: tip_links joints at the distal end, pre-bent by tip_angle_deg in all. angled:
     # the whole bend at the first of them and straight links beyond (a "hockey stick", whose
@@ -161,12 +164,14 @@ class MujocoWireParams:
     # distal_length mm behind the tip) and of the tip's joints; a joint between links of
     # length L gets k = EI / L. Graded like a real wire: the distal segment follows the
     # tip into a branch while the body behind it pushes.
+    # (a tip stiffer than the distal segment, 6e4, curled the distal shaft behind it against
+    # the walls: 19 of 24 anatomy pairs against 23 at 2e4)
     shaft_ei: float = 4.0e5
     distal_ei: float = 2.0e4
-    tip_ei: float = 6.0e4
+    tip_ei: float = 2.0e4
     distal_length: float = 30.0
-    # Damping of each hinge (g·mm²/s per rad) and of the fluid on each link (its mass ×
-    # this, 1/s): the wire moves quasi-statically at the robot's speeds.
+    # Damping of each hinge (g·mm²/s per rad): the wire moves quasi-statically at the
+    # robot's speeds.
     joint_damping: float = 200.0
     # g per link of link_length (the same mass a mm). Lighter links sank into the walls: at
     # 0.1 the expert took wire points 2 mm beyond the lumen in side branches (0.04 at 0.5)
@@ -175,8 +180,10 @@ class MujocoWireParams:
     # The robot's insertion: a velocity servo of gain robot_gain that stalls at
     # robot_max_force (g·mm/s²: 2000 is 2 mN, about 3 × env.force_threshold), rather than
     # push a jammed tip through a wall.
-    # (2e3 lagged 6 % behind the commanded speed against the walls' friction)
-    robot_gain: float = 2.0e4
+    # (g/s). Stiffer servos chattered against the force limit at these time steps: at 2e4
+    # every step read the 2 mN stall while the wire moved freely, and on fig1 64 % of the
+    # expert's steps were over env.force_threshold (2.5 % at 1e3; PyBullet's angled wire 0.8 %)
+    robot_gain: float = 1.0e3
     robot_max_force: float = 2000.0
     substeps: int = 20  # time steps per action (0.5 s / 20 = 25 ms)
     integrator: str = "discrete"  # discrete | implicitfast (MuJoCo's names)
@@ -186,7 +193,9 @@ class MujocoWireParams:
     contact_timeconst: float = 0.01
     contact_dampratio: float = 1.0
     contact_dmin: float = 0.95
-    contact_dmax: float = 0.99
+    # 0.99 let a tip swung by its roll into a wall 1 mm in on sharp-cornered masks (0.5 at
+    # 0.999, the expert's reach kept)
+    contact_dmax: float = 0.999
     contact_width: float = 0.01
     # Contacts are found this far (mm) before the surfaces touch, and act only once they
     # touch (MuJoCo's margin and gap: margin alone made the wire as thick as the margin, and

@@ -7,7 +7,9 @@ and a serial robot are interchangeable behind it.
 
 from __future__ import annotations
 
+import logging
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -15,6 +17,8 @@ import numpy as np
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -77,3 +81,48 @@ class Backend(ABC):
 
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release the simulator, file or port."""
+
+
+def step_rerun_finer(
+    advance: Callable[[int], Telemetry],
+    restore: Callable[[], None],
+    substeps: int,
+    refinements: int,
+    reach: float,
+    last_tip: np.ndarray,
+    unstable: Callable[[], bool] = lambda: False,
+) -> tuple[Telemetry, int]:
+    """A simulator's step at ``substeps``, rerun from its start (``restore``) at twice as many
+    while it blows up, at most ``refinements`` times; returns the telemetry, marked
+    ``diverged`` if the last try blew up too, and the substeps of that try.
+
+    A solver blow-up flings links metres away in one step (a non-finite state, the tip
+    further from ``last_tip`` than ``reach`` mm, or what ``unstable`` reports); nothing
+    after it is physics, so the env truncates the episode rather than let a learner train on
+    it. The solver blows up where its time step is too coarse for that moment (a wire
+    pressed hard into a wall); finer steps only there cost nothing while the wire moves
+    freely."""
+    for refinement in range(refinements + 1):
+        tel = advance(substeps)
+        jump = float(np.linalg.norm(tel.tip - last_tip))
+        blew_up = not np.all(np.isfinite(tel.wire_points)) or jump > reach or unstable()
+        if not blew_up or refinement == refinements:
+            break
+        log.debug(
+            "simulation diverged at t=%.1f s at %d substeps: rerun at %d",
+            tel.time,
+            substeps,
+            2 * substeps,
+        )
+        restore()
+        substeps *= 2
+    if blew_up:
+        log.warning(
+            "simulation diverged at t=%.1f s (tip jumped %.0f mm at %d substeps): "
+            "episode ends here",
+            tel.time,
+            jump,
+            substeps,
+        )
+        tel.diverged = True
+    return tel, substeps

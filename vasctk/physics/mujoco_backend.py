@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from ..config.backends import MujocoWireParams
-from .backend import Backend, RobotCommand, StartState, Telemetry
+from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_outline, wall_slabs
 from .wire import shaft_lengths, tip_rest
@@ -75,6 +75,7 @@ class MujocoBackend(Backend):
         tips = [mujoco.mj_name2id(m, _JOINT, f"tip{i}") for i in range(prm.tip_links)]
         self._tip_qpos = m.jnt_qposadr[tips]
         self._tip_rest = tip_rest(prm)
+        self._tip_span = prm.tip_links * prm.tip_link_length  # the bent part's length
         # the wire's points: each link's proximal end (the roll segment's lies on the last
         # shaft link's body, which carries both), then the tip's end
         body = [mujoco.mj_name2id(m, _BODY, f"link{i}") for i in range(self._n_bodies)]
@@ -245,8 +246,14 @@ class MujocoBackend(Backend):
 
     # ------------------------------------------------------------------ control
     def _set_tip(self) -> None:
-        """The tip joints' rest angles for this roll: the plate's projection of the tip."""
-        self.model.qpos_spring[self._tip_qpos] = self._tip_rest * np.cos(self.tip_roll)
+        """The tip joints' rest angles for this roll: the plate's projection of the tip,
+        held straight while the tip is inside the introducer (its sheath straightens it;
+        a pre-bent tip withdrawn into the narrow channel otherwise scraped both walls and
+        stalled the robot)."""
+        out = self.data.qpos[self._insert_qpos] / self._tip_span
+        straightened = min(max(float(out), 0.0), 1.0)
+        rest = self._tip_rest * (np.cos(self.tip_roll) * straightened)
+        self.model.qpos_spring[self._tip_qpos] = rest
 
     def reset(self, start: StartState, seed: int | None = None) -> Telemetry:
         """``seed`` is not used: the simulation is deterministic for a given start (the
@@ -273,26 +280,17 @@ class MujocoBackend(Backend):
     def step(self, command: RobotCommand, duration: float) -> Telemetry:
         prm = self.params
         start = self._save_state()
-        substeps = prm.substeps
-        reach = abs(command.translation_speed) * duration + prm.divergence_mm
-        for refinement in range(prm.max_refinements + 1):
-            tel = self._advance(command, duration, substeps)
-            jump = float(np.linalg.norm(tel.tip - self._last_tip))
-            blew_up = not np.all(np.isfinite(tel.wire_points)) or jump > reach or self._bad
-            if not blew_up or refinement == prm.max_refinements:
-                break
-            log.debug("simulation diverged at t=%.1f s at %d substeps: rerun", self._time, substeps)
-            self._restore_state(start)
-            substeps *= 2
+        tel, substeps = step_rerun_finer(
+            lambda n: self._advance(command, duration, n),
+            lambda: self._restore_state(start),
+            prm.substeps,
+            prm.max_refinements,
+            abs(command.translation_speed) * duration + prm.divergence_mm,
+            self._last_tip,
+            unstable=lambda: self._bad,
+        )
         self.refined_steps += substeps > prm.substeps
-        if blew_up:
-            log.warning(
-                "simulation diverged at t=%.1f s (tip jumped %.0f mm at %d substeps): "
-                "episode ends here",
-                self._time,
-                jump,
-                substeps,
-            )
+        if tel.diverged:
             # nothing of the blown-up state is reported as if it were the wire's: the step's
             # start, marked diverged (the env truncates the episode there)
             self._restore_state(start)

@@ -19,7 +19,6 @@ Units inside the simulation: mm, g, s. Forces are reported in newtons.
 from __future__ import annotations
 
 import copy
-import logging
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -32,15 +31,13 @@ with c_output_silenced():
     from pybullet_utils.bullet_client import BulletClient
 
 from ..config.backends import WireParams
-from .backend import Backend, RobotCommand, StartState, Telemetry
+from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
 from .wire import shaft_lengths, tip_rest, wrap_angle
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
-
-log = logging.getLogger(__name__)
 
 N_PER_UNIT = 1e-6  # g·mm/s² in newtons
 MAX_DOF = 128  # Bullet's limit for one multibody
@@ -393,34 +390,14 @@ class PyBulletBackend(Backend):
     ) -> Telemetry:
         """The step, rerun at finer substeps from ``start`` while it blows up."""
         prm = self.params
-        substeps = prm.substeps
-        reach = abs(command.translation_speed) * duration + prm.divergence_mm
-        for refinement in range(prm.max_refinements + 1):
-            tel = self._advance(command, duration, substeps)
-            jump = float(np.linalg.norm(tel.tip - self._last_tip))
-            # A solver blow-up flings links metres away in one step; nothing after it is
-            # physics. Rerun the step finer; if that fails too, report it (the env truncates
-            # the episode) rather than let a learner train on it.
-            blew_up = not np.all(np.isfinite(tel.wire_points)) or jump > reach
-            if not blew_up or refinement == prm.max_refinements:
-                break
-            log.debug(
-                "simulation diverged at t=%.1f s at %d substeps: rerun at %d",
-                self._time,
-                substeps,
-                2 * substeps,
-            )
-            self._restore_state(start)
-            substeps *= 2
-        if blew_up:
-            log.warning(
-                "simulation diverged at t=%.1f s (tip jumped %.0f mm at %d substeps): "
-                "episode ends here",
-                self._time,
-                jump,
-                substeps,
-            )
-            tel.diverged = True
+        tel, substeps = step_rerun_finer(
+            lambda n: self._advance(command, duration, n),
+            lambda: self._restore_state(start),
+            prm.substeps,
+            prm.max_refinements,
+            abs(command.translation_speed) * duration + prm.divergence_mm,
+            self._last_tip,
+        )
         self.refined_steps += substeps > prm.substeps
         return tel
 
