@@ -177,14 +177,13 @@ class MujocoWireParams:
     # 0.1 the expert took wire points 2 mm beyond the lumen in side branches (0.04 at 0.5)
     link_mass: float = 0.5
     friction: float = 0.1  # wire on wall
-    # The robot's insertion: a velocity servo of gain robot_gain that stalls at
-    # robot_max_force (g·mm/s²: 2000 is 2 mN, about 3 × env.force_threshold), rather than
-    # push a jammed tip through a wall.
-    # (g/s). Stiffer servos chattered against the force limit at these time steps: at 2e4
-    # every step read the 2 mN stall while the wire moved freely, and on fig1 64 % of the
-    # expert's steps were over env.force_threshold (2.5 % at 1e3; PyBullet's angled wire 0.8 %)
-    robot_gain: float = 1.0e3
-    robot_max_force: float = 2000.0
+    # The robot's insertion: a velocity servo, force = robot_gain × (commanded − actual
+    # speed), like a DC motor's torque-speed line: at the discrete actions' 4 mm/s it stalls
+    # at 1000 × 4 = 4000 g·mm/s² (4 mN) rather than push a jammed tip through a wall, and a
+    # free wire runs 2-3 % slow. At 500 (a 2 mN stall) the expert stalled in fig8's tortuous
+    # trunk (0 of 8). MuJoCo integrates the servo implicitly only while its force is not
+    # clamped: a stiffer servo clamped at 2 mN chattered between its limits at 25 ms steps.
+    robot_gain: float = 1000.0
     substeps: int = 20  # time steps per action (0.5 s / 20 = 25 ms)
     integrator: str = "discrete"  # discrete | implicitfast (MuJoCo's names)
     # Contact softness: MuJoCo's solref (time constant s, damping ratio) and solimp (dmin,

@@ -71,7 +71,9 @@ class MujocoBackend(Backend):
         self.model = mujoco.MjModel.from_xml_string(self._xml())
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self._insert_qpos = int(m.jnt_qposadr[mujoco.mj_name2id(m, _JOINT, "insert")])
+        insert = mujoco.mj_name2id(m, _JOINT, "insert")
+        self._insert_qpos = int(m.jnt_qposadr[insert])
+        self._insert_dof = int(m.jnt_dofadr[insert])
         tips = [mujoco.mj_name2id(m, _JOINT, f"tip{i}") for i in range(prm.tip_links)]
         self._tip_qpos = m.jnt_qposadr[tips]
         self._tip_rest = tip_rest(prm)
@@ -180,8 +182,7 @@ class MujocoBackend(Backend):
     </body>
   </worldbody>
   <actuator>
-    <velocity name="robot" joint="insert" kv="{prm.robot_gain}"
-              forcerange="{-prm.robot_max_force} {prm.robot_max_force}"/>
+    <velocity name="robot" joint="insert" kv="{prm.robot_gain}"/>
   </actuator>
 </mujoco>"""
 
@@ -319,7 +320,11 @@ class MujocoBackend(Backend):
                 self.tip_roll = roll_from + (roll_to - roll_from) * (i + 1) / substeps
             self._set_tip()
             mujoco.mj_step(m, d)
-            forces[i] = d.actuator_force[0]
+            # what resists the robot along the insertion axis: the walls' contacts (and the
+            # carriage's travel limit), not the force that accelerates the wire, whose mass
+            # is the contacts' (0.5 g a link, ~30 × a real wire's) and read 0.7 mN at
+            # every reversal of the robot
+            forces[i] = d.qfrc_constraint[self._insert_dof]
         self.last_physics_seconds = time.perf_counter() - t0  # make bench's profile
         self._bad = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) > bad_before
         self._time += duration
