@@ -145,3 +145,21 @@ def test_the_expert_reaches_the_targets_of_generated_anatomies(name):
     env = make_env(compose([MUJOCO, "obs=state", "phantom=straight", f"phantom.name={name}",
                             "env.max_steps=400"]))  # fmt: skip
     assert run_episode(env, ExpertPolicy(), seed=0).success
+
+
+def test_many_mujoco_envs_step_at_once_in_worker_processes():
+    """Gymnasium's asynchronous vector env over the registered id: one simulation per
+    process (make bench's env section times 1 against 2 workers)."""
+    import gymnasium as gym
+
+    envs = gym.make_vec("vasctk/GuidewireNav-v0", num_envs=2, vectorization_mode="async",
+                        backend="mujoco", obs="state", phantom="fork")  # fmt: skip
+    try:
+        obs, _ = envs.reset(seed=[0, 1])
+        assert obs.shape[0] == 2 and not np.array_equal(obs[0], obs[1])
+        for _ in range(5):
+            obs, reward, terminated, truncated, info = envs.step(np.array([0, 0]))
+        assert obs.shape[0] == 2 and np.all(np.isfinite(obs)) and reward.shape == (2,)
+        assert np.all(info["tip_y"] > 10.0)  # both wires went up the vessel
+    finally:
+        envs.close()

@@ -95,6 +95,33 @@ def mujoco_profile(steps: int = 300) -> dict[str, float]:
     }
 
 
+def vector_env_steps_per_second(workers: int, backend: str = "mujoco", steps: int = 300) -> float:
+    """Env steps/s of ``workers`` image envs stepped together in as many processes
+    (Gymnasium's ``make_vec``, asynchronous; seeded random actions), all workers' steps
+    counted: the scaling of one machine's simulations over its cores."""
+    import gymnasium as gym
+
+    import vasctk  # noqa: F401 - registers the env id
+
+    envs = gym.make_vec(
+        "vasctk/GuidewireNav-v0",
+        num_envs=workers,
+        vectorization_mode="async",
+        backend=backend,
+        obs="image",
+    )
+    envs.reset(seed=0)
+    envs.action_space.seed(0)
+    for _ in range(10):  # the workers' start-up and first resets, not timed
+        envs.step(envs.action_space.sample())
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        envs.step(envs.action_space.sample())
+    rate = workers * steps / (time.perf_counter() - t0)
+    envs.close()
+    return float(rate)
+
+
 def render_ms(n: int = 2000) -> float:
     env = make_env(compose(["obs=image"]))
     env.reset(seed=0)
@@ -200,6 +227,9 @@ def run() -> dict[str, float]:
         "env_steps_per_s_state_mujoco": env_steps_per_second(["obs=state", "backend=mujoco"]),
         "expert_steps_per_s_image_mujoco": expert_steps_per_second(["backend=mujoco"]),
         **mujoco_profile(),
+        # many simulations at once: 1 and 2 worker processes (one per core here)
+        "vector_env_steps_per_s_image_mujoco_1_worker": vector_env_steps_per_second(1),
+        "vector_env_steps_per_s_image_mujoco_2_workers": vector_env_steps_per_second(2),
         "render_observation_ms": render_ms(),
         **heading_visibility_px(),
         **rerun_state_cost(),

@@ -176,6 +176,10 @@ class MujocoWireParams:
     # g per link of link_length (the same mass a mm). Lighter links sank into the walls: at
     # 0.1 the expert took wire points 2 mm beyond the lumen in side branches (0.04 at 0.5)
     link_mass: float = 0.5
+    # g per tip link (the roll segment and the bent links; 0: the shaft's mass a mm). The
+    # roll swings the tip against a wall with its joints' full torque, and a light tip sank
+    # into it: 0.93 mm beyond the lumen on sharp-cornered masks at 0.25 g, 0 at 1 g
+    tip_link_mass: float = 1.0
     friction: float = 0.1  # wire on wall
     # The robot's insertion: a velocity servo, force = robot_gain × (commanded − actual
     # speed), like a DC motor's torque-speed line: at the discrete actions' 4 mm/s it stalls

@@ -129,8 +129,8 @@ class MujocoBackend(Backend):
         mass_per_mm = prm.link_mass / L
         lengths = self._link_lengths()
 
-        def capsule(length: float, x0: float = 0.0) -> str:
-            mass = mass_per_mm * length
+        def capsule(length: float, x0: float = 0.0, tip: bool = False) -> str:
+            mass = prm.tip_link_mass if tip and prm.tip_link_mass > 0 else mass_per_mm * length
             return (
                 f'<geom type="capsule" size="{r}" fromto="{x0} 0 0 {x0 + length} 0 0" '
                 f'mass="{mass:.6g}"/>'
@@ -150,9 +150,9 @@ class MujocoBackend(Backend):
                     f'<joint name="{name}" type="hinge" axis="0 0 1" stiffness="{k:.6g}" '
                     f'damping="{prm.joint_damping}"/>'
                 )
-            geoms = capsule(self._shaft[i] if i < n else Lt)
+            geoms = capsule(self._shaft[i]) if i < n else capsule(Lt, tip=True)
             if i == n - 1:
-                geoms += capsule(Lt, self._shaft[-1])
+                geoms += capsule(Lt, self._shaft[-1], tip=True)
             bodies.append(head + geoms)
             closing.append("</body>")
         wire = "\n".join(bodies) + "".join(closing)
