@@ -158,7 +158,7 @@ def test_many_mujoco_envs_step_at_once_in_worker_processes():
         obs, _ = envs.reset(seed=[0, 1])
         assert obs.shape[0] == 2 and not np.array_equal(obs[0], obs[1])
         for _ in range(5):
-            obs, reward, terminated, truncated, info = envs.step(np.array([0, 0]))
+            obs, reward, _, _, info = envs.step(np.array([0, 0]))
         assert obs.shape[0] == 2 and np.all(np.isfinite(obs)) and reward.shape == (2,)
         assert np.all(info["tip_y"] > 10.0)  # both wires went up the vessel
     finally:
