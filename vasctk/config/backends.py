@@ -196,9 +196,9 @@ class MujocoWireParams:
     contact_timeconst: float = 0.01
     contact_dampratio: float = 1.0
     contact_dmin: float = 0.95
-    # 0.99 let a tip swung by its roll into a wall 1 mm in on sharp-cornered masks (0.5 at
-    # 0.999, the expert's reach kept)
-    contact_dmax: float = 0.999
+    # at 0.999 the robot pushed a shaft joint 0.48 mm beyond the lumen at the outside of a
+    # sharp bend (the expert on sharp-cornered masks; 0.17 mm at 0.9999, its reach kept)
+    contact_dmax: float = 0.9999
     contact_width: float = 0.01
     # Contacts are found this far (mm) before the surfaces touch, and act only once they
     # touch (MuJoCo's margin and gap: margin alone made the wire as thick as the margin, and
