@@ -71,25 +71,40 @@ def heading_visibility_px() -> dict[str, float]:
 
 def mujoco_profile(steps: int = 300) -> dict[str, float]:
     """Where an image env step on ``backend=mujoco`` spends its time (medians over seeded
-    random actions on the default phantom): MuJoCo's own steps (collision, the constraint
-    solve and the integration, summed over the substeps) against the whole env step."""
+    random actions on the default phantom): MuJoCo's steps (summed over the substeps), and
+    within them its collision detection and constraint solve (MuJoCo's own timers), against
+    the whole env step; the rest is the observation, the tracker and Python around them."""
+    import mujoco
+
+    mujoco.set_mjcb_time(time.perf_counter)  # MuJoCo's timers read this clock
     env = make_env(compose(["obs=image", "backend=mujoco"]))
     backend = env.backend
     rng = np.random.default_rng(0)
     env.reset(seed=0)
-    whole, physics, contacts = [], [], []
-    for _ in range(steps):
-        t0 = time.perf_counter()
-        res = env.step(int(rng.integers(10)))
-        whole.append(time.perf_counter() - t0)
-        physics.append(backend.last_physics_seconds)
-        contacts.append(backend.data.ncon)
-        if res.terminated or res.truncated:
-            env.reset()
-    env.close()
+    whole, physics, collision, solve, contacts = [], [], [], [], []
+    timer = backend.data.timer
+    collide = int(mujoco.mjtTimer.mjTIMER_POS_COLLISION)
+    constrain = int(mujoco.mjtTimer.mjTIMER_CONSTRAINT)
+    try:
+        for _ in range(steps):
+            before = [timer[t].duration for t in (collide, constrain)]
+            t0 = time.perf_counter()
+            res = env.step(int(rng.integers(10)))
+            whole.append(time.perf_counter() - t0)
+            physics.append(backend.last_physics_seconds)
+            collision.append(timer[collide].duration - before[0])
+            solve.append(timer[constrain].duration - before[1])
+            contacts.append(backend.data.ncon)
+            if res.terminated or res.truncated:
+                env.reset()
+    finally:
+        mujoco.set_mjcb_time(None)
+        env.close()
     return {
         "mujoco_env_step_ms_median": float(np.median(whole) * 1e3),
         "mujoco_physics_ms_median": float(np.median(physics) * 1e3),
+        "mujoco_collision_ms_median": float(np.median(collision) * 1e3),
+        "mujoco_constraint_solve_ms_median": float(np.median(solve) * 1e3),
         "mujoco_physics_share_median": float(np.median(np.asarray(physics) / whole)),
         "mujoco_contacts_median": float(np.median(contacts)),
     }

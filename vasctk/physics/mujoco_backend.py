@@ -1,8 +1,8 @@
 """MuJoCo backend: the guidewire as a planar chain of elastic hinges, driven at its proximal
 end by a 2-DOF robot.
 
-The robot's carriage slides along the insertion axis (a velocity servo that stalls at the
-robot's force limit); the shaft links follow, each joined to the one behind by a hinge about
+The robot's carriage slides along the insertion axis (a velocity servo whose force falls
+with the speed it reaches, so a jammed wire stalls it); the shaft links follow, each joined to the one behind by a hinge about
 the plate normal whose stiffness k = EI / L pulls it back to straight. MuJoCo's ``discrete``
 integrator solves the step in the metric M + hD + h²K, so the stiffness and damping are
 implicit: a stiff shaft with a floppy distal segment steps stably at 25 ms, where
@@ -17,7 +17,8 @@ carry no load and are not modelled.
 Walls are the convex pieces of :func:`~vasctk.physics.walls.wall_slabs` behind the lumen's
 outline (as boxes or as their convex hulls), the same geometry PyBullet collides with.
 
-Units inside the simulation: mm, g, s. Forces are reported in newtons.
+Units inside the simulation: mm, g, s. The force reported (N) is what resists the robot
+along the insertion axis: the walls' contacts, not the wire's own inertia.
 """
 
 from __future__ import annotations
