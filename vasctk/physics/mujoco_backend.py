@@ -2,8 +2,9 @@
 end by a 2-DOF robot.
 
 The robot's carriage slides along the insertion axis (a velocity servo whose force falls
-with the speed it reaches, so a jammed wire stalls it); the shaft links follow, each joined to the one behind by a hinge about
-the plate normal whose stiffness k = EI / L pulls it back to straight. MuJoCo's ``discrete``
+with the speed it reaches, so a jammed wire stalls it); the shaft links follow, each joined
+to the one behind by a hinge about the plate normal whose stiffness k = EI / L pulls it
+back to straight. MuJoCo's ``discrete``
 integrator solves the step in the metric M + hD + h²K, so the stiffness and damping are
 implicit: a stiff shaft with a floppy distal segment steps stably at 25 ms, where
 PyBullet's joint motors need a constraint row per joint per substep.
