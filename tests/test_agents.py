@@ -1,7 +1,11 @@
 """Gradient routing (the SAC-AE rule), shapes and checkpoint round trips of the agents."""
 
 import copy
+import hashlib
+import io
+import random
 
+import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
@@ -149,9 +153,70 @@ def test_checkpoint_errors_name_the_problem(tmp_path):
     broken.write_bytes(path.read_bytes()[:100])
     with pytest.raises(ckpt.CheckpointError, match="damaged"):
         ckpt.read(broken)
+    old = tmp_path / "format1.pt"  # as vasctk wrote them before: numpy RNG state pickled
+    torch.save({"format_version": 1, "meta": meta, "rng": {"numpy": np.random.get_state()}}, old)
+    with pytest.raises(ckpt.CheckpointError, match="before format 2"):
+        ckpt.read(old)
     other = make_agent(compose(["algo=sac_discrete", *SMALL]).algo, (2, 48, 48), 10, CPU)
     with pytest.raises(ValueError, match="another algorithm"):
         ckpt.restore(ckpt.read(path), other)
+
+
+class _WritesAFile:
+    """What a crafted checkpoint would smuggle in: unpickling it runs code."""
+
+    def __init__(self, target: str) -> None:
+        self.target = target
+
+    def __reduce__(self):
+        return (open, (self.target, "w"))
+
+
+def test_a_checkpoint_that_would_run_code_is_refused_and_runs_nothing(tmp_path):
+    target = tmp_path / "pwned"
+    crafted = tmp_path / "best.pt"
+    torch.save({"format_version": ckpt.FORMAT_VERSION, "meta": _WritesAFile(str(target))}, crafted)
+    with pytest.raises(ckpt.CheckpointError, match="could run code"):
+        ckpt.read(crafted)
+    assert not target.exists()
+    # the same object inside a payload whose digest matches: refused as well
+    inner = io.BytesIO()
+    torch.save({"meta": _WritesAFile(str(target)), "agent": {}, "progress": {}, "rng": {}}, inner)
+    data = inner.getvalue()
+    digest = hashlib.sha256(data).hexdigest()
+    payload = torch.frombuffer(bytearray(data), dtype=torch.uint8)
+    torch.save(
+        {"format_version": ckpt.FORMAT_VERSION, "sha256": digest, "payload": payload}, crafted
+    )
+    with pytest.raises(ckpt.CheckpointError, match="could run code"):
+        ckpt.read(crafted)
+    assert not target.exists()
+
+
+def test_a_checkpoint_with_changed_bytes_is_refused_by_its_digest(tmp_path):
+    agent, _ = dsac()
+    meta = {"algo": "dsac_ae", "obs_shape": [2, 48, 48], "action_size": 10}
+    path = ckpt.save(tmp_path / "best.pt", agent, ckpt.Progress(), meta)
+    raw = bytearray(path.read_bytes())
+    middle = len(raw) // 2  # inside the payload's bytes: the file still unzips and unpickles
+    raw[middle : middle + 400] = bytes(b ^ 0xFF for b in raw[middle : middle + 400])
+    damaged = tmp_path / "damaged.pt"
+    damaged.write_bytes(bytes(raw))
+    with pytest.raises(ckpt.CheckpointError, match="SHA-256"):
+        ckpt.read(damaged)
+
+
+def test_a_checkpoint_restores_every_random_generator(tmp_path):
+    agent, _ = dsac()
+    meta = {"algo": "dsac_ae", "obs_shape": [2, 48, 48], "action_size": 10}
+    random.seed(1), np.random.seed(2), torch.manual_seed(3)
+    path = ckpt.save(tmp_path / "last.pt", agent, ckpt.Progress(), meta)
+    expected = (random.random(), np.random.random(), np.random.normal(), torch.rand(1).item())
+    random.seed(9), np.random.seed(9), torch.manual_seed(9)
+    ckpt.restore(ckpt.read(path), dsac()[0])
+    assert (random.random(), np.random.random(), np.random.normal(), torch.rand(1).item()) == (
+        expected
+    )
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,7 @@ from vasctk.algos import make_agent
 from vasctk.config.compose import compose
 from vasctk.env.make import make_env
 from vasctk.evaluation.policies import sample_observations
+from vasctk.runs import checkpoint as ckpt
 from vasctk.train.policy import make_collector_policy
 from vasctk.train.trainer import Trainer, TrainingError, _make_collector, _spaces
 
@@ -191,7 +192,7 @@ def test_a_signalled_joblib_sweep_stops_its_workers_each_saving_its_run(tmp_path
     _, alive = psutil.wait_procs(workers, timeout=slow(30))
     assert not alive, [w.cmdline() for w in alive]
     for job in ("0", "1"):
-        blob = torch.load(sweep / job / "checkpoints" / "last.pt", weights_only=False)
+        blob = ckpt.read(sweep / job / "checkpoints" / "last.pt")
         assert 0 < blob["progress"]["env_steps"] < 100000
         assert "vasctk train resume=" in (sweep / job / "cli.log").read_text()
 

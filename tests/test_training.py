@@ -14,6 +14,7 @@ import yaml
 
 from vasctk.config.schema import Config
 from vasctk.env.make import make_env
+from vasctk.runs import checkpoint as ckpt
 from vasctk.runs.artifacts import load_agent
 
 from .conftest import ctrl_c_delivered, slow, vasctk
@@ -75,10 +76,10 @@ def test_run_directory_holds_config_checkpoints_and_tidy_metrics(dsac_run):
 
 
 def test_resume_continues_with_step_counts_intact(dsac_run):
-    before = torch.load(dsac_run / "checkpoints" / "last.pt", weights_only=False)["progress"]
+    before = ckpt.read(dsac_run / "checkpoints" / "last.pt")["progress"]
     res = vasctk("train", f"resume={dsac_run}", "train.total_steps=700", "train.mode=sync")
     assert res.returncode == 0, res.stderr[-3000:]
-    after = torch.load(dsac_run / "checkpoints" / "last.pt", weights_only=False)["progress"]
+    after = ckpt.read(dsac_run / "checkpoints" / "last.pt")["progress"]
     assert before["env_steps"] == 600 and after["env_steps"] == 700
     assert after["updates"] == before["updates"] + 100
     df = pd.read_parquet(dsac_run / "metrics.parquet")
@@ -194,7 +195,7 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
     out, err = proc.communicate(timeout=slow(120))
     assert proc.returncode == status, err[-3000:]
     assert "resume=" in out + err
-    blob = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=False)
+    blob = ckpt.read(run_dir / "checkpoints" / "last.pt")
     assert 0 < blob["progress"]["env_steps"] < 100000
 
 
@@ -217,14 +218,14 @@ def test_resume_after_sigkill_logs_each_step_once(tmp_path):
         while time.time() < deadline:
             if last.exists() and (run_dir / "metrics.parquet").exists():
                 logged = pd.read_parquet(run_dir / "metrics.parquet").step.max()
-                saved = torch.load(last, weights_only=False)["progress"]["env_steps"]
+                saved = ckpt.read(last)["progress"]["env_steps"]
                 if logged > saved:
                     break
             time.sleep(0.2)
     finally:
         proc.kill()
         proc.wait(timeout=slow(60))
-    saved = torch.load(last, weights_only=False)["progress"]["env_steps"]
+    saved = ckpt.read(last)["progress"]["env_steps"]
     logged = pd.read_parquet(run_dir / "metrics.parquet").step.max()
     res = vasctk("train", f"resume={run_dir}", f"train.total_steps={saved + 50}")
     assert res.returncode == 0, res.stderr[-3000:]
