@@ -11,7 +11,7 @@ import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -66,6 +66,14 @@ class Telemetry:
     extras: dict[str, float] = field(default_factory=dict)
 
 
+class StepBudget(Protocol):
+    """What a simulated wire's parameters say of its steps (both simulators' have these)."""
+
+    substeps: int
+    max_refinements: int
+    divergence_mm: float
+
+
 class Backend(ABC):
     """Moves the wire in a phantom."""
 
@@ -86,22 +94,26 @@ class Backend(ABC):
 def step_rerun_finer(
     advance: Callable[[int], Telemetry],
     restore: Callable[[], None],
-    substeps: int,
-    refinements: int,
-    reach: float,
+    params: StepBudget,
+    command: RobotCommand,
+    duration: float,
     last_tip: np.ndarray,
     unstable: Callable[[], bool] = lambda: False,
 ) -> tuple[Telemetry, int]:
-    """A simulator's step at ``substeps``, rerun from its start (``restore``) at twice as many
-    while it blows up, at most ``refinements`` times; returns the telemetry, marked
-    ``diverged`` if the last try blew up too, and the substeps of that try.
+    """A simulator's step (``advance`` at ``params.substeps``), rerun from its start
+    (``restore``) at twice as many substeps while it blows up, at most
+    ``params.max_refinements`` times; returns the telemetry, marked ``diverged`` if the last
+    try blew up too, and the substeps of that try.
 
     A solver blow-up flings links metres away in one step (a non-finite state, the tip
-    further from ``last_tip`` than ``reach`` mm, or what ``unstable`` reports); nothing
+    further from ``last_tip`` than the commanded travel + ``params.divergence_mm``, or what
+    ``unstable`` reports); nothing
     after it is physics, so the env truncates the episode rather than let a learner train on
     it. The solver blows up where its time step is too coarse for that moment (a wire
     pressed hard into a wall); finer steps only there cost nothing while the wire moves
     freely."""
+    substeps, refinements = params.substeps, params.max_refinements
+    reach = abs(command.translation_speed) * duration + params.divergence_mm
     for refinement in range(refinements + 1):
         tel = advance(substeps)
         jump = float(np.linalg.norm(tel.tip - last_tip))

@@ -36,7 +36,7 @@ from ..config.backends import MujocoWireParams
 from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_outline, wall_slabs
-from .wire import shaft_lengths, tip_rest
+from .wire import check_layout, roll_schedule, shaft_lengths, tip_rest
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
@@ -286,12 +286,8 @@ class MujocoBackend(Backend):
         tel, substeps = step_rerun_finer(
             lambda n: self._advance(command, duration, n),
             lambda: self._restore_state(start),
-            prm.substeps,
-            prm.max_refinements,
-            abs(command.translation_speed) * duration + prm.divergence_mm,
-            self._last_tip,
-            unstable=lambda: self._bad,
-        )
+            prm, command, duration, self._last_tip, unstable=lambda: self._bad,
+        )  # fmt: skip
         self.refined_steps += substeps > prm.substeps
         if tel.diverged:
             # nothing of the blown-up state is reported as if it were the wire's: the step's
@@ -314,12 +310,10 @@ class MujocoBackend(Backend):
         bad_before = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
         forces = np.empty(substeps)
         t0 = time.perf_counter()
-        for i in range(substeps):
-            self._rotation += command.rotation_speed * dt
-            if roll_to is None:
-                self.tip_roll = self._rotation
-            else:
-                self.tip_roll = roll_from + (roll_to - roll_from) * (i + 1) / substeps
+        rolls = roll_schedule(
+            self._rotation, command.rotation_speed, dt, substeps, roll_from, roll_to
+        )
+        for i, (self._rotation, self.tip_roll) in enumerate(rolls):
             self._set_tip()
             mujoco.mj_step(m, d)
             # what resists the robot along the insertion axis: the walls' contacts (and the
@@ -388,13 +382,7 @@ def _check(prm: MujocoWireParams) -> None:
             raise ValueError(
                 f"backend.wire.{key}={value!r} is unknown: use one of {', '.join(allowed)}"
             )
-    if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
-        raise ValueError("backend.wire: need tip_links >= 1, link_length > 0 and substeps >= 1")
-    if prm.proximal_link_length < 0:
-        raise ValueError(
-            f"backend.wire.proximal_link_length={prm.proximal_link_length}: use 0 (the same "
-            "as link_length) or a length in mm"
-        )
+    check_layout(prm)
 
 
 def _as_box(piece: np.ndarray) -> tuple[tuple[float, float], tuple[float, float], float] | None:

@@ -34,7 +34,7 @@ from ..config.backends import WireParams
 from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
-from .wire import shaft_lengths, tip_rest, wrap_angle
+from .wire import check_layout, roll_schedule, shaft_lengths, tip_rest, wrap_angle
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
@@ -49,13 +49,7 @@ class PyBulletBackend(Backend):
     def __init__(self, phantom: VesselTree, params: WireParams | None = None) -> None:
         self.phantom = phantom
         self.params = prm = params or WireParams()
-        if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
-            raise ValueError("backend: need tip_links >= 1, link_length > 0 and substeps >= 1")
-        if prm.proximal_link_length < 0:
-            raise ValueError(
-                f"backend.wire.proximal_link_length={prm.proximal_link_length}: use 0 (the "
-                "same as link_length) or a length in mm"
-            )
+        check_layout(prm)
         if prm.tip_model not in ("rolled", "planar"):
             raise ValueError(
                 f"backend.wire.tip_model={prm.tip_model!r}: use rolled (a 3-D bent tip) or "
@@ -393,11 +387,8 @@ class PyBulletBackend(Backend):
         tel, substeps = step_rerun_finer(
             lambda n: self._advance(command, duration, n),
             lambda: self._restore_state(start),
-            prm.substeps,
-            prm.max_refinements,
-            abs(command.translation_speed) * duration + prm.divergence_mm,
-            self._last_tip,
-        )
+            prm, command, duration, self._last_tip,
+        )  # fmt: skip
         self.refined_steps += substeps > prm.substeps
         return tel
 
@@ -412,12 +403,10 @@ class PyBulletBackend(Backend):
             # where the tip ends up this step, from the contacts at its start
             drive = self._rotation + command.rotation_speed * duration
             roll_to = self._torsion.step(drive, self._friction_torques())
-        for i in range(substeps):
-            self._rotation += command.rotation_speed * dt
-            if roll_to is None:
-                self.tip_roll = self._rotation
-            else:
-                self.tip_roll = roll_from + (roll_to - roll_from) * (i + 1) / substeps
+        rolls = roll_schedule(
+            self._rotation, command.rotation_speed, dt, substeps, roll_from, roll_to
+        )
+        for i, (self._rotation, self.tip_roll) in enumerate(rolls):
             self._set_roll()
             c.stepSimulation()
             forces[i] = c.getJointState(self.wire, self.insert_joint)[3]

@@ -3,6 +3,7 @@ bent. Reads only the fields both wires' parameters have (``backend.wire``)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Protocol
 
 import numpy as np
@@ -16,6 +17,18 @@ class WireLayout(Protocol):
     tip_links: int
     tip_angle_deg: float
     tip_shape: str
+    substeps: int
+
+
+def check_layout(prm: WireLayout) -> None:
+    """Refuse a wire that cannot be built, naming the key."""
+    if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
+        raise ValueError("backend.wire: need tip_links >= 1, link_length > 0 and substeps >= 1")
+    if prm.proximal_link_length < 0:
+        raise ValueError(
+            f"backend.wire.proximal_link_length={prm.proximal_link_length}: use 0 (the same "
+            "as link_length) or a length in mm"
+        )
 
 
 def shaft_lengths(prm: WireLayout, needed: float) -> np.ndarray:
@@ -41,3 +54,22 @@ def tip_rest(prm: WireLayout) -> np.ndarray:
 def wrap_angle(angle: float) -> float:
     """``angle`` in [-π, π)."""
     return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+def roll_schedule(
+    rotation: float,
+    speed: float,
+    dt: float,
+    substeps: int,
+    roll_from: float,
+    roll_to: float | None,
+) -> Iterator[tuple[float, float]]:
+    """The robot's angle and the tip's after each of a step's substeps: the robot turns at
+    ``speed``; the tip follows it 1:1 (``roll_to`` None) or goes from ``roll_from`` to
+    ``roll_to`` evenly (where the torsion model put it for this step)."""
+    for i in range(substeps):
+        rotation += speed * dt
+        tip = (
+            rotation if roll_to is None else roll_from + (roll_to - roll_from) * (i + 1) / substeps
+        )
+        yield rotation, tip
