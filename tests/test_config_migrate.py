@@ -7,6 +7,7 @@ import pytest
 
 from vasctk.config.compose import compose
 from vasctk.config.validate import ConfigError
+from vasctk.env.make import force_threshold
 from vasctk.runs.artifacts import load_run_config
 
 # a run of session 11, saved with `reward.safe=True reward.safe_penalty=5.0` on top of the
@@ -35,7 +36,7 @@ def test_an_old_run_reloads_its_reward_in_todays_keys(tmp_path, with_saved_confi
     assert cfg.reward.terms == ["safe", "path_following"]
     assert cfg.reward.safe.penalty == 5.0
     assert cfg.reward.path_following.scale == 0.1 and cfg.reward.path_following.goal == 50.0
-    assert cfg.env.force_threshold == 7e-4 and cfg.env.target_radius_px == 5.0
+    assert force_threshold(cfg) == 7e-4 and cfg.env.target_radius_px == 5.0
     # what the preset gives today is the same reward
     assert cfg.reward == compose(["experiment=fig1_continuous"]).reward
 

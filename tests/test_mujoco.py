@@ -75,6 +75,18 @@ def test_force_grows_against_a_closed_end_and_the_wall_holds_the_tip():
     assert _dead_end().beyond_the_lumen(tel.wire_points) < 0.2
 
 
+def test_the_unsafe_force_is_the_backends_calibration_unless_the_config_sets_one():
+    def threshold(*overrides):
+        env = make_env(compose(["phantom=straight", "obs=state", *overrides]))
+        env.close()
+        return env.termination.force_threshold
+
+    # between what the expert reads deep in fig1 (<= 1.0 mN) and the stall (4 mN)
+    assert threshold(MUJOCO) == 2e-3
+    assert threshold() == 7e-4  # PyBullet's
+    assert threshold(MUJOCO, "env.force_threshold=1e-3") == 1e-3
+
+
 def test_a_seeded_episode_is_the_same_on_a_fresh_backend_and_after_another_episode():
     cfg = compose([MUJOCO, "obs=state", "phantom=fork"])
 

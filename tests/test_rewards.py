@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from vasctk.config.backends import BackendOptions
 from vasctk.config.rewards import (
     DenseTerm,
     PathFollowingTerm,
@@ -8,11 +9,10 @@ from vasctk.config.rewards import (
     SafeTerm,
     SparseTerm,
 )
-from vasctk.config.schema import EnvConfig
 from vasctk.env.rewards import make_reward
 from vasctk.phantoms.tracking import StepInfo
 
-THRESHOLD = EnvConfig.force_threshold
+THRESHOLD = BackendOptions().unsafe_force()  # PyBullet's
 
 
 def info(

@@ -37,6 +37,12 @@ class BackendOptions:
         """The simulated wire's parameters, for a backend that simulates one."""
         return None
 
+    def unsafe_force(self) -> float:
+        """The robot-wire force (N) above which a step is unsafe when ``env.force_threshold``
+        is not set: PyBullet's wire reads at most 6e-4 N against the walls and 7-13e-4 N with
+        its tip jammed; a real robot's force sensor starts from the same value."""
+        return 7e-4
+
     def camera_source(self) -> str:
         """The camera that watches the plate, for a backend that has one."""
         return ""

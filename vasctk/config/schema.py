@@ -72,6 +72,11 @@ class MujocoBackendConfig(BackendOptions):
     def simulated_wire(self) -> MujocoWireParams:
         return self.wire
 
+    def unsafe_force(self) -> float:
+        # MuJoCo's robot pushes until it stalls (4 mN): the expert reads up to 1.0 mN deep in
+        # fig1 (friction along the whole wire), a jammed tip the stall (docs/physics.md)
+        return 2e-3
+
 
 @dataclass
 class ReplayBackendConfig(BackendOptions):
@@ -131,11 +136,12 @@ class EnvConfig:
     start_min_px: float = 10.0  # episode start: tip 10-15 px past the outset (paper)
     start_max_px: float = 15.0
     # the task: success is the tip within this radius of the target (paper: 5 px); a
-    # robot-wire force above the threshold is unsafe (N; wall contact reads <= 6e-4 N, a
-    # jammed tip 7-13e-4 N), which the safe reward term, the safety metrics and
-    # end_on_unsafe read
+    # robot-wire force above the threshold is unsafe (N), which the safe reward term, the
+    # safety metrics and end_on_unsafe read. None: the backend's calibration, between what
+    # wall contact reads and what a jammed tip reads in it (BackendOptions.unsafe_force:
+    # 7e-4 N for PyBullet and a real robot, 2e-3 N for MuJoCo)
     target_radius_px: float = 5.0
-    force_threshold: float = 7e-4
+    force_threshold: float | None = None
     # End the episode when the force exceeds env.force_threshold (what a real robot's
     # current limit does). The paper only penalises (-200 per step), so the default is off.
     end_on_unsafe: bool = False

@@ -38,8 +38,8 @@ class Termination:
         self.end_on_unsafe = end_on_unsafe
 
     @classmethod
-    def from_config(cls, env: EnvConfig) -> Termination:
-        return cls(env.max_steps, env.force_threshold, env.end_on_unsafe)
+    def from_config(cls, env: EnvConfig, force_threshold: float) -> Termination:
+        return cls(env.max_steps, force_threshold, env.end_on_unsafe)
 
     def __call__(self, tel: Telemetry, cur: StepInfo, steps: int) -> tuple[bool, bool]:
         unsafe = tel.safety_stop or (self.end_on_unsafe and tel.force > self.force_threshold)

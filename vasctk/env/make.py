@@ -38,6 +38,14 @@ def make_env(cfg: Config) -> GuidewireEnv | AnatomySetEnv:
     return assemble(tree, backend, cfg, target_index=cfg.phantom.target)
 
 
+def force_threshold(cfg: Config) -> float:
+    """The robot-wire force (N) above which a step is unsafe: ``env.force_threshold``, or the
+    backend's calibration when it is not set."""
+    if cfg.env.force_threshold is not None:
+        return cfg.env.force_threshold
+    return cfg.backend.unsafe_force()
+
+
 def assemble(
     tree: VesselTree, backend: Backend, cfg: Config, target_index: int = 0
 ) -> GuidewireEnv:
@@ -47,8 +55,8 @@ def assemble(
         tree,
         backend,
         actions=make_actions(cfg.action, cfg.env.action_interval),
-        reward=make_reward(cfg.reward, cfg.env.force_threshold),
-        termination=Termination.from_config(cfg.env),
+        reward=make_reward(cfg.reward, force_threshold(cfg)),
+        termination=Termination.from_config(cfg.env, force_threshold(cfg)),
         tracker_for=partial(PathTracker, tree, target_radius_px=cfg.env.target_radius_px),
         observation_for=partial(make_observation, cfg.obs, tree),
         env=cfg.env,
