@@ -173,7 +173,7 @@ def run() -> dict:
         **forks(overrides=MUJOCO),
         **phantoms(overrides=MUJOCO),
         **anatomy_sets(overrides=MUJOCO),
-        **blow_ups(overrides=MUJOCO, substeps=(10, 20)),
+        **blow_ups(overrides=MUJOCO, substeps=(15, 30)),
         **wall_crossing(overrides=MUJOCO),
     }
     angled = {

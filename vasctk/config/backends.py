@@ -171,10 +171,12 @@ class MujocoWireParams:
     # length L gets k = EI / L. Graded like a real wire: the distal segment follows the
     # tip into a branch while the body behind it pushes.
     # (a tip stiffer than the distal segment, 6e4, curled the distal shaft behind it against
-    # the walls: 19 of 24 anatomy pairs against 23 at 2e4)
-    shaft_ei: float = 4.0e5
-    distal_ei: float = 2.0e4
-    tip_ei: float = 2.0e4
+    # the walls: 19 of 24 anatomy pairs against 23 at 2e4). A stiffer shaft cannot be pushed
+    # round tight bends: at 4e5 the expert passed none of a hairpin, 5 mm S-bends, a siphon
+    # and a 90° side branch drawn as masks (4 episodes each; 2e5: some; 5e4: all).
+    shaft_ei: float = 5.0e4
+    distal_ei: float = 1.0e4
+    tip_ei: float = 1.0e4
     distal_length: float = 30.0
     # Damping of each hinge (g·mm²/s per rad): the wire moves quasi-statically at the
     # robot's speeds.
@@ -194,7 +196,10 @@ class MujocoWireParams:
     # trunk (0 of 8). MuJoCo integrates the servo implicitly only while its force is not
     # clamped: a stiffer servo clamped at 2 mN chattered between its limits at 25 ms steps.
     robot_gain: float = 1000.0
-    substeps: int = 20  # time steps per action (0.5 s / 20 = 25 ms)
+    # time steps per action (0.5 s / 30 = 17 ms). At 20 the robot's push moved a wire point
+    # past a sharp corner's wall within one step before its contact held it (0.31 mm beyond
+    # the lumen, the expert on sharp-cornered masks; 0.15 at 30 and 40)
+    substeps: int = 30
     integrator: str = "discrete"  # discrete | implicitfast (MuJoCo's names)
     # Contact softness: MuJoCo's solref (time constant s, damping ratio) and solimp (dmin,
     # dmax, width mm). The time constant is not clamped to twice the time step (refsafe
