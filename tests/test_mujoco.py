@@ -9,6 +9,7 @@ from vasctk.config.compose import compose
 from vasctk.env.make import assemble, make_env
 from vasctk.evaluation.episodes import run_episode
 from vasctk.evaluation.expert import ExpertPolicy
+from vasctk.phantoms.drawn import DRAWN_PLATES
 from vasctk.phantoms.mask import from_mask, sharp_corner_mask
 from vasctk.phantoms.tree import Branch, VesselTree
 from vasctk.physics.backend import RobotCommand, StartState
@@ -134,8 +135,7 @@ def test_the_expert_enters_either_daughter_of_a_y_fork(side):
 
 def test_random_pushes_into_sharp_corners_stay_near_the_lumen():
     """A sharp-cornered mask the bench does not use (it takes 0-2). Measured over these 300
-    random actions: 0.54 mm beyond the lumen and one blow-up, caught (the bench's three
-    masks: 0.75 mm)."""
+    random actions: no wire point beyond the lumen and no blow-up (masks 4 and 5 too)."""
     img, outset, target = sharp_corner_mask(3)
     tree = from_mask(img, outset, [target])
     cfg = compose([MUJOCO, "obs=state", "env.max_steps=300"])
@@ -149,7 +149,20 @@ def test_random_pushes_into_sharp_corners_stay_near_the_lumen():
         worst = max(worst, tree.beyond_the_lumen(env.telemetry.wire_points))
         if res.terminated or res.truncated:
             env.reset()
-    assert worst < 0.8 and blow_ups <= 1, (worst, blow_ups)
+    assert worst <= 0.2 and blow_ups == 0, (worst, blow_ups)
+
+
+@pytest.mark.parametrize(
+    "plate", ["siphon, 5 mm bends", "hairpin, 8 mm", "tortuous, 5.4 mm bends", "arch, branch 2"]
+)
+def test_the_expert_gets_through_plates_drawn_as_masks(plate):
+    """Measured (make bench, reach): 8 of 8 episodes on each of the drawn plates; PyBullet's
+    angled wire none of the siphon's, its default wire none of the arch's third branch."""
+    img, outset, target = DRAWN_PLATES[plate]()
+    tree = from_mask(img, outset, [target])
+    cfg = compose([MUJOCO, "obs=state", "env.max_steps=500"])
+    env = assemble(tree, cfg.backend.build(tree), cfg)
+    assert run_episode(env, ExpertPolicy(), seed=0).success
 
 
 @pytest.mark.parametrize("name", ["proc3", "proc101"])

@@ -11,6 +11,7 @@ from ..env.make import assemble, make_env
 from ..evaluation.episodes import run_episode
 from ..evaluation.expert import ExpertPolicy
 from ..phantoms import ANATOMY_SETS
+from ..phantoms.drawn import DRAWN_PLATES
 from ..phantoms.mask import from_mask, sharp_corner_mask
 from ..phantoms.tree import Branch, VesselTree
 
@@ -78,6 +79,18 @@ def phantoms(
     for label, phantom, n in cases:
         env = make_env(compose([*phantom, "obs=state", "env.max_steps=400", *overrides]))
         out[label] = f"{_successes(env, range(n), max_aim_deg)}/{n}"
+        env.close()
+    return out
+
+
+def drawn_plates(seeds: int = 8, overrides: tuple[str, ...] = ()) -> dict[str, str]:
+    """The expert on plates drawn as masks (:mod:`vasctk.phantoms.drawn`: siphons, S-bends,
+    a hairpin, a tortuous vessel, side branches, an arch), 500-step episodes."""
+    out = {}
+    for name, draw in DRAWN_PLATES.items():
+        img, outset, target = draw()
+        env = _on(from_mask(img, outset, [target]), 500, overrides)
+        out[f"drawn: {name}"] = f"{_successes(env, range(seeds))}/{seeds}"
         env.close()
     return out
 
@@ -172,6 +185,7 @@ def run() -> dict:
     mujoco = {
         **forks(overrides=MUJOCO),
         **phantoms(overrides=MUJOCO),
+        **drawn_plates(overrides=MUJOCO),
         **anatomy_sets(overrides=MUJOCO),
         **blow_ups(overrides=MUJOCO, substeps=(15, 30)),
         **wall_crossing(overrides=MUJOCO),
@@ -179,12 +193,14 @@ def run() -> dict:
     angled = {
         **forks(overrides=ANGLED),
         **phantoms(overrides=ANGLED),
+        **drawn_plates(overrides=ANGLED),
         **anatomy_sets(overrides=ANGLED),
         **blow_ups(overrides=ANGLED, substeps=(24,)),
     }
     return {
         **forks(),
         **phantoms(),
+        **drawn_plates(),
         **anatomy_sets(),
         **blow_ups(),
         **{

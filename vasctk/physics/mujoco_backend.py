@@ -6,7 +6,7 @@ with the speed it reaches, so a jammed wire stalls it); the shaft links follow, 
 to the one behind by a hinge about the plate normal whose stiffness k = EI / L pulls it
 back to straight. MuJoCo's ``discrete``
 integrator solves the step in the metric M + hD + h²K, so the stiffness and damping are
-implicit: a stiff shaft with a floppy distal segment steps stably at 25 ms, where
+implicit: a shaft with a floppier distal segment steps stably at 17-25 ms, where
 PyBullet's joint motors need a constraint row per joint per substep.
 
 The tip is the plate's projection of a pre-bent tip (as ``backend.wire.tip_model=planar``
