@@ -54,6 +54,26 @@ def test_report_on_a_sweep_writes_md_html_csv_and_plots(sweep, tmp_path):
     assert pd.read_csv(out / "missing.csv").empty
 
 
+def test_report_gives_held_out_success_with_intervals_and_improvement(sweep, tmp_path):
+    runs_dir = tmp_path / "sweep"
+    shutil.copytree(sweep, runs_dir)
+    for run in sorted(runs_dir.glob("[0-9]*")):
+        res = vasctk("eval", f"run={run}", "eval.episodes=2", "eval.seed=20000",
+                     f"hydra.run.dir={tmp_path / 'eval' / run.name}")  # fmt: skip
+        assert res.returncode == 0, res.stderr[-3000:]
+    out = tmp_path / "report"
+    res = vasctk("report", str(runs_dir), f"out={out}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    held = pd.read_csv(out / "held_out_stats.csv")
+    assert len(held) == 2 and set(held.seeds) == {2} and set(held.episodes) == {4}
+    assert (held.mean_low <= held["mean"]).all() and (held["mean"] <= held.mean_high).all()
+    pairs = pd.read_csv(out / "improvement.csv")
+    assert len(pairs) == 2 and set(pairs.X) == set(pairs.Y)  # both orders of the two groups
+    assert (out / "performance_profile.png").read_bytes()[:4] == b"\x89PNG"
+    md = (out / "report.md").read_text()
+    assert "Held-out success across seeds" in md and "P(X > Y)" in md
+
+
 def test_an_archived_report_rebuilds_after_the_runs_are_gone(sweep, tmp_path):
     runs_dir = tmp_path / "sweep"
     shutil.copytree(sweep, runs_dir)

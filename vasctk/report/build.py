@@ -3,8 +3,12 @@
 Writes into the output directory: ``report.md``, a self-contained ``report.html`` (PNG plots
 embedded), the PNGs, and CSV tables: ``runs.csv`` (one row per run: status, steps, wall time,
 steps/s), ``curves.csv`` (the plotted means and stds), ``eval.csv`` (every evaluation summary
-found) and ``missing.csv``. With ``archive=true`` it also copies each run's tidy data (configs,
-metrics, evaluation summaries; no buffers or checkpoints) into ``runs/``, so that the
+found), ``held_out_stats.csv`` (per group and evaluation: the mean and IQM of the seeds'
+held-out success with 95 % stratified bootstrap CIs, :mod:`vasctk.report.stats`),
+``improvement.csv`` (the probability of improvement between groups evaluated alike),
+``performance_profile.png`` and ``missing.csv``. With ``archive=true`` it also copies each
+run's tidy data (configs, metrics, evaluation summaries and episodes; no buffers or
+checkpoints) into ``runs/``, so that the
 report can be rebuilt, or a later study compared with these runs, after the run
 directories are gone: ``vasctk report <out>/runs <new runs>``.
 """
@@ -27,6 +31,13 @@ import numpy as np
 import pandas as pd
 
 from .runs import GROUP_KEYS, Run, find_runs
+from .stats import (
+    RESAMPLES,
+    held_out_episodes,
+    improvement_table,
+    plot_performance_profiles,
+    summary_table,
+)
 
 log = logging.getLogger(__name__)
 
@@ -433,6 +444,14 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
         limits = (0.0, 1.0) if bounded else None
         if plot_curves(c, ylabel, title, out_dir / name, markers, limits, labels):
             figures.append((title, name))
+    held_out = held_out_episodes(runs, lambda r: r.group)
+    held_stats = summary_table(held_out)
+    held_stats.to_csv(out_dir / "held_out_stats.csv", index=False)
+    improvement = improvement_table(held_out)
+    improvement.to_csv(out_dir / "improvement.csv", index=False)
+    profile_title = "Performance profiles of held-out success (vasctk eval)"
+    if plot_performance_profiles(held_out, out_dir / "performance_profile.png", labels):
+        figures.append((profile_title, "performance_profile.png"))
     try:
         if reconstruction_pairs(runs, out_dir / "reconstructions.png"):
             figures.append(("Inputs and their reconstructions", "reconstructions.png"))
@@ -460,6 +479,28 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
         _md_table(train_ev_md),
     ]
     md += ["## Evaluation (`vasctk eval`)", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
+    if not held_stats.empty:
+        shown_stats = held_stats[["group", "evaluation", "split", "seeds", "episodes",
+                                  "mean success [95 % CI]", "IQM [95 % CI]"]]  # fmt: skip
+        md += [
+            "## Held-out success across seeds",
+            "",
+            "The mean and the interquartile mean (IQM) of the seeds' held-out success rates, "
+            "each with a 95 % stratified bootstrap confidence interval (episodes resampled "
+            f"within each seed, scipy, {RESAMPLES} resamples); held_out_stats.csv.",
+            "",
+            _md_table(shown_stats.assign(group=shown_stats.group.map(labels))),
+        ]
+    if not improvement.empty:
+        md += [
+            "## Probability of improvement",
+            "",
+            "P(X > Y): the chance that a seed of X scores above a seed of Y on the same "
+            "evaluation (ties count half), with its 95 % bootstrap CI over the seeds; "
+            "improvement.csv.",
+            "",
+            _md_table(improvement.assign(X=improvement.X.map(labels), Y=improvement.Y.map(labels))),
+        ]
     md += [
         "## Runs",
         "",

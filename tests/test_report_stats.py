@@ -1,0 +1,42 @@
+"""The report's statistics on synthetic groups whose answer is known."""
+
+import numpy as np
+
+from vasctk.report.stats import iqm, probability_of_improvement, success_estimates
+
+
+def test_groups_that_always_or_never_succeed_have_a_point_interval():
+    for outcome in (1.0, 0.0):
+        est = success_estimates([np.full(20, outcome)] * 3)
+        for e in est.values():
+            assert (e.value, e.low, e.high) == (outcome, outcome, outcome)
+            assert (e.seeds, e.episodes) == (3, 60)
+
+
+def test_the_interval_holds_the_true_rate_about_as_often_as_it_claims():
+    rng = np.random.default_rng(0)
+    true_rate, covered, trials = 0.7, 0, 60
+    for i in range(trials):
+        groups = [rng.random(40) < true_rate for _ in range(5)]  # 5 seeds × 40 episodes
+        est = success_estimates(groups, seed=i)["mean"]
+        assert est.low <= est.value <= est.high and est.high - est.low < 0.3
+        covered += est.low <= true_rate <= est.high
+    assert covered / trials >= 0.85, covered  # a 95 % interval, some slack for 60 trials
+
+
+def test_the_iqm_ignores_the_outer_quarters():
+    assert iqm(np.array([0.0, 0.9, 0.9, 0.9, 0.9, 0.9, 0.9, 1.0])) == 0.9
+    est = success_estimates([np.ones(10), np.ones(10), np.ones(10), np.zeros(10)])
+    assert est["mean"].value == 0.75 and est["iqm"].value == 1.0
+
+
+def test_probability_of_improvement_of_a_dominating_and_of_an_equal_group():
+    better, worse = np.array([1.0, 0.95, 0.9]), np.array([0.5, 0.6, 0.4])
+    p = probability_of_improvement(better, worse)
+    assert (p.value, p.low, p.high) == (1.0, 1.0, 1.0)
+    assert probability_of_improvement(worse, better).value == 0.0
+    same = probability_of_improvement(np.array([0.8, 0.9]), np.array([0.8, 0.9]))
+    assert same.value == 0.5 and same.low <= 0.5 <= same.high
+    x, y = np.array([0.7, 0.9, 0.8, 1.0]), np.array([0.75, 0.85, 0.6])
+    total = probability_of_improvement(x, y).value + probability_of_improvement(y, x).value
+    assert np.isclose(total, 1.0)

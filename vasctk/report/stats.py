@@ -1,0 +1,185 @@
+"""Aggregate statistics of held-out success across seeds, as RL papers now report them
+(Agarwal et al., "Deep RL at the edge of the statistical precipice", NeurIPS 2021): the mean
+and the interquartile mean (IQM) of the seeds' success rates with 95 % stratified bootstrap
+confidence intervals, the probability of improvement between two groups, and performance
+profiles.
+
+The resampling is scipy's (:func:`scipy.stats.bootstrap`). The stratified bootstrap keeps
+each seed as a stratum and resamples the episodes within it; the seeds' rates, averaged (or
+their IQM), are the statistic. The probability of improvement P(X > Y) is the Mann-Whitney
+U of the two groups' seed rates over the number of pairs, bootstrapped over the seeds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+CONFIDENCE = 0.95
+RESAMPLES = 2000
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A statistic with its confidence interval and what it rests on."""
+
+    value: float
+    low: float
+    high: float
+    seeds: int
+    episodes: int
+
+    def __str__(self) -> str:
+        return f"{100 * self.value:.0f} % [{100 * self.low:.0f}, {100 * self.high:.0f}]"
+
+
+def iqm(rates: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Interquartile mean: the mean of the middle 50 % (scipy's 25 % trimmed mean)."""
+    return stats.trim_mean(rates, 0.25, axis=axis)
+
+
+def _seed_statistic(aggregate: Callable) -> Callable:
+    """A statistic of per-seed episode samples: each seed's success rate, then
+    ``aggregate`` (mean or IQM) over the seeds; vectorised over scipy's resamples."""
+
+    def statistic(*per_seed: np.ndarray, axis: int = -1) -> np.ndarray:
+        rates = np.stack([np.mean(s, axis=axis) for s in per_seed], axis=-1)
+        return aggregate(rates, axis=-1)
+
+    return statistic
+
+
+def _interval(data: tuple, statistic: Callable, seed: int, paired: bool = False) -> tuple:
+    point = float(statistic(*data))
+    if all(np.ptp(d) == 0 for d in data):  # nothing varies: no resample can differ
+        return point, point, point
+    res = stats.bootstrap(
+        data, statistic, n_resamples=RESAMPLES, confidence_level=CONFIDENCE,
+        method="percentile", paired=paired, vectorized=True, rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    ci = res.confidence_interval
+    return point, float(ci.low), float(ci.high)
+
+
+def success_estimates(per_seed: list[np.ndarray], seed: int = 0) -> dict[str, Estimate]:
+    """Mean and IQM of the seeds' success rates, each with its 95 % stratified bootstrap CI
+    (episodes resampled within each seed). ``per_seed``: one array of episode outcomes (0/1)
+    per seed."""
+    data = tuple(np.asarray(s, dtype=float) for s in per_seed)
+    n_eps = sum(len(s) for s in data)
+    out = {}
+    for name, agg in (("mean", np.mean), ("iqm", iqm)):
+        if len(data) == 1 and name == "iqm":
+            agg = np.mean  # one seed: the IQM of one rate is that rate
+        value, low, high = _interval(data, _seed_statistic(agg), seed)
+        out[name] = Estimate(value, low, high, len(data), n_eps)
+    return out
+
+
+def probability_of_improvement(x_rates: np.ndarray, y_rates: np.ndarray, seed: int = 0) -> Estimate:
+    """P(X > Y): the chance that a seed of X scores above a seed of Y (ties count half),
+    with its 95 % bootstrap CI over the seeds of both."""
+
+    def statistic(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
+        x, y = np.moveaxis(x, axis, -1), np.moveaxis(y, axis, -1)
+        gt = (x[..., :, None] > y[..., None, :]).mean(axis=(-2, -1))
+        eq = (x[..., :, None] == y[..., None, :]).mean(axis=(-2, -1))
+        return gt + 0.5 * eq
+
+    x, y = np.asarray(x_rates, float), np.asarray(y_rates, float)
+    value, low, high = _interval((x, y), statistic, seed)
+    return Estimate(value, low, high, len(x) + len(y), 0)
+
+
+def held_out_episodes(runs: list, group_of: Callable) -> pd.DataFrame:
+    """Every `vasctk eval` episode of these runs: group, evaluation, seed, success."""
+    frames = []
+    for r in runs:
+        for f in sorted(Path(r.path, "eval").glob("*/episodes.csv")):
+            ep = pd.read_csv(f, usecols=lambda c: c in ("success", "split"))
+            # the folder names the protocol, checkpoint and episode seeds: alike across a
+            # group's seeds, so the seeds of one evaluation are pooled
+            ep["group"], ep["evaluation"] = group_of(r), f.parent.name
+            ep["seed"] = r.tags.get("seed")
+            ep["run"] = str(r.path)
+            frames.append(ep)
+    if not frames:
+        return pd.DataFrame(columns=["group", "evaluation", "split", "seed", "run", "success"])
+    return pd.concat(frames, ignore_index=True)
+
+
+def summary_table(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Per (group, evaluation, split): seeds, episodes, mean and IQM of held-out success
+    with their 95 % CIs."""
+    rows = []
+    for (group, evaluation, split), g in episodes.groupby(["group", "evaluation", "split"]):
+        per_seed = [s.success.to_numpy(float) for _, s in g.groupby("run")]
+        est = success_estimates(per_seed)
+        rows.append({
+            "group": group, "evaluation": evaluation, "split": split,
+            "seeds": est["mean"].seeds, "episodes": est["mean"].episodes,
+            "mean success [95 % CI]": str(est["mean"]), "IQM [95 % CI]": str(est["iqm"]),
+            "mean": est["mean"].value, "mean_low": est["mean"].low, "mean_high": est["mean"].high,
+            "iqm": est["iqm"].value, "iqm_low": est["iqm"].low, "iqm_high": est["iqm"].high,
+        })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def seed_rates(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Each run's held-out success rate per (group, evaluation, split)."""
+    keys = ["group", "evaluation", "split", "run"]
+    return episodes.groupby(keys).success.mean().rename("rate").reset_index()
+
+
+def improvement_table(episodes: pd.DataFrame) -> pd.DataFrame:
+    """P(X > Y) for every ordered pair of groups evaluated alike (same evaluation, split)."""
+    rates = seed_rates(episodes)
+    rows = []
+    for (evaluation, split), same in rates.groupby(["evaluation", "split"]):
+        groups = sorted(same.group.unique())
+        for x in groups:
+            for y in groups:
+                if x == y:
+                    continue
+                xr = same[same.group == x].rate.to_numpy()
+                yr = same[same.group == y].rate.to_numpy()
+                p = probability_of_improvement(xr, yr)
+                rows.append({
+                    "X": x, "Y": y, "evaluation": evaluation, "split": split,
+                    "seeds X / Y": f"{len(xr)} / {len(yr)}",
+                    "P(X > Y) [95 % CI]": f"{p.value:.2f} [{p.low:.2f}, {p.high:.2f}]",
+                })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def plot_performance_profiles(episodes: pd.DataFrame, out: Path, labels: dict) -> Path | None:
+    """Performance profiles: for each threshold τ, the fraction of a group's seeds whose
+    held-out success is at least τ (one panel per evaluation and split)."""
+    import matplotlib.pyplot as plt
+
+    rates = seed_rates(episodes)
+    if rates.empty:
+        return None
+    panels = list(rates.groupby(["evaluation", "split"]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 3.8), squeeze=False)
+    taus = np.linspace(0.0, 1.0, 101)
+    for ax, ((evaluation, split), same) in zip(axes[0], panels, strict=True):
+        for group, g in same.groupby("group"):
+            r = g.rate.to_numpy()
+            ax.step(taus, [(r >= t).mean() for t in taus], where="post",
+                    label=f"{labels.get(group, group)} ({len(r)} seeds)")  # fmt: skip
+        ax.set_xlabel("held-out success τ")
+        ax.set_ylabel("fraction of seeds with success ≥ τ")
+        ax.set_title(f"{evaluation} ({split})", fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return out
