@@ -150,6 +150,8 @@ def test_anatomy_set_env_visits_every_anatomy_and_target():
         ("env.force_threshold=-1", "env.force_threshold=-1.0 is out of range"),
         ("train.total_steps=-5", "train.total_steps=-5 is out of range"),
         ("eval.episodes=0", "eval.episodes=0 is out of range"),
+        ("phantom.plate_width_mm=-150", "phantom.plate_width_mm=-150.0 is out of range"),
+        ("phantom.plate_width_mm=0", "phantom.plate_width_mm=0.0 is out of range"),
     ],
 )
 def test_a_value_out_of_range_fails_at_start_naming_key_and_range(override, message):

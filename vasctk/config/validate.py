@@ -97,6 +97,7 @@ RULES: dict[str, Range] = {
     "action.max_translation": POSITIVE,
     "action.max_rotation": POSITIVE,
     "env.force_threshold": POSITIVE,
+    "phantom.plate_width_mm": POSITIVE,
     "env.target_radius_px": POSITIVE,
     # the reward terms' constants (checked whether reward.terms lists the term or not)
     "reward.sparse.bonus": NON_NEGATIVE,
