@@ -12,6 +12,7 @@ U of the two groups' seed rates over the number of pairs, bootstrapped over the 
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -175,7 +176,7 @@ def plot_performance_profiles(episodes: pd.DataFrame, out: Path, labels: dict) -
                     label=f"{labels.get(group, group)} ({len(r)} seeds)")  # fmt: skip
         ax.set_xlabel("held-out success τ")
         ax.set_ylabel("fraction of seeds with success ≥ τ")
-        ax.set_title(f"{evaluation} ({split})", fontsize=9)
+        ax.set_title(textwrap.fill(f"{evaluation} ({split})", 48), fontsize=8)
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)

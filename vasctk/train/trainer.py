@@ -24,6 +24,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import replace
+from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,7 @@ from .policy import make_collector_policy
 log = logging.getLogger(__name__)
 
 MODES = ("async", "sync", "ray")
+RAY_JOIN_TIMEOUT = timedelta(minutes=10)
 BUFFER_KEYS = [
     "observation",
     "action",
@@ -140,6 +142,11 @@ def _make_collector(cfg, policy, frames: int, env=None):
         raise TrainingError("train.mode=ray needs Ray: pip install 'vasctk[ray]'") from e
     init = {"address": t.ray_address} if t.ray_address else {"num_cpus": max(2, t.num_collectors)}
     kwargs.pop("auto_register_policy_transforms")  # not a RayCollector argument
+    from torchrl.weight_update import _ray as ray_weights
+
+    # TorchRL's weight sync waits 60 s (a module constant) for each Ray actor to join it; an
+    # actor's start (torch, the simulator, the env) took longer on a loaded 2-core machine
+    ray_weights._DIST_TIMEOUT = RAY_JOIN_TIMEOUT
     return Collector(
         factory,
         policy,

@@ -1,0 +1,3 @@
+- experiment=fig1_state
+- seed=0
+- train.learner_threads=1

@@ -1,0 +1,4 @@
+- experiment=quickstart
+- backend=mujoco
+- seed=0
+- train.learner_threads=1

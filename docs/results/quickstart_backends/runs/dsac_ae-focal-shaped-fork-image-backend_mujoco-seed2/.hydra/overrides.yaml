@@ -1,0 +1,4 @@
+- experiment=quickstart
+- backend=mujoco
+- seed=2
+- train.learner_threads=1

@@ -1,0 +1,3 @@
+- experiment=quickstart
+- seed=0
+- train.learner_threads=1

@@ -1,0 +1,3 @@
+- experiment=quickstart
+- seed=1
+- train.learner_threads=1
