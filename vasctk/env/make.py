@@ -51,12 +51,13 @@ def assemble(
 ) -> GuidewireEnv:
     """A :class:`~vasctk.env.core.GuidewireEnv` on ``tree`` and ``backend`` with the parts
     ``cfg`` names: actions, reward terms, termination, path tracker and observation."""
+    unsafe = force_threshold(cfg)
     return GuidewireEnv(
         tree,
         backend,
         actions=make_actions(cfg.action, cfg.env.action_interval),
-        reward=make_reward(cfg.reward, force_threshold(cfg)),
-        termination=Termination.from_config(cfg.env, force_threshold(cfg)),
+        reward=make_reward(cfg.reward, unsafe),
+        termination=Termination.from_config(cfg.env, unsafe),
         tracker_for=partial(PathTracker, tree, target_radius_px=cfg.env.target_radius_px),
         observation_for=partial(make_observation, cfg.obs, tree),
         env=cfg.env,

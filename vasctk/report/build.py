@@ -327,6 +327,15 @@ def archive_runs(runs: list[Run], out_dir: Path) -> Path:
     return root
 
 
+def _ci(df: pd.DataFrame, col: str, percent: bool) -> pd.Series:
+    """``col`` with its interval (``col``_low, ``col``_high) as text: "95 % [90, 100]"."""
+    if percent:
+        return df.apply(lambda r: f"{100 * r[col]:.0f} % [{100 * r[col + '_low']:.0f}, "
+                                  f"{100 * r[col + '_high']:.0f}]", axis=1)  # fmt: skip
+    return df.apply(lambda r: f"{r[col]:.2f} [{r[col + '_low']:.2f}, {r[col + '_high']:.2f}]",
+                    axis=1)  # fmt: skip
+
+
 def _md_table(df: pd.DataFrame) -> str:
     if df.empty:
         return "(none)\n"
@@ -444,7 +453,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
         limits = (0.0, 1.0) if bounded else None
         if plot_curves(c, ylabel, title, out_dir / name, markers, limits, labels):
             figures.append((title, name))
-    held_out = held_out_episodes(runs, lambda r: r.group)
+    held_out = held_out_episodes(runs)
     held_stats = summary_table(held_out)
     held_stats.to_csv(out_dir / "held_out_stats.csv", index=False)
     improvement = improvement_table(held_out)
@@ -480,8 +489,13 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
     ]
     md += ["## Evaluation (`vasctk eval`)", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
     if not held_stats.empty:
-        shown_stats = held_stats[["group", "evaluation", "split", "seeds", "episodes",
-                                  "mean success [95 % CI]", "IQM [95 % CI]"]]  # fmt: skip
+        shown_stats = held_stats.assign(
+            group=held_stats.group.map(labels),
+            mean=_ci(held_stats, "mean", percent=True),
+            iqm=_ci(held_stats, "iqm", percent=True),
+        ).rename(columns={"mean": "mean success [95 % CI]", "iqm": "IQM [95 % CI]"})
+        shown_stats = shown_stats[["group", "evaluation", "split", "seeds", "episodes",
+                                   "mean success [95 % CI]", "IQM [95 % CI]"]]  # fmt: skip
         md += [
             "## Held-out success across seeds",
             "",
@@ -489,9 +503,16 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
             "each with a 95 % stratified bootstrap confidence interval (episodes resampled "
             f"within each seed, scipy, {RESAMPLES} resamples); held_out_stats.csv.",
             "",
-            _md_table(shown_stats.assign(group=shown_stats.group.map(labels))),
+            _md_table(shown_stats),
         ]
     if not improvement.empty:
+        shown_pairs = pd.DataFrame({
+            "X": improvement.X.map(labels), "Y": improvement.Y.map(labels),
+            "evaluation": improvement.evaluation, "split": improvement.split,
+            "seeds X / Y": [f"{a} / {b}" for a, b in zip(improvement.seeds_x,
+                                                         improvement.seeds_y, strict=True)],
+            "P(X > Y) [95 % CI]": _ci(improvement, "p", percent=False),
+        })  # fmt: skip
         md += [
             "## Probability of improvement",
             "",
@@ -499,7 +520,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
             "evaluation (ties count half), with its 95 % bootstrap CI over the seeds; "
             "improvement.csv.",
             "",
-            _md_table(improvement.assign(X=improvement.X.map(labels), Y=improvement.Y.map(labels))),
+            _md_table(shown_pairs),
         ]
     md += [
         "## Runs",

@@ -12,6 +12,7 @@ U of the two groups' seed rates over the number of pairs, bootstrapped over the 
 
 from __future__ import annotations
 
+import itertools
 import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -35,9 +36,6 @@ class Estimate:
     seeds: int
     episodes: int
 
-    def __str__(self) -> str:
-        return f"{100 * self.value:.0f} % [{100 * self.low:.0f}, {100 * self.high:.0f}]"
-
 
 def iqm(rates: np.ndarray, axis: int = -1) -> np.ndarray:
     """Interquartile mean: the mean of the middle 50 % (scipy's 25 % trimmed mean)."""
@@ -55,13 +53,13 @@ def _seed_statistic(aggregate: Callable) -> Callable:
     return statistic
 
 
-def _interval(data: tuple, statistic: Callable, seed: int, paired: bool = False) -> tuple:
+def _interval(data: tuple, statistic: Callable, seed: int) -> tuple:
     point = float(statistic(*data))
     if all(np.ptp(d) == 0 for d in data):  # nothing varies: no resample can differ
         return point, point, point
     res = stats.bootstrap(
         data, statistic, n_resamples=RESAMPLES, confidence_level=CONFIDENCE,
-        method="percentile", paired=paired, vectorized=True, rng=np.random.default_rng(seed),
+        method="percentile", vectorized=True, rng=np.random.default_rng(seed),
     )  # fmt: skip
     ci = res.confidence_interval
     return point, float(ci.low), float(ci.high)
@@ -97,20 +95,18 @@ def probability_of_improvement(x_rates: np.ndarray, y_rates: np.ndarray, seed: i
     return Estimate(value, low, high, len(x) + len(y), 0)
 
 
-def held_out_episodes(runs: list, group_of: Callable) -> pd.DataFrame:
-    """Every `vasctk eval` episode of these runs: group, evaluation, seed, success."""
+def held_out_episodes(runs: list) -> pd.DataFrame:
+    """Every `vasctk eval` episode of these runs: group, evaluation, split, run, success."""
     frames = []
     for r in runs:
         for f in sorted(Path(r.path, "eval").glob("*/episodes.csv")):
             ep = pd.read_csv(f, usecols=lambda c: c in ("success", "split"))
             # the folder names the protocol, checkpoint and episode seeds: alike across a
             # group's seeds, so the seeds of one evaluation are pooled
-            ep["group"], ep["evaluation"] = group_of(r), f.parent.name
-            ep["seed"] = r.tags.get("seed")
-            ep["run"] = str(r.path)
+            ep["group"], ep["evaluation"], ep["run"] = r.group, f.parent.name, str(r.path)
             frames.append(ep)
     if not frames:
-        return pd.DataFrame(columns=["group", "evaluation", "split", "seed", "run", "success"])
+        return pd.DataFrame(columns=["group", "evaluation", "split", "run", "success"])
     return pd.concat(frames, ignore_index=True)
 
 
@@ -121,12 +117,12 @@ def summary_table(episodes: pd.DataFrame) -> pd.DataFrame:
     for (group, evaluation, split), g in episodes.groupby(["group", "evaluation", "split"]):
         per_seed = [s.success.to_numpy(float) for _, s in g.groupby("run")]
         est = success_estimates(per_seed)
+        mean, iqm_ = est["mean"], est["iqm"]
         rows.append({
             "group": group, "evaluation": evaluation, "split": split,
-            "seeds": est["mean"].seeds, "episodes": est["mean"].episodes,
-            "mean success [95 % CI]": str(est["mean"]), "IQM [95 % CI]": str(est["iqm"]),
-            "mean": est["mean"].value, "mean_low": est["mean"].low, "mean_high": est["mean"].high,
-            "iqm": est["iqm"].value, "iqm_low": est["iqm"].low, "iqm_high": est["iqm"].high,
+            "seeds": mean.seeds, "episodes": mean.episodes,
+            "mean": mean.value, "mean_low": mean.low, "mean_high": mean.high,
+            "iqm": iqm_.value, "iqm_low": iqm_.low, "iqm_high": iqm_.high,
         })  # fmt: skip
     return pd.DataFrame(rows)
 
@@ -142,19 +138,14 @@ def improvement_table(episodes: pd.DataFrame) -> pd.DataFrame:
     rates = seed_rates(episodes)
     rows = []
     for (evaluation, split), same in rates.groupby(["evaluation", "split"]):
-        groups = sorted(same.group.unique())
-        for x in groups:
-            for y in groups:
-                if x == y:
-                    continue
-                xr = same[same.group == x].rate.to_numpy()
-                yr = same[same.group == y].rate.to_numpy()
-                p = probability_of_improvement(xr, yr)
-                rows.append({
-                    "X": x, "Y": y, "evaluation": evaluation, "split": split,
-                    "seeds X / Y": f"{len(xr)} / {len(yr)}",
-                    "P(X > Y) [95 % CI]": f"{p.value:.2f} [{p.low:.2f}, {p.high:.2f}]",
-                })  # fmt: skip
+        by_group = {g: r.rate.to_numpy() for g, r in same.groupby("group")}
+        for x, y in itertools.permutations(sorted(by_group), 2):
+            p = probability_of_improvement(by_group[x], by_group[y])
+            rows.append({
+                "X": x, "Y": y, "evaluation": evaluation, "split": split,
+                "seeds_x": len(by_group[x]), "seeds_y": len(by_group[y]),
+                "p": p.value, "p_low": p.low, "p_high": p.high,
+            })  # fmt: skip
     return pd.DataFrame(rows)
 
 
