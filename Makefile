@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test bench lint format docs gallery clean
+.PHONY: setup run test bench lint format docs gallery anatomy-sets clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -38,13 +38,19 @@ bench: setup
 docs: setup
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build
 
-# redraw docs/gallery/: every built-in phantom and a sample of the generated anatomies
+# which targets of the mixed anatomy sets the expert reaches (vasctk/phantoms/anatomy_sets.json);
+# rerun after changing the generator, the wire or the expert
+anatomy-sets: setup
+	$(BIN)/python -m vasctk.evaluation.reachability
+
+# redraw docs/gallery/: every built-in phantom, a sample of the generated anatomies, the mixed sets
 gallery: setup
 	for p in fig1 fig8 fork straight side_branch arch; do \
 	  $(BIN)/vasctk phantom show phantom=$$p out=docs/gallery/phantom_$$p.png || exit 1; done
 	for s in 0 1 100 200; do \
 	  $(BIN)/vasctk phantom show phantom=procedural phantom.name=proc$$s \
 	    out=docs/gallery/phantom_proc$$s.png || exit 1; done
+	$(BIN)/python -m vasctk.phantoms.gallery docs/gallery
 
 lint: setup
 	$(BIN)/ruff check .

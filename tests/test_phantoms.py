@@ -3,9 +3,10 @@ import pytest
 
 from vasctk import phantoms
 from vasctk.config.schema import PhantomConfig
+from vasctk.phantoms.anatomy_sets import ANATOMY_SETS
 from vasctk.phantoms.builtin import fig1, fig8
 from vasctk.phantoms.mask import from_mask, sharp_corner_mask, write_mask
-from vasctk.phantoms.procedural import ANATOMY_SETS, generate
+from vasctk.phantoms.procedural import generate
 from vasctk.phantoms.tracking import PathTracker
 from vasctk.phantoms.tree import Branch, PhantomError, VesselTree
 

@@ -82,11 +82,14 @@ def _phantom_show(c: C.PhantomShowCommand) -> None:
 
 
 def _phantom_list(c: C.PhantomListCommand) -> None:
-    from .phantoms import ANATOMY_SETS, available
+    from .phantoms import ANATOMY_SETS, anatomy_set, available, members
 
     log.info("phantoms: %s, mask", ", ".join(available()))
-    for name, seeds in ANATOMY_SETS.items():
-        log.info("anatomy set %-5s: %s", name, ", ".join(f"proc{s}" for s in seeds))
+    for name in ANATOMY_SETS:
+        kept = anatomy_set(name)
+        dropped = len(members(name)) - len(kept)
+        note = f" ({dropped} left out: no target reached at certification)" if dropped else ""
+        log.info("anatomy set %-11s: %s%s", name, ", ".join(kept), note)
 
 
 def _rollout(c: C.RolloutCommand) -> None:

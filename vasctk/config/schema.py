@@ -350,7 +350,9 @@ class EvalConfig:
     up to ``targets_per_anatomy`` targets each, ``episodes`` runs per target, episode limit
     ``max_steps`` (thesis Sec. 3.8: 5 targets × 5 runs, limit 1000). With
     ``select_checkpoint`` every saved checkpoint is scored on ``val`` (success, then
-    progress) and the best one is reported on the other splits.
+    progress) and the best one is reported on the other splits. ``anatomies`` names the
+    sets a split draws from: ``thesis`` (train / val / test: Y-fork trees) or ``mixed``
+    (mixed_train / mixed_val / mixed_test: four kinds, certified reachable).
     """
 
     name: str = "paper"
@@ -359,6 +361,7 @@ class EvalConfig:
     seed: int = 10_000  # seed of the first episode; episode i uses seed + i
     max_steps: int = 0  # 0: the run's env.max_steps
     splits: list[str] = field(default_factory=lambda: ["train", "val", "test"])
+    anatomies: str = "thesis"  # thesis | mixed: which sets the splits are
     targets_per_anatomy: int = 5
     select_checkpoint: bool = False
     checkpoint: str = "best"  # best, last or step_<N> (when not selecting)

@@ -39,6 +39,9 @@ class Range:
 # experiment trackers (vasctk/train/loggers.py); metrics.parquet is written in every case
 LOGGERS = ("csv", "tensorboard", "wandb", "mlflow")
 
+# eval=split's anatomy sets (vasctk/phantoms/anatomy_sets.py)
+ANATOMIES = ("thesis", "mixed")
+
 POSITIVE = Range(0.0, low_open=True)
 AT_LEAST_1 = Range(1.0)
 NON_NEGATIVE = Range(0.0)
@@ -174,6 +177,9 @@ def validate(cfg: object) -> object:
             reward.chosen()
         except ValueError as e:
             bad.append(str(e))
+    ev = getattr(cfg, "eval", None)
+    if getattr(ev, "anatomies", "thesis") not in ANATOMIES:
+        bad.append(f"eval.anatomies={ev.anatomies!r} is unknown: choose {' or '.join(ANATOMIES)}")
     logger_problem = unknown_loggers(list(getattr(cfg, "logger", None) or []))
     if logger_problem:
         bad.append(logger_problem)

@@ -45,13 +45,20 @@ def cases(cfg, splits: list[str] | None = None) -> list[Case]:
         raise ValueError(f"eval.name='{ev.name}' is unknown: use eval=paper or eval=split")
     out = []
     for split in splits or ev.splits:
-        for name in phantoms.anatomy_set(split):
+        for name in phantoms.anatomy_set(split_set(ev.anatomies, split)):
             tree = phantoms.load(dataclasses.replace(cfg.phantom, name=name, target=0))
             for target in range(min(ev.targets_per_anatomy, len(tree.targets))):
                 base = ev.seed + 1000 * target
                 seeds = tuple(base + i for i in range(ev.episodes))
                 out.append(Case(split, name, target, seeds))
     return out
+
+
+def split_set(anatomies: str, split: str) -> str:
+    """The anatomy set a split of ``eval.anatomies`` draws from."""
+    if anatomies not in ("thesis", "mixed"):
+        raise ValueError(f"eval.anatomies={anatomies!r} is unknown: use thesis or mixed")
+    return split if anatomies == "thesis" else f"{anatomies}_{split}"
 
 
 def _replayable(cfg, episodes: int) -> int:

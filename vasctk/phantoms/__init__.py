@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import re
 
+from .anatomies import generate_anatomy
+from .anatomy_sets import ANATOMY_SETS, anatomy_set, certified_targets, members
 from .builtin import BUILTIN
 from .mask import from_mask
-from .procedural import ANATOMY_SETS, GeneratorParams, anatomy_set, generate
+from .procedural import GeneratorParams, generate
 from .tree import PhantomError, VesselTree
 
 __all__ = ["ANATOMY_SETS", "PhantomError", "VesselTree", "anatomy_set", "available", "load"]
@@ -23,8 +25,8 @@ def pixel_pair(value: object, key: str) -> tuple[float, float]:
 
 def available() -> list[str]:
     """Names `phantom.name` accepts (besides ``mask``)."""
-    sets = [f"proc{s}" for seeds in ANATOMY_SETS.values() for s in seeds]
-    return [*sorted(BUILTIN), "proc<seed>", *sets]
+    sets = [a for name in ANATOMY_SETS for a in members(name)]
+    return [*sorted(BUILTIN), "proc<seed>", "anat<seed>", *sets]
 
 
 def load(cfg) -> VesselTree:
@@ -40,6 +42,8 @@ def load(cfg) -> VesselTree:
             radius_max=cfg.radius_max,
         )
         tree = generate(int(m.group(1)), params)
+    elif m := re.fullmatch(r"anat(\d+)", name):
+        tree = certified_targets(generate_anatomy(int(m.group(1))))
     elif name == "mask":
         if not cfg.mask_path:
             raise PhantomError("phantom=mask needs phantom.mask_path=<file.png>")
@@ -58,7 +62,8 @@ def load(cfg) -> VesselTree:
     else:
         raise PhantomError(
             f"unknown phantom '{name}': use one of {', '.join(sorted(BUILTIN))}, proc<seed> "
-            "(e.g. proc0), mask, or for training across anatomies set:train / set:val / set:test"
+            "(e.g. proc0), anat<seed> (e.g. anat1000), mask, or for training across anatomies "
+            f"set:<name> with a set of {', '.join(ANATOMY_SETS)}"
         )
     tree.depth = cfg.depth
     tree.correct_path(cfg.target)  # fail now, not mid-episode, on a bad target index

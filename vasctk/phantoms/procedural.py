@@ -8,14 +8,6 @@ import numpy as np
 
 from .tree import Branch, PhantomError, VesselTree
 
-# Named sets in the spirit of the thesis: 4 training anatomies, 2 for validation (checkpoint
-# selection), unseen ones for testing. Seeds are disjoint, so the test set is never trained on.
-ANATOMY_SETS: dict[str, list[int]] = {
-    "train": [0, 1, 2, 3],
-    "val": [100, 101],
-    "test": [200, 201, 202, 203, 204],
-}
-
 
 @dataclass
 class GeneratorParams:
@@ -213,12 +205,3 @@ def _pick_targets(
         out.append((float(pts[k, 0]), float(pts[k, 1])))
     rng.shuffle(out)
     return out[: p.n_targets]
-
-
-def anatomy_set(name: str) -> list[str]:
-    """Phantom names (``proc<seed>``) of a named set: train, val or test."""
-    if name not in ANATOMY_SETS:
-        raise PhantomError(
-            f"unknown anatomy set '{name}': choose one of {', '.join(sorted(ANATOMY_SETS))}"
-        )
-    return [f"proc{s}" for s in ANATOMY_SETS[name]]

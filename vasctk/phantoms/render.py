@@ -71,3 +71,25 @@ def show_phantom(
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def show_set(trees: list[VesselTree], out: str | Path, title: str, columns: int = 8) -> Path:
+    """A PNG grid of ``trees`` (lumen, outset, targets), each captioned with its name."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rows = -(-len(trees) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(1.9 * columns, 2.0 * rows + 0.4), dpi=100)
+    for ax in np.atleast_1d(axes).flat:
+        ax.axis("off")
+    for ax, tree in zip(np.atleast_1d(axes).flat, trees, strict=False):
+        w, h = tree.plate_size
+        ax.imshow(tree.lumen_mask(300), cmap="Greys", vmin=0, vmax=2.5, extent=(0, w, 0, h))
+        ax.plot(*tree.nodes[tree.outset], "o", ms=4, color="tab:blue")
+        for t in tree.targets:
+            ax.plot(*tree.nodes[t], "*", ms=7, color="tab:red")
+        ax.set_title(f"{tree.name} ({len(tree.targets)})", fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out

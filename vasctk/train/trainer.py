@@ -37,6 +37,7 @@ from tqdm import tqdm
 
 from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
 from ..algos.returns import n_step_targets
+from ..config.schema import Config
 from ..config.validate import validate
 from ..env.make import make_env
 from ..env.torchrl_env import EnvFactory
@@ -275,6 +276,8 @@ class Trainer:
         # one env in this process: the spaces are read off it, and it evaluates if asked to
         env = make_env(cfg)
         self.obs_shape, self.action_size = _spaces(env, cfg)
+        # across an anatomy set: its (anatomy, target) pairs, for the demonstrations
+        self._set_pairs = [(env.envs[i].phantom.name, t) for i, t in getattr(env, "pairs", [])]
         self._robot_env = env if cfg.backend.one_robot() else None
         if cfg.train.eval_every > 0 or self._robot_env is not None:
             self.eval_env = env
@@ -350,13 +353,15 @@ class Trainer:
 
     # ------------------------------------------------------------------ offline data
 
-    def _demonstrations(self, spec: str) -> str:
+    def _demonstrations(self, spec: str) -> list[tuple[Config, str]]:
         """``train.prefill=expert:N``: N episodes of the scripted expert, recorded once into the
         run's ``demonstrations/`` (a resumed run reads the same ones), on seeds 500 000 +
         ``seed`` · 1 000 onwards, apart from the evaluation seeds; any other value is the
-        path of a recording."""
+        path of a recording. Across an anatomy set the N episodes go to (anatomy, target)
+        pairs of the set drawn at random (seeded), each pair's in a folder of its own
+        (a recording is of one phantom and target). Returns (config, folder) pairs."""
         if not spec.startswith("expert:"):
-            return spec
+            return [(self.cfg, spec)]
         try:
             episodes = int(spec.split(":", 1)[1])
         except ValueError:
@@ -366,28 +371,44 @@ class Trainer:
                 f"train.prefill='{spec}': give the number of expert episodes, e.g. "
                 "train.prefill=expert:20"
             )
-
         out = self.run_dir / "demonstrations"
+        if not self._set_pairs:
+            self._record_expert(self.cfg, out, episodes, 500_000 + 1_000 * self.cfg.seed)
+            return [(self.cfg, str(out))]
+        drawn = np.random.default_rng(500_000 + self.cfg.seed).integers(
+            len(self._set_pairs), size=episodes
+        )
+        sources = []
+        for k in sorted(set(drawn.tolist())):
+            name, target = self._set_pairs[k]
+            cfg = replace(self.cfg, phantom=replace(self.cfg.phantom, name=name, target=target))
+            folder = out / f"{name}-target{target}"
+            seeds = 600_000 + 100_000 * self.cfg.seed + 100 * k
+            self._record_expert(cfg, folder, int((drawn == k).sum()), seeds)
+            sources.append((cfg, str(folder)))
+        return sources
+
+    def _record_expert(self, cfg: Config, out: Path, episodes: int, seed: int) -> None:
         have = len(read_index(out)) if (out / "index.jsonl").exists() else 0
         if have < episodes:  # a run stopped while recording goes on where it stopped
-            cfg = replace(self.cfg, seed=500_000 + 1_000 * self.cfg.seed + have)
             log.info("prefill: recording %d expert episodes into %s", episodes - have, out)
-            expert = scripted("expert", self.cfg.action.kind == "discrete")
-            record(cfg, out, expert, episodes - have)
-        return str(out)
+            expert = scripted("expert", cfg.action.kind == "discrete")
+            record(
+                replace(cfg, seed=seed + have), out, expert, episodes - have, not self._set_pairs
+            )
 
-    def prefill(self, path: str, fresh: bool = True) -> int:
+    def prefill(self, sources: list[tuple[Config, str]], fresh: bool = True) -> int:
         """Recorded transitions (re-rendered under this run's obs and reward) into the replay
         buffer, or with ``algo.demo_fraction`` > 0 into a demonstration buffer of their own;
         then ``algo.pretrain_ae_steps`` auto-encoder updates on them. A resumed run
         (``fresh=False``) reads them again only into the demonstration buffer: the
         normaliser and the pre-trained auto-encoder, restored from the checkpoint, have
         seen them already."""
-        transitions = RecordedTransitions(self.cfg, path)
+        readers = [RecordedTransitions(cfg, path) for cfg, path in sources]
         demos: list[TensorDictBase] = []
         n = episodes = 0
         discrete = self.cfg.action.kind == "discrete"
-        for ep in transitions:
+        for ep in (ep for transitions in readers for ep in transitions):
             action = torch.as_tensor(ep["action"])
             if discrete:
                 action = F.one_hot(action.long(), self.action_size)
@@ -411,12 +432,14 @@ class Trainer:
         if demos:
             self.demo_buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(n, device="cpu"))
             self.demo_buffer.extend(torch.cat(demos))
+        skipped = sum(t.skipped for t in readers)
+        where = sources[0][1] if len(sources) == 1 else f"{len(sources)} recordings"
         log.info(
             "prefill: %d transitions from %d episodes of %s (%d damaged episodes skipped)",
-            n, episodes, path, transitions.skipped,
+            n, episodes, where, skipped,
         )  # fmt: skip
         self.metrics.log(0, "prefill", {"transitions": n, "episodes": episodes,
-                                        "skipped_episodes": transitions.skipped})  # fmt: skip
+                                        "skipped_episodes": skipped})  # fmt: skip
         steps = self.cfg.algo.ae_pretraining_steps() if fresh else 0
         source = self.demo_buffer if self.demo_buffer is not None else self.buffer
         if steps and n:
