@@ -112,9 +112,9 @@ def _evaluations(run_dir) -> list[str]:
 
 def test_eval_of_a_run_refuses_an_override_that_would_change_the_run(dsac_run):
     before = _evaluations(dsac_run)
-    res = vasctk("eval", f"run={dsac_run}", "eval.episodes=1", "phantom=fig8")
+    res = vasctk("eval", f"run={dsac_run}", "eval.episodes=1", "reward=sparse")
     out = res.stdout + res.stderr
-    assert res.returncode == 2 and "phantom=fig8 would change the run" in out, out[-2000:]
+    assert res.returncode == 2 and "reward=sparse would change the run" in out, out[-2000:]
     assert "Traceback" not in out
     assert _evaluations(dsac_run) == before  # nothing written
     # an override that agrees with the run's own config (as the robot path passes its
@@ -122,6 +122,34 @@ def test_eval_of_a_run_refuses_an_override_that_would_change_the_run(dsac_run):
     from vasctk.api import evaluate
 
     assert len(evaluate(dsac_run, ["eval.episodes=1", "phantom=straight"])) == 1
+
+
+def test_a_run_on_a_plate_it_never_saw_is_a_named_transfer_beside_the_baselines(tmp_path, dsac_run):
+    import cv2
+
+    from vasctk.phantoms.drawn import hairpin
+
+    img, outset, target = hairpin()
+    mask = tmp_path / "hairpin.png"
+    cv2.imwrite(str(mask), img)
+    res = vasctk(
+        "eval", f"run={dsac_run}", "phantom=mask", f"phantom.mask_path={mask}",
+        f"phantom.outset_px=[{outset[0]},{outset[1]}]",
+        f"phantom.targets_px=[[{target[0]},{target[1]}]]", "eval.episodes=2",
+        "eval.max_steps=10",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    (out,) = (dsac_run / "eval").glob("plate-mask_hairpin-*")
+    assert "transfer evaluation" in res.stdout + res.stderr
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert set(episodes.split) == {"plate"} and len(episodes) == 2
+    policies = pd.read_csv(out / "policies.csv")
+    assert list(policies.policy[1:]) == ["scripted:expert", "scripted:forward", "scripted:random"]
+    assert (policies.episodes == 2).all()
+    for name in ("expert", "forward", "random"):  # the baselines ran the same seeds
+        base = pd.read_parquet(out / "baselines" / name / "episodes.parquet")
+        assert list(base.seed) == list(episodes.seed)
+    assert "The same episodes, each policy" in (out / "summary.md").read_text()
 
 
 def test_eval_of_a_checkpoint_outside_a_run_names_the_checkpoint(tmp_path, dsac_run):

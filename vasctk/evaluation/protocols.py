@@ -20,6 +20,7 @@ from tqdm import tqdm
 from .. import phantoms
 from ..env.make import make_env
 from .episodes import METRICS, run_episode
+from .interval import rate_with_interval
 from .policies import Policy
 from .video import VIDEO_FORMAT_HINT, VIDEO_FORMATS, EpisodeVideo
 
@@ -152,7 +153,10 @@ def summary_markdown(summary: pd.DataFrame, title: str) -> str:
     lines = [
         f"# {title}",
         "",
-        "| split | episodes | success | progress | steps | reward / step | safety violations |",
+        "Success with its Wilson 95 % interval over the episodes; the other columns mean ± std.",
+        "",
+        "| split | episodes | success [95 % CI] | progress | steps | reward / step "
+        "| safety violations |",
         "|---|---|---|---|---|---|---|",
     ]
     n = summary.groupby("split", sort=False)["n"].first()
@@ -161,8 +165,9 @@ def summary_markdown(summary: pd.DataFrame, title: str) -> str:
         def cell(m: str, fmt: str = "{:.2f}", s: str = split) -> str:
             return (fmt + " ± " + fmt).format(wide.loc[s, ("mean", m)], wide.loc[s, ("std", m)])
 
+        successes = round(wide.loc[split, ("mean", "success")] * n[split])
         lines.append(
-            f"| {split} | {n[split]} | {100 * wide.loc[split, ('mean', 'success')]:.0f} % "
+            f"| {split} | {n[split]} | {rate_with_interval(successes, n[split])} "
             f"| {cell('progress')} | {cell('steps', '{:.0f}')} | {cell('reward_per_step')} "
             f"| {cell('safety_violations', '{:.1f}')} |"
         )
