@@ -31,33 +31,59 @@ nav:
       - Phantoms: gallery/phantoms.md
       - Report figures: gallery/figures.md
   - Guides:
+      - Training: guide/training.md
+      - Evaluation, reports, export: guide/evaluation.md
+      - Recordings and replay: guide/recordings.md
+      - Simulators: guide/simulators.md
       - Wire physics: physics.md
+      - Anatomies: anatomies.md
       - The real robot: robot.md
+      - The papers' studies: guide/studies.md
+      - Benchmarks: guide/benchmarks.md
+      - Architecture: guide/architecture.md
       - What is guarded: guarded.md
   - Results:
       - Overview: results/README.md
       - Learning that works: results/learning.md
-      - paper_fig5: results/paper_fig5/report.md
-      - paper_fig5 on the session-11 walls (session 14): results/paper_fig5_walls11/report.md
-      - paper_fig7a: results/paper_fig7a/report.md
-      - paper_fig7a on the session-11 walls (session 14): results/paper_fig7a_walls11/report.md
-      - paper_fig7b: results/paper_fig7b/report.md
-      - paper_fig8: results/paper_fig8/report.md
-      - fig1_image: results/fig1_image/report.md
-      - fig1_image on the session-11 walls: results/fig1_image_walls11/report.md
-      - fig1_state: results/fig1_state/report.md
-      - fig1_state on the session-11 walls: results/fig1_state_walls11/report.md
-      - fig1_state at target entropy 0.25 ln 10 (session 14): results/fig1_state_entropy025/report.md
-      - fig1_continuous: results/fig1_continuous/report.md
-      - fig1_continuous on the session-11 walls: results/fig1_continuous_walls11/report.md
-      - fig1_continuous at lr 3e-4: results/fig1_continuous_lr3e-4/report.md
-      - fig1_continuous with the unsafe-end penalty: results/fig1_continuous_safe/report.md
-      - fork_state: results/fork_state/report.md
-      - quickstart: results/quickstart/report.md
-      - quickstart on the session-11 walls: results/quickstart_walls11/report.md
-      - Superseded (paper_fig5, sessions 2-3): results/superseded/paper_fig5_cpu/report.md
-      - Superseded (paper_fig7b, sessions 2-3): results/superseded/paper_fig7b_cpu/report.md
-      - Superseded (paper_fig8 pilot, session 8): results/superseded/paper_fig8_pilot/report.md
+      - Current:
+          - zero_shot: results/zero_shot/report.md
+          - quickstart_backends: results/quickstart_backends/report.md
+          - fig1_state_backends: results/fig1_state_backends/report.md
+          - arch_state_mujoco: results/arch_state_mujoco/report.md
+          - quickstart_proximal6: results/quickstart_proximal6/report.md
+          - quickstart_onnxruntime: results/quickstart_onnxruntime/report.md
+          - fig1_state_proximal6: results/fig1_state_proximal6/report.md
+          - fig1_image_proximal6: results/fig1_image_proximal6/report.md
+          - fig1_continuous_proximal6: results/fig1_continuous_proximal6/report.md
+          - arch_state: results/arch_state/report.md
+          - arch_state_targets02: results/arch_state_targets02/report.md
+          - side_branch_default_wire: results/side_branch_default_wire/report.md
+          - fork_state: results/fork_state/report.md
+          - paper_fig5_walls11: results/paper_fig5_walls11/report.md
+          - paper_fig7a_walls11: results/paper_fig7a_walls11/report.md
+          - paper_fig7b: results/paper_fig7b/report.md
+          - paper_fig8: results/paper_fig8/report.md
+      - Earlier measurements:
+          - fig1_continuous: results/fig1_continuous/report.md
+          - fig1_continuous_lr3e-4: results/fig1_continuous_lr3e-4/report.md
+          - fig1_continuous_safe: results/fig1_continuous_safe/report.md
+          - fig1_continuous_walls11: results/fig1_continuous_walls11/report.md
+          - fig1_image: results/fig1_image/report.md
+          - fig1_image_bf16: results/fig1_image_bf16/report.md
+          - fig1_image_walls11: results/fig1_image_walls11/report.md
+          - fig1_state: results/fig1_state/report.md
+          - fig1_state_entropy025: results/fig1_state_entropy025/report.md
+          - fig1_state_walls11: results/fig1_state_walls11/report.md
+          - fig1_state_walls_held: results/fig1_state_walls_held/report.md
+          - paper_fig5: results/paper_fig5/report.md
+          - paper_fig7a: results/paper_fig7a/report.md
+          - quickstart: results/quickstart/report.md
+          - quickstart_precision: results/quickstart_precision/report.md
+          - quickstart_walls11: results/quickstart_walls11/report.md
+          - quickstart_walls_held: results/quickstart_walls_held/report.md
+          - superseded paper_fig5_cpu: results/superseded/paper_fig5_cpu/report.md
+          - superseded paper_fig7b_cpu: results/superseded/paper_fig7b_cpu/report.md
+          - superseded paper_fig8_pilot: results/superseded/paper_fig8_pilot/report.md
   - API:
       - vasctk.api: api/api.md
       - Environment: api/env.md

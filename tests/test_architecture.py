@@ -1,5 +1,5 @@
-"""The parts' imports, as the README's table allows them: a new import across parts, or a
-new part, has to be written into the table (and so be seen) first."""
+"""The parts' imports, as the architecture guide's table allows them: a new import across
+parts, or a new part, has to be written into the table (and so be seen) first."""
 
 import ast
 import re
@@ -8,12 +8,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "vasctk"
 TABLE_HEAD = "| part | imports at module level |"
+GUIDE = ROOT / "docs" / "guide" / "architecture.md"
 
 
 def _allowed() -> dict[str, set[str]]:
-    """The README's table: each part (first column) and the parts it may import."""
-    text = (ROOT / "README.md").read_text()
-    assert TABLE_HEAD in text, "README.md lost its table of what each part imports"
+    """The architecture guide's table: each part (first column) and the parts it may import."""
+    text = GUIDE.read_text()
+    assert TABLE_HEAD in text, f"{GUIDE} lost its table of what each part imports"
     rows = text.split(TABLE_HEAD, 1)[1].split("\n\n", 1)[0].splitlines()[2:]
     allowed = {}
     for row in rows:
@@ -76,14 +77,14 @@ def _imports() -> dict[str, dict[str, str]]:
 def test_every_part_imports_only_what_the_readme_table_allows():
     allowed, imports = _allowed(), _imports()
     unlisted = sorted(set(imports) - set(allowed))
-    assert not unlisted, f"parts missing from README.md's import table: {unlisted}"
+    assert not unlisted, f"parts missing from {GUIDE.name}'s import table: {unlisted}"
     breaches = [
         f"{part} imports {target} ({where})"
         for part, targets in imports.items()
         for target, where in targets.items()
         if target not in allowed[part]
     ]
-    assert not breaches, "imports README.md's table does not allow: " + "; ".join(breaches)
+    assert not breaches, f"imports {GUIDE.name}'s table does not allow: " + "; ".join(breaches)
 
 
 def test_the_allowed_imports_have_no_cycle():

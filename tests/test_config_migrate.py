@@ -10,7 +10,7 @@ from vasctk.config.validate import ConfigError
 from vasctk.env.make import force_threshold
 from vasctk.runs.artifacts import load_run_config
 
-# a run of session 11, saved with `reward.safe=True reward.safe_penalty=5.0` on top of the
+# a run of 2026-12-16, saved with `reward.safe=True reward.safe_penalty=5.0` on top of the
 # old flat `reward=path_following` (switches sparse/dense/safe/path_following, pf_* constants)
 OLD_RUN = (
     Path(__file__).resolve().parents[1]

@@ -39,7 +39,8 @@ def _documented_commands() -> list[tuple[str, tuple[str, ...], list[str]]]:
     commands = "train|eval|rollout|record|phantom show|robot emulate|robot calibrate|robot check"
     pattern = re.compile(rf"\s*(?:\$\s*)?(vasctk (?:{commands})\b[^#`]*)")
     found = []
-    pages = [ROOT / "README.md", ROOT / "examples" / "README.md", *(ROOT / "docs").glob("*.md")]
+    pages = [ROOT / "README.md", ROOT / "examples" / "README.md", *(ROOT / "docs").glob("*.md"),
+             *(ROOT / "docs" / "guide").glob("*.md")]  # fmt: skip
     for page in pages:
         for line in page.read_text().replace("\\\n", " ").splitlines():  # join continued lines
             m = pattern.match(line)
@@ -84,3 +85,27 @@ def test_every_command_the_docs_show_composes():
             validate(OmegaConf.to_object(compose_node(overrides, schema)))
         except Exception as e:  # report which documented command fails
             raise AssertionError(f"{where}\n  {type(e).__name__}: {e}") from e
+
+
+# The word means something to a user only as an ONNX Runtime session or a pytest scope;
+# anywhere else it is development history, which belongs in CHANGELOG.md
+SESSION_MEANINGS = ("ONNX Runtime session", 'scope="session"')
+
+
+def test_the_product_speaks_of_the_project_not_of_how_it_was_built():
+    import re
+
+    word = re.compile(r"\b" + "ses" + r"sions?\b", re.IGNORECASE)
+    files = [ROOT / "README.md", ROOT / "mkdocs.yml"]
+    for folder, patterns in (("docs", ("*.md", "*.html")), ("conf", ("*.yaml",)),
+                             ("vasctk", ("*.py", "*.yaml")), ("tests", ("*.py",)),
+                             ("examples", ("*.py", "*.md"))):  # fmt: skip
+        files += [p for pattern in patterns for p in (ROOT / folder).rglob(pattern)]
+    found = []
+    for path in files:
+        text = path.read_text(errors="replace")
+        for meaning in SESSION_MEANINGS:
+            text = text.replace(meaning, "")
+        found += [f"{path.relative_to(ROOT)}:{i}" for i, line in enumerate(text.splitlines(), 1)
+                  if word.search(line)]  # fmt: skip
+    assert not found, "development history in: " + ", ".join(found[:20])

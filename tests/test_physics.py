@@ -153,7 +153,7 @@ def test_a_floppy_distal_shaft_follows_the_tip_into_the_daughter_it_points_at():
     # fig1, starts on which a uniformly stiff shaft went straight into the wrong daughter at
     # the first fork however the tip pointed (the expert looped there for 400 steps): with
     # the graded wire (backend.wire.distal_length) the shaft bends after the tip. Measured
-    # with session 11's walls, seeds 10000-10019: stiff 11 of 20, graded 20 of 20
+    # with 2026-12-16's walls, seeds 10000-10019: stiff 11 of 20, graded 20 of 20
     seeds = [10000, 10017]
     stiff = _expert_successes(["phantom=fig1", "backend.wire.distal_length=0"], seeds)
     graded = _expert_successes(["phantom=fig1"], seeds)
@@ -363,7 +363,7 @@ def test_random_pushes_into_sharp_corners_stay_near_the_lumen_and_stiffer_contac
     0.55 mm (Bullet's contact error reduction) and 0.02 mm (contact_erp=0.5) over 300 random
     actions; the rest of the way to the lumen is the contact's softness under the tip's bend
     motors (docs/physics.md, "Contact softness"). The graded default shaft: 0.64 mm, and 1.24
-    with contact_erp=0.5 (session 17): the stiffer contact is a knob for the uniform shaft."""
+    with contact_erp=0.5 (2026-12-18): the stiffer contact is a knob for the uniform shaft."""
     bullet_alone = ("backend/wire=uniform", "backend.wire.wall_limit_mm=null")
     default, _ = _furthest_beyond_the_lumen(*bullet_alone)
     stiffer, _ = _furthest_beyond_the_lumen(*bullet_alone, "backend.wire.contact_erp=0.5")
@@ -499,7 +499,7 @@ def test_the_expert_enters_a_60_degree_side_branch_with_the_angled_wire():
 def test_a_robot_that_stalls_lets_the_angled_tip_into_a_90_degree_side_branch():
     """backend/wire=angled stalls the robot at 2e-3 N; pushing on at up to 0.5 N (the
     standard robot), the expert entered a 90° side branch in 0 of 4 episodes (4 of 4 with
-    the stall; reach.forks, session 11)."""
+    the stall; reach.forks, 2026-12-16)."""
     from vasctk.bench.reach import _fork, _on, _successes
 
     tree = _fork(0, 90, +1, trunk_goes_on=True)

@@ -182,6 +182,23 @@ def test_thesis_preset_selects_on_val_and_reports_test(tmp_path):
     ev = pd.read_csv(sweep / "report" / "eval.csv")
     assert set(ev.split) == {"train", "val", "test"}
     assert ev.set_index("split").loc["test", "episodes"] == 5  # 5 unseen anatomies
+    # the scripted baselines on the same episodes, in the report beside the learner
+    base = pd.read_csv(sweep / "report" / "baselines.csv")
+    assert set(base.policy) == {"expert", "forward", "random"}
+    assert set(base.split) == {"train", "val", "test"}
+    assert (base.set_index(["policy", "split"]).episodes.xs("test", level="split") == 5).all()
+    assert (base.mean_low <= base["mean"]).all() and (base["mean"] <= base.mean_high).all()
+    expert = pd.read_csv(sweep / "baselines" / "expert" / "episodes.csv")
+    learner = pd.read_csv(evaluation / "episodes.csv")
+
+    def cases(df):
+        return sorted(zip(df.split, df.phantom, df.target, df.seed, strict=True))
+
+    assert cases(expert) == cases(learner)
+    assert (
+        "Scripted policies on the same held-out episodes"
+        in (sweep / "report" / "report.md").read_text()
+    )
 
 
 def test_a_command_line_sweep_narrows_the_presets_sweep(tmp_path):
@@ -202,7 +219,7 @@ def test_a_command_line_sweep_narrows_the_presets_sweep(tmp_path):
 
 def test_a_job_is_found_whatever_way_hydra_wrote_its_values():
     """Typed `algo.lr_critic=3e-4 train.progress=false`, the job's overrides.yaml says 0.0003
-    and False: the job is there, not missing (session 10: all 3 runs of a report were listed
+    and False: the job is there, not missing (2026-12-16: all 3 runs of a report were listed
     as missing)."""
     from vasctk.report.runs import _same_job
 

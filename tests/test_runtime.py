@@ -24,7 +24,7 @@ SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
 
 @pytest.mark.parametrize("runtime", ["torch", "onnxruntime"])
 def test_async_actor_process_takes_the_learners_weights(runtime):
-    # onnxruntime: the actor process rebuilds its session from the weights it is sent
+    # onnxruntime: the actor process rebuilds its ONNX Runtime session from the weights it is sent
     cfg = compose([*SMOKE, "train.mode=async", "train.sync_every=20"])
     shape, n = _spaces(make_env(cfg), cfg)
     agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
@@ -93,7 +93,7 @@ def test_the_onnx_runtime_actor_acts_as_the_torch_actor_on_real_observations(ove
 def test_the_onnx_runtime_actor_rebuilds_when_the_learners_weights_are_loaded():
     agent, obs, (_, in_ort) = _two_policies(ACTORS["dsac_ae, 140 px images"])
     actor = in_ort.module.actor
-    _actions(in_ort, obs[:2])  # the session is built from the first weights
+    _actions(in_ort, obs[:2])  # the ONNX Runtime session is built from the first weights
     version = int(actor.weights_version)
     torch.manual_seed(1)  # every weight differs, not only the policy head's bias
     learner = make_agent(agent.cfg, tuple(obs.shape[1:]), agent.n_actions, torch.device("cpu"))

@@ -94,7 +94,7 @@ def test_sac_continuous_learns_on_state_features(tmp_path):
         "phantom=straight",
         "algo=sac",
         "action=continuous",
-        # the stiff-shaft wire: on the graded one (session 6) this 1k-step run ends with a
+        # the stiff-shaft wire: on the graded one (2026-12-15) this 1k-step run ends with a
         # policy that retracts at this start; open in the issue on wire physics
         "backend.wire.distal_length=0",
         "obs=state",

@@ -91,10 +91,10 @@ def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None =
                 dynamic_shapes={"obs": {0: torch.export.Dim("batch")}},
                 verbose=False,
             )
-        session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+        ort_session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
 
         def run_exported(x: torch.Tensor) -> np.ndarray:
-            return session.run(None, {"observation": x.numpy()})[0]
+            return ort_session.run(None, {"observation": x.numpy()})[0]
 
     got = run_exported(obs)
     ref = reference.numpy()

@@ -2,7 +2,7 @@
 # SAC-Discrete on path-following features (obs=state) on the aortic-arch-like plate, into
 # its second side branch (phantom.target=1: the trunk goes on past the opening, and past the
 # first branch before it), with the default wire, 3 seeds, then a report:
-# `vasctk train experiment=arch_state`. Measured (session 18, docs/results/arch_state/):
+# `vasctk train experiment=arch_state`. Measured (2026-12-18, docs/results/arch_state/):
 # best checkpoints 95, 95 and 90 % on 20 held-out episodes (seeds 0, 1, 2), >= 95 % at each
 # of the last three evaluations of every seed, 17 min a run (3 side by side, 2 cores); on
 # the same episodes the scripted expert 55 % (its failures end on the first over-force at

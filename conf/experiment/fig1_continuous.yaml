@@ -1,18 +1,18 @@
 # @package _global_
 # Continuous SAC (the thesis's algorithm and reward, Sec. 2.2 and Algorithm 3) on
 # path-following features (obs=state) on fig1, 3 seeds, then a report:
-# `vasctk train experiment=fig1_continuous`. Measured (session 11, docs/results/
+# `vasctk train experiment=fig1_continuous`. Measured (2026-12-16, docs/results/
 # fig1_continuous_safe/): best checkpoints 100, 100 and 100 % on 20 held-out episodes
 # (seeds 0, 1, 2), every seed >= 80 % at each of its last three evaluations (95-100 % at
-# the last); at 25k steps 95, 85, 100 %. Without the unsafe-end penalty (session 7, 25k,
+# the last); at 25k steps 95, 85, 100 %. Without the unsafe-end penalty (2026-12-15, 25k,
 # docs/results/fig1_continuous/): 80, 100, 100 %, last evaluations 50, 100, 80 %: a policy
 # that pushed into a wrong branch until the force limit ended the episode lost nothing but
 # the reward it would have earned, and the critic did not learn to avoid it. Always-forward
 # and random 0 %, the expert 100 %. 43 min a run with 3 side by side on 2 cores (25k steps
 # as a sweep, then resumed to 40k).
-# On the graded shaft, the default wire since session 17, one fresh 40k run per seed:
+# On the graded shaft, the default wire since 2026-12-18, one fresh 40k run per seed:
 # 100, 95 and 95 % (docs/results/fig1_continuous_proximal6/; the expert 100 %).
-# On the session-11 walls, one fresh 40k run per seed (session 13, docs/results/
+# On the walls of 2026-12-16, one fresh 40k run per seed (2026-12-16, docs/results/
 # fig1_continuous_walls11/): 100, 95 and 95 % held out, >= 90 % at each of the last three
 # evaluations of every seed; 75 min a run with 3 side by side beside other work.
 # NOT the thesis's settings (Table 3.5); what differs, each from experiment=fig1_state's

@@ -1,12 +1,12 @@
 # @package _global_
 # DSAC-AE (focal) from images on fig1, with the scripted expert's demonstrations:
-# `vasctk train experiment=fig1_image` (3 seeds, then a report). Measured (session 7,
+# `vasctk train experiment=fig1_image` (3 seeds, then a report). Measured (2026-12-15,
 # docs/results/fig1_image/): best checkpoints 95, 90 and 95 % on 20 held-out episodes
 # (seeds 0, 1, 2; mean 93 %), evaluations during training reaching 95 % by 10k steps in
-# every seed; the runs were stopped at 16.75k, 17.25k and 10.25k steps (out of session
+# every seed; the runs were stopped at 16.75k, 17.25k and 10.25k steps (out of
 # time), so stability past that is not measured. Seeds 0 and 1 took 54 min for ~17k steps
 # with 2-3 runs side by side on the 2 cores (one learner thread each).
-# On the graded shaft, the default wire since session 17, at 10k steps: 80, 70 and 95 %
+# On the graded shaft, the default wire since 2026-12-18, at 10k steps: 80, 70 and 95 %
 # (docs/results/fig1_image_proximal6/; the expert 100 %).
 # NOT the paper's settings (Table I, 140 px, 50k steps); what differs:
 # - 64 px images (2.3 mm a pixel on the 15 cm plate), an 8 px marker along the tip's heading

@@ -1,12 +1,12 @@
 # @package _global_
 # SAC-Discrete on path-following features (obs=state) on fig1, 3 seeds, then a report:
-# `vasctk train experiment=fig1_state`. Measured (session 6, graded wire, docs/results/
+# `vasctk train experiment=fig1_state`. Measured (2026-12-15, graded wire, docs/results/
 # learning.md and fig1_state/report.md): best checkpoints 100, 100 and 90 % on 20 held-out
 # episodes (seeds 0, 1, 2), >= 85 % at each of the last three evaluations of every seed;
 # always-forward 0 %, the expert 100 %. About an hour a run then (3 side by side with other work on 2 cores).
-# On the session-11 walls (session 13, docs/results/fig1_state_walls11/): 100, 100 and 90 %
+# On the walls of 2026-12-16 (2026-12-16, docs/results/fig1_state_walls11/): 100, 100 and 90 %
 # held out; seed 2's last three evaluations 70, 80, 80 % (seeds 0, 1: 90-100 %), with the
-# target entropy at 0.5 ln 10. Session 14 (docs/results/fig1_state_entropy025/): at
+# target entropy at 0.5 ln 10. 2026-12-16 (docs/results/fig1_state_entropy025/): at
 # 0.25 ln 10 the best checkpoints score 100, 100 and 95 % held out, every seed >= 95 % at
 # each of its last three evaluations, 22-23 min a run (3 side by side, no other training
 # beside them). Alpha settles at 0.4-0.5 either way; at 0.5 ln 10 the entropy bonus (~0.5 a

@@ -4,11 +4,11 @@
 # checkpoint reaches the target in the side daughter in 100, 100 and 80 % of 20 held-out
 # episodes (seeds 0, 1, 2; make run uses seed 0), against 40 % for always-forward and 7 %
 # for random.
-# On the session-11 walls (session 13, docs/results/quickstart_walls11/): 80, 100 and 80 %
+# On the walls of 2026-12-16 (2026-12-16, docs/results/quickstart_walls11/): 80, 100 and 80 %
 # held out (always-forward 45 %, random 5 %, the expert 90 % on the same episodes).
-# On the graded shaft, the default wire since session 17 (docs/results/quickstart_proximal6/):
+# On the graded shaft, the default wire since 2026-12-18 (docs/results/quickstart_proximal6/):
 # 85, 100 and 100 % held out (always-forward 50 %, random 5 %, the expert 90 %).
-# With the robot held at the walls (backend.wire.wall_limit_mm=0.2, session 19)
+# With the robot held at the walls (backend.wire.wall_limit_mm=0.2, 2026-12-18)
 # (docs/results/quickstart_walls_held/): 90, 95 and 95 % (always-forward 50 %, random 20 %,
 # the expert 90 %).
 # NOT the paper's settings (Table I on the 15 cm Fig. 1 plate); what differs (README

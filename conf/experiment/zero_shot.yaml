@@ -66,3 +66,4 @@ hydra:
     report:
       _target_: vasctk.report.callback.ReportWhenSweepEnds
       evaluate: [eval=split]
+      baselines: [expert, forward, random]

@@ -110,7 +110,7 @@ class _FocalLoss(torch.autograd.Function):
     and d/dx = (1 − 2o) d/du. The loss is a scalar, so the forward pass computes the
     gradient too and keeps only it; the backward pass scales it. Both run over chunks of
     about a megabyte, so each chunk's temporaries stay in the cache between the element-wise
-    passes: 15 % off an fp32 update at Table I, 3 % in bf16 (one-off timing, session 16),
+    passes: 15 % off an fp32 update at Table I, 3 % in bf16 (one-off timing, 2026-12-18),
     and the same numbers as one pass over the whole batch."""
 
     CHUNK = 1 << 18  # elements a chunk

@@ -217,7 +217,7 @@ def run() -> dict[str, float]:
         "env_steps_per_s_image_walls_held": env_steps_per_second(
             ["obs=image", "backend.wire.wall_limit_mm=0.2"]
         ),
-        # the all-4 mm shaft of sessions 1-16 against today's graded one, same run
+        # the all-4 mm shaft of 2026-12-12 to 2026-12-18 against today's graded one, same run
         "env_steps_per_s_image_uniform_shaft": env_steps_per_second(
             ["obs=image", "backend/wire=uniform"]
         ),

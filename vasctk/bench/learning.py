@@ -209,7 +209,8 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     ``train.actor_runtime`` (``p50_ms``: the default's), and p50 against the actor's FLOP
     floor (its counted FLOPs at the 1-thread fp32 matrix rate); p50s of the path-feature
     actor of ``experiment=fig1_state`` too. ONNX Runtime: the first action (export and
-    session), a session rebuilt from new weights, and the session's ``run`` alone."""
+    ONNX Runtime session), an ONNX Runtime session rebuilt from new weights, and its ``run``
+    alone."""
     torch.set_num_threads(1)
     cfg = compose([])
     size = cfg.obs.image_size

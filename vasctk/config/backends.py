@@ -64,7 +64,7 @@ class WireParams:
 
     link_length: float = 4.0  # shaft links
     # Shaft links further than distal_length behind the tip: this long (0: link_length, the
-    # uniform shaft of sessions 1-16, `backend/wire=uniform`). Bullet's joint motors cost
+    # uniform shaft of 2026-12-12 to 2026-12-18, `backend/wire=uniform`). Bullet's joint motors cost
     # O(n²) in the links, so fewer, longer links behind the floppy distal segment step
     # 1.44x faster (`make bench` env) with the expert's reach and the learners' success
     # kept; 8 mm and more lost fig8 and the Y forks (docs/physics.md, "Longer links behind

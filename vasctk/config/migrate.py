@@ -1,7 +1,7 @@
 """Configs saved by earlier vasctk versions, read by this one: a renamed key must not cost
 anyone a run (``vasctk eval run=``, ``report`` and ``resume=`` reload saved configs).
 
-Until session 21 the reward was one flat node: four switches (``reward.sparse: true``, ...)
+Until 2026-12-18 the reward was one flat node: four switches (``reward.sparse: true``, ...)
 and its terms' constants side by side (``reward.sparse_bonus``, ``reward.pf_goal``), with
 the task's target radius and force threshold in it too; and the root held the commands'
 arguments (``run``, ``video``, ``rollout.*``, ...) beside the experiment, ``prefill`` too.

@@ -321,7 +321,7 @@ class TrainConfig:
     num_collectors: int = 1
     sync_every: int = 50  # env steps between weight copies learner → actor
     # What computes the actor's forward pass: onnxruntime (half torch's time for one image
-    # on one thread; the session is rebuilt at each weight copy), torch, or auto
+    # on one thread; its ONNX Runtime session is rebuilt at each weight copy), torch, or auto
     # (onnxruntime for image observations where it is installed, the `export` extra)
     actor_runtime: str = "auto"
     learner_threads: int = 0  # torch CPU threads of the learner; 0: cores − local actors

@@ -1,4 +1,4 @@
-"""The on-disk recording format, version 1: one folder per recording session.
+"""The on-disk recording format, version 1: one folder per recording.
 
 ::
 

@@ -75,8 +75,8 @@ def resolve_actor_runtime(runtime: str, images: bool = True) -> str:
 
 class OnnxRuntimeForward:
     """``module(x)`` computed by ONNX Runtime on one thread, from ``module``'s current
-    weights. ``refresh()`` rebuilds the session after the weights changed; the outputs are
-    torch tensors (several outputs: a tuple)."""
+    weights. ``refresh()`` rebuilds the ONNX Runtime session after the weights changed; the
+    outputs are torch tensors (several outputs: a tuple)."""
 
     def __init__(self, module: nn.Module, example: torch.Tensor) -> None:
         import onnx
@@ -102,7 +102,8 @@ class OnnxRuntimeForward:
         self.refresh()
 
     def refresh(self) -> None:
-        """A new session from the graph with ``module``'s current weights written into it.
+        """A new ONNX Runtime session from the graph with ``module``'s current weights
+        written into it.
         (ONNX Runtime's ``SessionOptions.add_initializer`` is no substitute: overriding
         every weight of this graph with it changed only some of them.)"""
         import onnxruntime as ort
