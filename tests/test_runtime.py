@@ -212,7 +212,7 @@ def test_a_killed_trainers_actor_process_ends_with_it(tmp_path):
         [
             sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=async",
             "train.total_steps=100000", "algo.random_steps=100000",
-            "algo.learning_starts=100000", "train.progress=false", f"hydra.run.dir={run_dir}",
+            "algo.learning_starts=99999", "train.progress=false", f"hydra.run.dir={run_dir}",
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,

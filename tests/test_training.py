@@ -155,7 +155,8 @@ def test_two_runs_started_in_one_directory_do_not_mix(tmp_path):
     # one crashed on the other's buffer and the folder mixed their configs and metrics
     run_dir = tmp_path / "same"
     cmd = [sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=sync",
-           "train.total_steps=200", "train.eval_every=0", f"hydra.run.dir={run_dir}"]  # fmt: skip
+           "train.total_steps=200", "algo.learning_starts=100", "train.eval_every=0",
+           f"hydra.run.dir={run_dir}"]  # fmt: skip
     procs = [subprocess.Popen([*cmd, f"seed={seed}"], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True) for seed in (0, 1)]  # fmt: skip
     outs = [p.communicate(timeout=slow(600))[0] for p in procs]
@@ -207,7 +208,7 @@ def test_resume_after_sigkill_logs_each_step_once(tmp_path):
         [
             sys.executable, "-m", "vasctk.cli", "train", *SMOKE, "train.mode=sync",
             "train.total_steps=100000", "train.eval_every=0", "train.checkpoint_every=100",
-            "train.log_every=25", "algo.random_steps=100000", "algo.learning_starts=100000",
+            "train.log_every=25", "algo.random_steps=100000", "algo.learning_starts=99999",
             f"hydra.run.dir={run_dir}",
         ],
         stdout=subprocess.DEVNULL,
@@ -242,9 +243,23 @@ def test_train_says_what_it_trains_and_where_at_start_without_dependency_chatter
     run_dir = tmp_path / "said"
     res = vasctk(
         "train", *SMOKE, "train.mode=sync", "train.total_steps=50", "algo.random_steps=50",
-        "algo.learning_starts=64", "train.eval_every=0", f"hydra.run.dir={run_dir}",
+        "algo.learning_starts=40", "train.eval_every=0", f"hydra.run.dir={run_dir}",
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     first = next(line for line in (res.stdout + res.stderr).splitlines() if "[vasctk" in line)
     assert "train dsac_ae (focal) on straight" in first and str(run_dir) in first
     assert "Initialized" not in res.stdout + res.stderr  # TorchRL's storage INFO lines
+
+
+def test_setups_that_cannot_learn_are_refused_before_anything_is_written(tmp_path):
+    cases = (
+        (["algo.buffer_size=32", "algo.batch_size=64"],
+         "algo.buffer_size=32 is below algo.batch_size=64"),
+        (["train.total_steps=150"], "algo.learning_starts=200 is not below train.total_steps=150"),
+    )  # fmt: skip
+    for i, (args, says) in enumerate(cases):
+        run_dir = tmp_path / f"run{i}"
+        res = vasctk("train", *SMOKE, "train.mode=sync", *args, f"hydra.run.dir={run_dir}")
+        out = res.stdout + res.stderr
+        assert res.returncode == 2 and says in out and "Traceback" not in out, out[-2000:]
+        assert not (run_dir / "checkpoints").exists() and not (run_dir / "metrics.parquet").exists()

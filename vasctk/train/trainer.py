@@ -236,6 +236,24 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def refuse_setups_that_cannot_learn(cfg: Config) -> None:
+    """Settings under which a run would go to its end, exit 0 and never learn: refused
+    before anything is written, naming the keys."""
+    a, t = cfg.algo, cfg.train
+    if a.buffer_size < a.batch_size:
+        raise TrainingError(
+            f"algo.buffer_size={a.buffer_size} is below algo.batch_size={a.batch_size}: the "
+            "replay buffer can never hold one batch; raise algo.buffer_size or lower "
+            "algo.batch_size"
+        )
+    if a.learning_starts >= t.total_steps:
+        raise TrainingError(
+            f"algo.learning_starts={a.learning_starts} is not below train.total_steps="
+            f"{t.total_steps}: the run would end before its first update; lower "
+            "algo.learning_starts or raise train.total_steps"
+        )
+
+
 class Trainer:
     """One training run in ``run_dir``: new (``resume=False``) or continued."""
 
@@ -248,6 +266,8 @@ class Trainer:
         except ValueError as e:
             raise TrainingError(str(e)) from None
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+        if not resume:  # a resumed run may have learned before; it goes on as it was
+            refuse_setups_that_cannot_learn(cfg)
         set_host_memory(cfg.train.host_memory)  # before the first large tensor
         a = cfg.algo
         if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.train.prefill:
