@@ -314,7 +314,7 @@ def test_eval_on_an_unreadable_recording_is_an_error_line_not_a_traceback(record
     res = vasctk("eval", "policy=forward", *BASE, "backend=replay", f"backend.path={broken}",
                  "eval.episodes=1", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
     out = res.stdout + res.stderr
-    assert res.returncode == 2 and "no readable episode left" in out
+    assert res.returncode == 2 and "verifies" in out, out[-2000:]
     assert "Traceback" not in out
 
 
@@ -327,10 +327,77 @@ def test_eval_on_replay_evaluates_each_recorded_episode_once_and_reports_agreeme
                  "eval.episodes=5", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
-    assert "holds 3 episodes, so eval.episodes=5 evaluates those 3" in out  # said, not hidden
+    assert "holds 3 episodes that verify, so eval.episodes=5 evaluates those 3" in out  # said
     episodes = pd.read_parquet(tmp_path / "ev" / "episodes.parquet")
     assert len(episodes) == 3
     summary = pd.read_csv(tmp_path / "ev" / "summary.csv").set_index("metric")
     agreement = summary.loc["action_agreement", "mean"]
     assert 0.0 <= agreement < 1.0 and summary.loc["action_agreement", "n"] == 3
     assert f"agreement with the recorded actions {100 * agreement:.0f}%" in out
+
+
+def test_a_replay_serves_only_the_episodes_that_verify_and_counts_the_rest(recording, tmp_path):
+    import shutil
+
+    from vasctk.evaluation.protocols import cases
+
+    bad = tmp_path / "bad"
+    shutil.copytree(recording, bad)
+    f = bad / "ep_000001.npz"
+    f.write_bytes(f.read_bytes()[:300])  # truncated
+    cfg = compose([*BASE, "backend=replay", f"backend.path={bad}", "eval.episodes=3"])
+    (case,) = cases(cfg)
+    assert len(case.seeds) == 2  # n = 2 intact episodes, not 3 with a repeat
+    env = make_env(cfg)
+    served = []
+    for _ in range(2):
+        env.reset()
+        served.append(env.backend.episode.index)
+    assert served == [0, 2] and env.backend.skipped == 1
+
+
+def test_record_repair_rebuilds_a_lost_index_from_the_episodes_that_verify(recording, tmp_path):
+    import shutil
+
+    lost = tmp_path / "lost"
+    shutil.copytree(recording, lost)
+    (lost / "index.jsonl").unlink()
+    res = vasctk("record", "check", str(lost))
+    out = res.stdout + res.stderr
+    assert res.returncode != 0 and "3 episode files are there unlisted" in out, out[-2000:]
+    assert f"vasctk record repair {lost}" in out
+    (lost / "ep_000002.npz").write_bytes(b"not an npz")  # damaged: left out of the new index
+    res = vasctk("record", "repair", str(lost))
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "2 episodes that verify are listed, 1 files left out" in res.stdout + res.stderr
+    rec = Recording(lost)
+    assert [e["file"] for e in rec.index] == ["ep_000000.npz", "ep_000001.npz"]
+    assert rec.intact() == [0, 1]
+    original = Recording(recording)
+    for k in (0, 1):  # the same episodes, bit for bit
+        np.testing.assert_array_equal(
+            rec.episode(k).arrays["obs"], original.episode(k).arrays["obs"]
+        )
+
+
+def test_an_object_array_under_a_valid_checksum_is_refused_not_unpickled(recording, tmp_path):
+    import hashlib
+    import io
+    import shutil
+
+    evil = tmp_path / "evil"
+    shutil.copytree(recording, evil)
+    arrays = dict(Recording(recording).episode(0).arrays)
+    arrays["reward"] = np.array([{"a": 1}] * len(arrays["reward"]), dtype=object)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    data = buf.getvalue()
+    (evil / "ep_000000.npz").write_bytes(data)
+    entries = [json.loads(line) for line in (evil / "index.jsonl").read_text().splitlines()]
+    entries[0].update(bytes=len(data), sha256=hashlib.sha256(data).hexdigest())
+    (evil / "index.jsonl").write_text("".join(json.dumps(e) + "\n" for e in entries))
+    with pytest.raises(RecordingError, match="not plain data"):
+        Recording(evil).episode(0)
+    res = vasctk("record", "check", str(evil))
+    out = res.stdout + res.stderr
+    assert res.returncode != 0 and "not plain data" in out and "Traceback" not in out

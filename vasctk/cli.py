@@ -290,6 +290,21 @@ def _record_info(c: C.RecordInspectCommand) -> int:
     return 0
 
 
+def _record_repair(c: C.RecordInspectCommand) -> int:
+    from .recordings import Recording, RecordingError
+
+    with _exit_2_on(RecordingError):
+        done = Recording(Path(c.path)).repair()
+    for why in done["rejected"]:
+        log.error("not listed: %s", why)
+    log.info(
+        "%s/index.jsonl rebuilt: %d episodes that verify are listed, %d files left out%s",
+        c.path, done["listed"], len(done["rejected"]),
+        " (the old index: index.jsonl.bak)" if (Path(c.path) / "index.jsonl.bak").exists() else "",
+    )  # fmt: skip
+    return 0 if done["listed"] else 2
+
+
 def _record_check(c: C.RecordInspectCommand) -> int:
     from .recordings import Recording, RecordingError
 
@@ -362,6 +377,9 @@ COMMANDS: list[Command] = [
     Command(("record", "check"), _record_check, C.RecordInspectCommand,
             "validate a recording folder", run_dir=False, positional="path",
             needs=("path", "the recording folder")),
+    Command(("record", "repair"), _record_repair, C.RecordInspectCommand,
+            "rebuild a recording's index from the episodes that verify", run_dir=False,
+            positional="path", needs=("path", "the recording folder")),
     Command(("robot", "emulate"), _robot_emulate, C.RobotEmulateCommand,
             "a robot emulator on a pseudo-terminal, with a camera stream"),
     Command(("robot", "calibrate"), _robot_calibrate, C.RobotCalibrateCommand,

@@ -124,8 +124,9 @@ class ExportCommand:
 
 @dataclass
 class RecordInspectCommand:
-    """``vasctk record info PATH`` (a summary) and ``vasctk record check PATH`` (a
-    validation): the bare path is ``path``."""
+    """``vasctk record info PATH`` (a summary), ``vasctk record check PATH`` (a
+    validation) and ``vasctk record repair PATH`` (the index rebuilt from the episodes that
+    verify): the bare path is ``path``."""
 
     path: str = ""
 

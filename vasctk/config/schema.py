@@ -97,7 +97,7 @@ class ReplayBackendConfig(BackendOptions):
             return None
         from ..recordings import Recording
 
-        return len(Recording(self.path))
+        return len(Recording(self.path).intact())  # a damaged episode is not served
 
 
 @dataclass

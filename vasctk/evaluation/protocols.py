@@ -70,8 +70,8 @@ def _replayable(cfg, episodes: int) -> int:
         return episodes
     if episodes > held:
         log.warning(
-            "backend=replay: %s holds %d episodes, so eval.episodes=%d evaluates those %d "
-            "(each once)", cfg.backend.path, held, episodes, held,
+            "backend=replay: %s holds %d episodes that verify, so eval.episodes=%d evaluates "
+            "those %d (each once)", cfg.backend.path, held, episodes, held,
         )  # fmt: skip
         return max(held, 1)
     return episodes

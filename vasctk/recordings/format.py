@@ -246,17 +246,56 @@ class Recording:
             )
         if _sha256(data) != entry["sha256"]:
             raise RecordingError(f"episode {k}: {f} is corrupted (checksum mismatch)")
-        with np.load(io.BytesIO(data)) as z:
-            arrays = {name: z[name] for name in z.files}
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                arrays = {name: z[name] for name in z.files}
+        except ValueError as e:  # an object array: loading it would unpickle
+            raise RecordingError(
+                f"episode {k}: {f} holds an array that is not plain data ({e}); it is not "
+                "read (reading it would run code): record the episode anew"
+            ) from None
         return Episode(k, f, arrays)
+
+    def intact(self) -> list[int]:
+        """The listed episodes that verify (size, checksum, arrays): the ones a replay serves."""
+        out = []
+        for k in range(len(self.index)):
+            try:
+                if not episode_problems(self.episode(k)):
+                    out.append(k)
+            except (RecordingError, OSError, ValueError):
+                continue
+        return out
+
+    def unlisted_files(self) -> list[Path]:
+        """Episode files the index does not list (an index deleted, emptied or cut short)."""
+        listed = {e["file"] for e in self.index}
+        return [p for p in sorted(self.path.glob("ep_??????.npz")) if p.name not in listed]
 
     def check(self) -> list[str]:
         """Problems found, one line each (empty: every episode is intact)."""
         problems = []
+        unlisted = self.unlisted_files()
+        repair = (
+            f"`vasctk record repair {self.path}` rebuilds the index from the episodes that verify"
+        )
         if not (self.path / "index.jsonl").is_file():
-            problems.append(f"{self.path} has no index.jsonl: no episode was ever finished")
+            problems.append(
+                f"{self.path} has no index.jsonl: " + (
+                    f"{len(unlisted)} episode files are there unlisted; {repair}" if unlisted
+                    else "no episode was ever finished"
+                )
+            )  # fmt: skip
         elif not self.index:
-            problems.append(f"{self.path}/index.jsonl lists no episode")
+            problems.append(
+                f"{self.path}/index.jsonl lists no episode"
+                + (f", but {len(unlisted)} episode files are there; {repair}" if unlisted else "")
+            )
+        elif unlisted:
+            problems.append(
+                f"{len(unlisted)} episode files are not in index.jsonl "
+                f"({', '.join(p.name for p in unlisted[:5])}); {repair}"
+            )
         for n in self.torn_index_lines:
             problems.append(
                 f"index.jsonl line {n} is torn (a crash while appending): its episode is not "
@@ -272,6 +311,31 @@ class Recording:
         for tmp in sorted(self.path.glob("*.tmp")):
             problems.append(f"{tmp.name}: a file left half-written by a crash (safe to delete)")
         return problems
+
+    def repair(self) -> dict:
+        """Rebuild ``index.jsonl`` from the episode files that load and whose arrays agree,
+        in episode order; the old index is kept as ``index.jsonl.bak``. Returns counts."""
+        entries, rejected = [], []
+        for f in sorted(self.path.glob("ep_??????.npz")):
+            data = f.read_bytes()
+            try:
+                with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                    arrays = {name: z[name] for name in z.files}
+                problems = episode_problems(Episode(int(f.name[3:9]), f, arrays))
+            except (OSError, ValueError, EOFError) as e:  # not a readable npz
+                problems = [f"{f.name} does not load ({type(e).__name__})"]
+            if problems:
+                rejected.append(problems[0])
+                continue
+            entries.append({"episode": int(f.name[3:9]), "file": f.name,
+                            "steps": len(arrays["reward"]), "bytes": len(data),
+                            "sha256": _sha256(data)})  # fmt: skip
+        index = self.path / "index.jsonl"
+        if index.is_file():
+            index.replace(self.path / "index.jsonl.bak")
+        _fsync_write(index, "".join(json.dumps(e) + "\n" for e in entries).encode())
+        self.index = read_index(self.path)
+        return {"listed": len(entries), "rejected": rejected}
 
     def info(self) -> dict:
         sizes = sum(e["bytes"] for e in self.index)

@@ -58,10 +58,20 @@ class ReplayBackend(Backend):
             )
         if len(self.recording) == 0:
             raise RecordingError(f"{path} holds no finished episode")
+        # only the episodes that verify are served: a damaged one is counted, never replaced
+        # by another (an evaluation would count a repeat as new evidence)
+        self._intact = self.recording.intact()
+        self.skipped = len(self.recording) - len(self._intact)
+        if self.skipped:
+            log.warning(
+                "replay: %d of %d episodes of %s do not verify and are skipped (`vasctk record "
+                "check %s` says why)", self.skipped, len(self.recording), path, path,
+            )  # fmt: skip
+        if not self._intact:
+            raise RecordingError(f"no episode of {path} verifies: `vasctk record check {path}`")
         self.phantom, self.order, self.on_mismatch = phantom, order, on_mismatch
         self._queue: list[int] = []
         self._rng = np.random.default_rng(0)
-        self.skipped = 0
         self.episode: Episode | None = None
         self._t = 0
         self._pinned: int | None = None
@@ -85,7 +95,7 @@ class ReplayBackend(Backend):
             self._rng = np.random.default_rng(seed)
         for _ in range(len(self.recording)):
             if not self._queue:
-                ids = list(range(len(self.recording)))
+                ids = list(self._intact)
                 if self.order == "shuffle":
                     self._rng.shuffle(ids)
                 self._queue = ids
