@@ -241,3 +241,24 @@ def test_exported_actor_matches_the_original(dsac_run, fmt):
     # the exporter's own chatter (graph passes, skipped torchvision ops) stays out of the log
     for noise in ("onnx_ir", "onnxscript", "[torch.onnx]", "torchvision", "FutureWarning"):
         assert noise not in out, out[-2000:]
+
+
+def test_a_checkpoint_of_another_algorithm_is_named_as_such(tmp_path, dsac_run):
+    import shutil
+
+    import torch
+
+    from vasctk.algos import make_agent
+    from vasctk.runs import checkpoint as ckpt
+
+    run = tmp_path / "run"
+    shutil.copytree(dsac_run, run, ignore=shutil.ignore_patterns("replay", "eval"))
+    blob = ckpt.read(run / "checkpoints" / "best.pt")
+    shape, actions = tuple(blob["meta"]["obs_shape"]), blob["meta"]["action_size"]
+    other = make_agent(compose(["algo=sac_discrete"]).algo, shape, actions, torch.device("cpu"))
+    meta = {"algo": "sac_discrete", "obs_shape": list(shape), "action_size": actions}
+    ckpt.save(run / "checkpoints" / "best.pt", other, ckpt.Progress(), meta)
+    res = vasctk("eval", f"run={run}", "eval.episodes=1")
+    out = res.stdout + res.stderr
+    assert res.returncode == 2 and "was written by algo=sac_discrete" in out, out[-2000:]
+    assert "config.yaml says algo=dsac_ae" in out and "Traceback" not in out

@@ -106,8 +106,25 @@ def load_agent(
     path = run_dir / "checkpoints" / f"{resolve_checkpoint(run_dir, checkpoint)}.pt"
     blob = ckpt.read(path)
     meta = blob["meta"]
+    lacking = [k for k in ("algo", "obs_shape", "action_size") if k not in meta]
+    if lacking:
+        raise ckpt.CheckpointError(
+            f"checkpoint {path} lacks {', '.join(lacking)} in its meta; it is damaged"
+        )
+    if meta["algo"] != cfg.algo.name:
+        raise ckpt.CheckpointError(
+            f"checkpoint {path} was written by algo={meta['algo']}, but {run_dir}/config.yaml "
+            f"says algo={cfg.algo.name}: the checkpoint belongs to another run; put it back "
+            "in its own run directory"
+        )
     agent = make_agent(
         cfg.algo, tuple(meta["obs_shape"]), meta["action_size"], resolve_device(device)
     )
-    ckpt.restore(blob, agent, restore_rng=False)
+    try:
+        ckpt.restore(blob, agent, restore_rng=False)
+    except (RuntimeError, KeyError, TypeError) as e:  # shapes or names that do not fit
+        raise ckpt.CheckpointError(
+            f"checkpoint {path} does not fit the networks {run_dir}/config.yaml describes "
+            f"({str(e).splitlines()[0]}): it belongs to another run or another vasctk"
+        ) from None
     return agent, cfg
