@@ -263,3 +263,54 @@ def test_setups_that_cannot_learn_are_refused_before_anything_is_written(tmp_pat
         out = res.stdout + res.stderr
         assert res.returncode == 2 and says in out and "Traceback" not in out, out[-2000:]
         assert not (run_dir / "checkpoints").exists() and not (run_dir / "metrics.parquet").exists()
+
+
+def test_a_damaged_replay_buffer_is_refused_on_resume_with_the_way_out(tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    res = vasctk(
+        "train", *SMOKE, "train.mode=sync", "train.total_steps=150", "algo.learning_starts=64",
+        "train.eval_every=0", f"hydra.run.dir={run}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    replay = run / "checkpoints" / "replay"
+    assert replay.is_dir() and not (run / "checkpoints" / "replay.tmp").exists()
+    damaged = tmp_path / "damaged"
+    shutil.copytree(run, damaged)
+    memmap = max(
+        (damaged / "checkpoints" / "replay").rglob("*.memmap"), key=lambda p: p.stat().st_size
+    )
+    memmap.write_bytes(memmap.read_bytes()[: memmap.stat().st_size // 2])  # truncated
+    res = vasctk("train", f"resume={damaged}", "train.total_steps=200")
+    out = res.stdout + res.stderr
+    assert res.returncode == 2 and "does not match the digests" in out, out[-2000:]
+    assert memmap.name in out and "train.resume_buffer=false" in out and "Traceback" not in out
+    res = vasctk("train", f"resume={damaged}", "train.total_steps=200", "train.resume_buffer=false")
+    out = res.stdout + res.stderr
+    assert res.returncode == 0 and "resuming with an empty replay buffer" in out, out[-2000:]
+
+
+def test_a_pickle_in_a_replay_buffer_is_never_read(tmp_path):
+    import pickle
+    import shutil
+
+    run = tmp_path / "run"
+    res = vasctk(
+        "train", *SMOKE, "train.mode=sync", "train.total_steps=150", "algo.learning_starts=64",
+        "train.eval_every=0", f"hydra.run.dir={run}",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    replay = run / "checkpoints" / "replay"
+    assert not (replay / "prefetch.pkl").exists()  # vasctk keeps none
+    proof = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            return (shutil.copyfile, (str(run / "config.yaml"), str(proof)))
+
+    (replay / "prefetch.pkl").write_bytes(pickle.dumps(Payload()))
+    res = vasctk("train", f"resume={run}", "train.total_steps=200")
+    out = res.stdout + res.stderr
+    assert res.returncode == 2 and "prefetch.pkl is a pickle" in out, out[-2000:]
+    assert not proof.exists()  # the crafted file did not run

@@ -333,6 +333,9 @@ class TrainConfig:
     checkpoint_every: int = 10_000  # env steps; 0 = only last and best
     log_every: int = 500  # env steps between metric rows
     buffer_storage: str = "memmap"  # memmap (on disk, under the run dir) | memory
+    # resume= reads checkpoints/replay back only if it verifies against the digests in
+    # last.pt; false resumes with an empty buffer instead (the way out of a damaged one)
+    resume_buffer: bool = True
     tensorboard: bool = False  # the older switch: same as adding tensorboard to `logger`
     progress: bool = True
     ray_address: str = ""  # "" = start a local Ray instance

@@ -12,6 +12,7 @@ Modes (``train.mode``):
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 import multiprocessing as mp
@@ -236,6 +237,18 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def folder_digests(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``folder``, by path relative to it."""
+    out = {}
+    for f in sorted(p for p in Path(folder).rglob("*") if p.is_file()):
+        h = hashlib.sha256()
+        with open(f, "rb") as stream:
+            for chunk in iter(lambda: stream.read(1 << 20), b""):
+                h.update(chunk)
+        out[str(f.relative_to(folder))] = h.hexdigest()
+    return out
+
+
 def refuse_setups_that_cannot_learn(cfg: Config) -> None:
     """Settings under which a run would go to its end, exit 0 and never learn: refused
     before anything is written, naming the keys."""
@@ -347,8 +360,10 @@ class Trainer:
         ckpt.check_compatible(blob, self.meta, last)
         self.progress = ckpt.restore(blob, self.agent)
         replay = self.ckpt_dir / "replay"
-        if replay.is_dir():
-            self.buffer.loads(str(replay))
+        if replay.is_dir() and not self.cfg.train.resume_buffer:
+            log.warning("train.resume_buffer=false: resuming with an empty replay buffer")
+        elif replay.is_dir():
+            self._load_buffer(replay, blob["meta"].get("replay_digests"), last)
         log.info(
             "resuming %s at %d env steps, %d updates (%d transitions in the buffer)",
             self.run_dir,
@@ -357,11 +372,55 @@ class Trainer:
             len(self.buffer),
         )
 
+    def _load_buffer(self, replay: Path, digests: dict | None, last: Path) -> None:
+        """The saved replay buffer, after its files match the digests ``last.pt`` holds."""
+        way_out = (
+            f"resume without it: vasctk train resume={self.run_dir} train.resume_buffer=false "
+            "(the run goes on with an empty buffer)"
+        )
+        if (replay / "prefetch.pkl").exists():
+            raise TrainingError(
+                f"{replay}/prefetch.pkl is a pickle, which would run code when read, and vasctk "
+                f"does not write one (a buffer saved by an older vasctk, or by someone else); "
+                f"{way_out}"
+            )
+        if digests is not None:
+            found = folder_digests(replay)
+            bad = sorted(k for k in set(digests) | set(found) if digests.get(k) != found.get(k))
+            if bad:
+                raise TrainingError(
+                    f"the replay buffer in {replay} does not match the digests in {last} "
+                    f"({', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''} damaged, missing or "
+                    f"unexpected); {way_out}"
+                )
+        try:
+            self.buffer.loads(str(replay))
+        except Exception as e:  # TorchRL raises JSON, OS and runtime errors for a bad folder
+            raise TrainingError(
+                f"the replay buffer in {replay} cannot be read ({type(e).__name__}: "
+                f"{str(e).splitlines()[0] if str(e) else ''}); {way_out}"
+            ) from None
+
     def save(self, periodic: bool = False) -> Path:
         self.progress.wall_time = self.metrics.wall_time()
-        last = ckpt.save(self.ckpt_dir / "last.pt", self.agent, self.progress, self.meta)
+        meta = self.meta
         if len(self.buffer):
-            self.buffer.dumps(str(self.ckpt_dir / "replay"))
+            # written beside the old one, then swapped in: a crash leaves a whole buffer
+            # (and last.pt's digests say which one)
+            tmp, replay = self.ckpt_dir / "replay.tmp", self.ckpt_dir / "replay"
+            self.ckpt_dir.mkdir(parents=True, exist_ok=True)
+            shutil.rmtree(tmp, ignore_errors=True)
+            self.buffer.dumps(str(tmp))
+            # TorchRL pickles its (unused, empty) prefetch queue: a file a resume would
+            # unpickle, so it is not kept (loads() does without it)
+            (tmp / "prefetch.pkl").unlink(missing_ok=True)
+            meta = {**self.meta, "replay_digests": folder_digests(tmp)}
+            old = self.ckpt_dir / "replay.old"
+            if replay.exists():
+                replay.rename(old)
+            tmp.rename(replay)
+            shutil.rmtree(old, ignore_errors=True)
+        last = ckpt.save(self.ckpt_dir / "last.pt", self.agent, self.progress, meta)
         if periodic:
             ckpt.save(
                 self.ckpt_dir / f"step_{self.progress.env_steps:08d}.pt",
