@@ -376,7 +376,8 @@ def test_serial_backend_without_port_camera_or_calibration_names_them():
     assert "backend.port=<serial port>" in res.stdout + res.stderr
 
 
-def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_ctrl_c_or_sigterm_mid_episode_stops_the_robot(robot, tmp_path, sig, status):
     ep, cal, folder = robot
     proc = subprocess.Popen(
         [sys.executable, "-m", "vasctk.cli", "record", *_serial(ep, cal), "policy=forward",
@@ -393,10 +394,10 @@ def test_ctrl_c_mid_episode_stops_the_robot(robot, tmp_path):
     # the clock before the signal: on a loaded machine this process can lose its core between
     # the two calls while the recorder stops the robot on the other one
     interrupted = time.monotonic()
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     proc.wait(timeout=slow(30))
     stops = [e for e in _events(folder) if e["event"] == "stop" and e["t"] >= interrupted]
     output = proc.stdout.read()
-    assert proc.returncode == 130, output[-2000:]  # a clean exit, as a shell expects
+    assert proc.returncode == status, output[-2000:]  # a clean exit, as a shell expects
     assert "Traceback" not in output and "KeyboardInterrupt" not in output
     assert stops and stops[0]["t"] - interrupted < 1.0, (_events(folder)[-5:], output[-2000:])

@@ -7,7 +7,9 @@ import dataclasses
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -421,16 +423,34 @@ def _strict_switches(schema: type, args: list[str]) -> str | None:
     return None
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM outside training, unwound as Ctrl-C is."""
+
+
+def _terminated(signum, frame) -> None:
+    raise _Terminated
+
+
 def _hydra(cmd: Command, args: list[str]) -> int:
     from .config.validate import ConfigError, validate
 
     def guarded(node: DictConfig) -> None:  # a value out of range ends every command alike
+        # SIGTERM (a scheduler, `kill`) unwinds as Ctrl-C does, so a command driving the
+        # robot sends STOP at once instead of leaving its last move to expire
+        in_main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGTERM, _terminated) if in_main else None
         try:
             with _exit_2_on(ConfigError):
                 cmd.run(validate(OmegaConf.to_object(node)))
+        except _Terminated:
+            log.warning("terminated (SIGTERM): stopped, the robot sent STOP if one was driven")
+            raise SystemExit(143) from None
         except KeyboardInterrupt:  # Ctrl-C outside training (which saves and exits itself)
             log.warning("interrupted (Ctrl-C): stopped")
             raise SystemExit(130) from None
+        finally:
+            if in_main:
+                signal.signal(signal.SIGTERM, previous)
 
     register_configs(cmd.schema)
     sys.argv = [f"vasctk-{'-'.join(cmd.words)}", *args]
