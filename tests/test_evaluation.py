@@ -262,3 +262,22 @@ def test_a_checkpoint_of_another_algorithm_is_named_as_such(tmp_path, dsac_run):
     out = res.stdout + res.stderr
     assert res.returncode == 2 and "was written by algo=sac_discrete" in out, out[-2000:]
     assert "config.yaml says algo=dsac_ae" in out and "Traceback" not in out
+
+
+def test_a_run_exported_as_a_policy_evaluates_the_same_and_is_small(tmp_path, dsac_run):
+    out = tmp_path / "policy"
+    res = vasctk("export", f"run={dsac_run}", "format=run", f"out={out}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert sorted(p.name for p in out.iterdir()) == ["checkpoints", "config.yaml", "overrides.yaml"]
+    full = (dsac_run / "checkpoints" / "best.pt").stat().st_size
+    assert (out / "checkpoints" / "best.pt").stat().st_size < 0.6 * full  # no optimiser state
+    runs = []
+    for run in (dsac_run, out):
+        res = vasctk("eval", f"run={run}", "eval.episodes=2", "eval.seed=30000")
+        assert res.returncode == 0, res.stderr[-3000:]
+        (folder,) = (run / "eval").glob("paper-best-*seed30000*")
+        runs.append(pd.read_parquet(folder / "episodes.parquet"))
+    cols = ["seed", "success", "steps", "total_reward"]
+    pd.testing.assert_frame_equal(runs[0][cols], runs[1][cols])  # the same policy
+    res = vasctk("train", f"resume={out}")
+    assert res.returncode == 2 and "no checkpoints/last.pt there" in res.stdout + res.stderr

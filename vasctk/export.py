@@ -1,4 +1,10 @@
-"""`vasctk export run=<dir> format=torchscript|onnx`: the actor for deployment.
+"""`vasctk export run=<dir> format=torchscript|onnx|run`: the actor for deployment, or the
+run as a policy to share.
+
+``format=run`` writes a run directory that holds only what evaluating needs: ``config.yaml``,
+``overrides.yaml`` and ``checkpoints/best.pt`` without the optimisers' state (a few MB, not
+the training checkpoint's tens): `vasctk eval run=<it>` runs it, on the run's own protocol
+or on another plate; it cannot be resumed.
 
 The exported model is encoder + policy head, deterministic: the action index for the
 discrete algorithms, tanh(μ) ∈ [-1, 1]² for continuous SAC. Input: a batch of observations
@@ -10,6 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 import time
 from pathlib import Path
 
@@ -19,11 +26,12 @@ from torch import nn
 
 from .algos.networks import for_export
 from .evaluation.policies import sample_observations
+from .runs import checkpoint as ckpt
 from .runs.artifacts import load_agent, resolve_checkpoint
 from .train.actor_runtime import exporter_quiet
 
 log = logging.getLogger(__name__)
-FORMATS = ("torchscript", "onnx")
+FORMATS = ("torchscript", "onnx", "run")
 
 
 class DeployedActor(nn.Module):
@@ -48,11 +56,37 @@ def median_ms(fn, x, calls: int = 200) -> float:
     return float(np.median(times) * 1e3)
 
 
+def export_run(run_dir: Path, checkpoint: str, out: Path) -> dict:
+    """The run as a policy to share: its config and ``checkpoint`` as ``best.pt``, less the
+    optimisers' state, in ``out`` (a run directory `vasctk eval` accepts)."""
+    run_dir, out = Path(run_dir), Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise ValueError(f"out={out} is not empty: give a new folder for the exported run")
+    agent, _ = load_agent(run_dir, checkpoint)  # it loads under the run's config
+    blob = ckpt.read(run_dir / "checkpoints" / f"{checkpoint}.pt")
+    (out / "checkpoints").mkdir(parents=True)
+    for name in ("config.yaml", "overrides.yaml"):
+        if (run_dir / name).is_file():
+            shutil.copyfile(run_dir / name, out / name)
+    if not (out / "overrides.yaml").is_file():  # a run made before the trainer wrote one
+        shutil.copyfile(run_dir / ".hydra" / "overrides.yaml", out / "overrides.yaml")
+    p = blob["progress"]
+    progress = ckpt.Progress(**{**p, "best_score": tuple(p["best_score"])})
+    path = ckpt.save(
+        out / "checkpoints" / "best.pt", agent, progress, blob["meta"], optimizers=False
+    )
+    size = path.stat().st_size
+    log.info("exported %s (%s) as a policy run: %s, %.1f MB", run_dir, checkpoint, out, size / 1e6)
+    return {"format": "run", "checkpoint": checkpoint, "out": str(out), "bytes": size}
+
+
 def export(run_dir: Path, fmt: str, checkpoint: str = "best", out: Path | None = None) -> dict:
     if fmt not in FORMATS:
-        raise ValueError(f"format='{fmt}' is unknown: use torchscript or onnx")
+        raise ValueError(f"format='{fmt}' is unknown: use torchscript, onnx or run")
     run_dir = Path(run_dir)
     checkpoint = resolve_checkpoint(run_dir, checkpoint)
+    if fmt == "run":
+        return export_run(run_dir, checkpoint, out or run_dir / "export" / f"policy_{checkpoint}")
     agent, cfg = load_agent(run_dir, checkpoint)
     discrete = cfg.action.kind == "discrete"
     model = DeployedActor(for_export(agent.actor), discrete).eval()

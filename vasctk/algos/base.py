@@ -167,8 +167,10 @@ class Agent:
             )
         for k, m in self.modules.items():
             m.load_state_dict(state["modules"][k])
+        # a policy exported to share (vasctk export format=run) holds no optimiser state
         for k, o in self.optimizers.items():
-            o.load_state_dict(state["optimizers"][k])
+            if k in state["optimizers"]:
+                o.load_state_dict(state["optimizers"][k])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])
         self.updates = int(state["updates"])

@@ -114,7 +114,8 @@ class ReportCommand:
 
 @dataclass
 class ExportCommand:
-    """``vasctk export run=<run dir> format=torchscript|onnx [checkpoint=best] [out=FILE]``."""
+    """``vasctk export run=<run dir> format=torchscript|onnx|run [checkpoint=best] [out=PATH]``
+    (``run``: a run directory of the policy alone, to share)."""
 
     run: str = ""
     format: str = "torchscript"

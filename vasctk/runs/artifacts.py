@@ -122,7 +122,7 @@ def load_agent(
     )
     try:
         ckpt.restore(blob, agent, restore_rng=False)
-    except (RuntimeError, KeyError, TypeError) as e:  # shapes or names that do not fit
+    except (RuntimeError, KeyError, TypeError, ValueError) as e:  # shapes or names unfit
         raise ckpt.CheckpointError(
             f"checkpoint {path} does not fit the networks {run_dir}/config.yaml describes "
             f"({str(e).splitlines()[0]}): it belongs to another run or another vasctk"

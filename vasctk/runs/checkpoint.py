@@ -63,14 +63,19 @@ def _set_rng_state(state: dict) -> None:
     random.setstate((py["version"], tuple(py["internal"].tolist()), py["gauss_next"]))
 
 
-def save(path: Path, agent: Agent, progress: Progress, meta: dict) -> Path:
+def save(path: Path, agent: Agent, progress: Progress, meta: dict, optimizers: bool = True) -> Path:
+    """``agent`` and ``progress`` at ``path``; ``optimizers=False`` leaves the optimisers'
+    state out (a policy to evaluate, a third of the size; it cannot be resumed)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = io.BytesIO()
+    state = agent.state_dict()
+    if not optimizers:
+        state["optimizers"] = {}
     torch.save(
         {
             "meta": meta,
-            "agent": agent.state_dict(),
+            "agent": state,
             "progress": asdict(progress),
             "rng": _rng_state(),
         },

@@ -358,6 +358,11 @@ class Trainer:
         last = self.ckpt_dir / "last.pt"
         blob = ckpt.read(last)
         ckpt.check_compatible(blob, self.meta, last)
+        if not blob["agent"]["optimizers"]:
+            raise TrainingError(
+                f"{last} holds a policy without its optimisers' state (an exported run): it "
+                "evaluates, it does not resume; train anew from its config"
+            )
         self.progress = ckpt.restore(blob, self.agent)
         replay = self.ckpt_dir / "replay"
         if replay.is_dir() and not self.cfg.train.resume_buffer:
