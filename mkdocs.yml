@@ -46,7 +46,8 @@ nav:
       - Overview: results/README.md
       - Learning that works: results/learning.md
       - Current:
-          - zero_shot: results/zero_shot/report.md
+          - zero_shot: results/zero_shot/study.md
+          - zero_shot report: results/zero_shot/report.md
           - quickstart_backends: results/quickstart_backends/report.md
           - fig1_state_backends: results/fig1_state_backends/report.md
           - arch_state_mujoco: results/arch_state_mujoco/report.md

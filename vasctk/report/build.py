@@ -33,6 +33,7 @@ import pandas as pd
 from .runs import GROUP_KEYS, Run, find_runs
 from .stats import (
     RESAMPLES,
+    evaluation_label,
     held_out_episodes,
     improvement_table,
     plot_performance_profiles,
@@ -200,7 +201,7 @@ def eval_table(runs: list[Run]) -> pd.DataFrame:
         for f in sorted((r.path / "eval").glob("*/summary.csv")):
             s = pd.read_csv(f)
             wide = s.pivot(index="split", columns="metric", values="mean").reset_index()
-            wide.insert(0, "evaluation", f.parent.name)
+            wide.insert(0, "evaluation", evaluation_label(f.parent))
             wide.insert(0, "group", r.group)
             wide.insert(1, "seed", r.tags.get("seed"))
             wide["episodes"] = wide.split.map(s.groupby("split").n.first())
@@ -293,7 +294,7 @@ ARCHIVED_GLOBS = (
 
 def archive_name(run: Run) -> str:
     """``dsac_ae-focal-dense-fig1-image-seed0``: the group and seed, readable in a listing."""
-    parts = [str(run.tags.get(k, "unknown")) for k in GROUP_KEYS]
+    parts = [re.sub(r"[^\w.+-]", "_", str(run.tags.get(k, "unknown"))) for k in GROUP_KEYS]
     # a swept setting by its last name: algo.precision=bf16 → precision_bf16
     parts += [re.sub(r"[^\w.+-]", "_", f"{k.split('.')[-1]}_{v}") for k, v in run.swept.items()]
     return "-".join([*parts, f"seed{run.tags.get('seed', 'unknown')}"])

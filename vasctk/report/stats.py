@@ -13,6 +13,7 @@ U of the two groups' seed rates over the number of pairs, bootstrapped over the 
 from __future__ import annotations
 
 import itertools
+import re
 import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -95,6 +96,15 @@ def probability_of_improvement(x_rates: np.ndarray, y_rates: np.ndarray, seed: i
     return Estimate(value, low, high, len(x) + len(y), 0)
 
 
+def evaluation_label(folder: Path) -> str:
+    """An evaluation's folder name; one whose checkpoint was selected on val
+    (``selection.csv``) is named by that, not by the step each seed's selection chose, so
+    the seeds of one study pool."""
+    if (folder / "selection.csv").is_file():
+        return re.sub(r"^([a-z]+)-step_\d+", r"\1-selected_on_val", folder.name)
+    return folder.name
+
+
 def held_out_episodes(runs: list) -> pd.DataFrame:
     """Every `vasctk eval` episode of these runs: group, evaluation, split, run, success."""
     frames = []
@@ -103,7 +113,11 @@ def held_out_episodes(runs: list) -> pd.DataFrame:
             ep = pd.read_csv(f, usecols=lambda c: c in ("success", "split"))
             # the folder names the protocol, checkpoint and episode seeds: alike across a
             # group's seeds, so the seeds of one evaluation are pooled
-            ep["group"], ep["evaluation"], ep["run"] = r.group, f.parent.name, str(r.path)
+            ep["group"], ep["evaluation"], ep["run"] = (
+                r.group,
+                evaluation_label(f.parent),
+                str(r.path),
+            )
             frames.append(ep)
     if not frames:
         return pd.DataFrame(columns=["group", "evaluation", "split", "run", "success"])
