@@ -136,3 +136,27 @@ def test_training_across_a_mixed_set_then_its_split_evaluation(tmp_path):
     episodes = pd.read_parquet(out / "episodes.parquet")
     assert set(episodes.split) == {"val"} and set(episodes.phantom) == set(val)
     assert (out / "selection.csv").is_file()
+
+
+def test_the_published_zero_shot_policy_evaluates_on_a_plate_of_ones_own(tmp_path):
+    """What the README promises a fresh clone: the committed policy on a user's mask."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[1] / "docs" / "results" / "zero_shot"
+    policy = tmp_path / "policy"  # a copy: the test writes nothing into the repository
+    shutil.copytree(results / "policy", policy, ignore=shutil.ignore_patterns("eval"))
+    plate = json.loads((results / "plates" / "plates.json").read_text())["renal"]
+    res = vasctk(
+        "eval", f"run={policy}", "phantom=mask",
+        f"phantom.mask_path={results / 'plates' / 'renal.png'}",
+        f"phantom.outset_px={plate['outset_px']}".replace(" ", ""),
+        f"phantom.targets_px={plate['targets_px']}".replace(" ", ""), "eval.episodes=2",
+        timeout=slow(300),
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    (out,) = (policy / "eval").glob("plate-mask_renal-*")
+    policies = pd.read_csv(out / "policies.csv").set_index("policy")
+    assert policies.loc["best", "episodes"] == 2
+    assert policies.loc["best", "success"] >= 0.5  # 10 of 10 at publication
