@@ -265,19 +265,25 @@ def test_setups_that_cannot_learn_are_refused_before_anything_is_written(tmp_pat
         assert not (run_dir / "checkpoints").exists() and not (run_dir / "metrics.parquet").exists()
 
 
-def test_a_damaged_replay_buffer_is_refused_on_resume_with_the_way_out(tmp_path):
-    import shutil
-
-    run = tmp_path / "run"
+@pytest.fixture(scope="module")
+def stopped_run(tmp_path_factory):
+    """A short sync run that ended with its replay buffer saved, for the resume checks."""
+    run = tmp_path_factory.mktemp("stopped") / "run"
     res = vasctk(
         "train", *SMOKE, "train.mode=sync", "train.total_steps=150", "algo.learning_starts=64",
         "train.eval_every=0", f"hydra.run.dir={run}",
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
-    replay = run / "checkpoints" / "replay"
-    assert replay.is_dir() and not (run / "checkpoints" / "replay.tmp").exists()
+    return run
+
+
+def test_a_damaged_replay_buffer_is_refused_on_resume_with_the_way_out(stopped_run, tmp_path):
+    import shutil
+
+    replay = stopped_run / "checkpoints" / "replay"
+    assert replay.is_dir() and not (stopped_run / "checkpoints" / "replay.tmp").exists()
     damaged = tmp_path / "damaged"
-    shutil.copytree(run, damaged)
+    shutil.copytree(stopped_run, damaged)
     memmap = max(
         (damaged / "checkpoints" / "replay").rglob("*.memmap"), key=lambda p: p.stat().st_size
     )
@@ -291,16 +297,12 @@ def test_a_damaged_replay_buffer_is_refused_on_resume_with_the_way_out(tmp_path)
     assert res.returncode == 0 and "resuming with an empty replay buffer" in out, out[-2000:]
 
 
-def test_a_pickle_in_a_replay_buffer_is_never_read(tmp_path):
+def test_a_pickle_in_a_replay_buffer_is_never_read(stopped_run, tmp_path):
     import pickle
     import shutil
 
     run = tmp_path / "run"
-    res = vasctk(
-        "train", *SMOKE, "train.mode=sync", "train.total_steps=150", "algo.learning_starts=64",
-        "train.eval_every=0", f"hydra.run.dir={run}",
-    )  # fmt: skip
-    assert res.returncode == 0, res.stderr[-3000:]
+    shutil.copytree(stopped_run, run)
     replay = run / "checkpoints" / "replay"
     assert not (replay / "prefetch.pkl").exists()  # vasctk keeps none
     proof = tmp_path / "ran"
