@@ -54,3 +54,8 @@ def test_a_wheel_installed_into_a_fresh_venv_runs_its_commands_from_any_director
     _run([vasctk, "phantom", "show", "phantom=arch", "out=arch.png"], elsewhere)
     assert (elsewhere / "arch.png").stat().st_size > 1000
     assert _run([python, "-c", GYM], elsewhere).endswith("(12,)")
+    # the certification of the generated anatomy sets ships with the package
+    certified = (
+        "from vasctk.phantoms.anatomy_sets import manifest; print(len(manifest()['anatomies']))"
+    )
+    assert int(_run([python, "-c", certified], elsewhere)) >= 64

@@ -46,9 +46,13 @@ def geometry_digest(tree: VesselTree) -> str:
 
 @cache
 def manifest() -> dict:
-    """The certification record; empty sets when the file is absent."""
+    """The certification record (shipped with the package)."""
     if not MANIFEST.exists():
-        return {"anatomies": {}}
+        raise PhantomError(
+            f"{MANIFEST} is missing (an install without vasctk's package data?): without it "
+            "no generated anatomy's targets are certified; reinstall, or rebuild it with "
+            "make anatomy-sets"
+        )
     try:
         data = json.loads(MANIFEST.read_text())
     except json.JSONDecodeError as e:
