@@ -2,9 +2,9 @@
 run as a policy to share.
 
 ``format=run`` writes a run directory that holds only what evaluating needs: ``config.yaml``,
-``overrides.yaml`` and ``checkpoints/best.pt`` without the optimisers' state (a few MB, not
-the training checkpoint's tens): `vasctk eval run=<it>` runs it, on the run's own protocol
-or on another plate; it cannot be resumed.
+``overrides.yaml`` and ``checkpoints/best.pt`` without the optimisers' state (6.0 MB against
+the training checkpoint's 13.2 MB for docs/results/zero_shot/policy): `vasctk eval run=<it>`
+runs it, on the run's own protocol or on another plate; it cannot be resumed.
 
 The exported model is encoder + policy head, deterministic: the action index for the
 discrete algorithms, tanh(μ) ∈ [-1, 1]² for continuous SAC. Input: a batch of observations
@@ -22,12 +22,19 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import yaml
 from torch import nn
 
 from .algos.networks import for_export
 from .evaluation.policies import sample_observations
 from .runs import checkpoint as ckpt
-from .runs.artifacts import load_agent, resolve_checkpoint
+from .runs.artifacts import (
+    agent_from,
+    load_agent,
+    load_run_config,
+    resolve_checkpoint,
+    run_overrides,
+)
 from .train.actor_runtime import exporter_quiet
 
 log = logging.getLogger(__name__)
@@ -62,18 +69,15 @@ def export_run(run_dir: Path, checkpoint: str, out: Path) -> dict:
     run_dir, out = Path(run_dir), Path(out)
     if out.exists() and any(out.iterdir()):
         raise ValueError(f"out={out} is not empty: give a new folder for the exported run")
-    agent, _ = load_agent(run_dir, checkpoint)  # it loads under the run's config
-    blob = ckpt.read(run_dir / "checkpoints" / f"{checkpoint}.pt")
+    source = run_dir / "checkpoints" / f"{checkpoint}.pt"
+    blob = ckpt.read(source)
+    agent = agent_from(blob, source, load_run_config(run_dir))  # it loads under the run's config
     (out / "checkpoints").mkdir(parents=True)
-    for name in ("config.yaml", "overrides.yaml"):
-        if (run_dir / name).is_file():
-            shutil.copyfile(run_dir / name, out / name)
-    if not (out / "overrides.yaml").is_file():  # a run made before the trainer wrote one
-        shutil.copyfile(run_dir / ".hydra" / "overrides.yaml", out / "overrides.yaml")
-    p = blob["progress"]
-    progress = ckpt.Progress(**{**p, "best_score": tuple(p["best_score"])})
+    shutil.copyfile(run_dir / "config.yaml", out / "config.yaml")
+    (out / "overrides.yaml").write_text(yaml.safe_dump(run_overrides(run_dir)))
+    meta = {k: v for k, v in blob["meta"].items() if k != "replay_digests"}  # no buffer here
     path = ckpt.save(
-        out / "checkpoints" / "best.pt", agent, progress, blob["meta"], optimizers=False
+        out / "checkpoints" / "best.pt", agent, ckpt.progress_of(blob), meta, optimizers=False
     )
     size = path.stat().st_size
     log.info("exported %s (%s) as a policy run: %s, %.1f MB", run_dir, checkpoint, out, size / 1e6)

@@ -157,6 +157,25 @@ def _lookup(cfg: object, dotted: str) -> object:
     return node
 
 
+def cannot_learn(cfg: object) -> str | None:
+    """What makes a fresh training run go to its end, exit 0 and never learn (checked when
+    it starts, not when an old run's config is reloaded), or None."""
+    a, t = cfg.algo, cfg.train
+    if a.buffer_size < a.batch_size:
+        return (
+            f"algo.buffer_size={a.buffer_size} is below algo.batch_size={a.batch_size}: the "
+            "replay buffer can never hold one batch; raise algo.buffer_size or lower "
+            "algo.batch_size"
+        )
+    if a.learning_starts >= t.total_steps:
+        return (
+            f"algo.learning_starts={a.learning_starts} is not below train.total_steps="
+            f"{t.total_steps}: the run would end before its first update; lower "
+            "algo.learning_starts or raise train.total_steps"
+        )
+    return None
+
+
 def validate(cfg: object) -> object:
     """Raise :class:`ConfigError` naming every key outside its range; return ``cfg``."""
     bad = []

@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..runs import checkpoint as ckpt
 from ..runs.artifacts import load_agent, load_run_config, resolve_checkpoint
-from .interval import rate_with_interval, wilson
+from .interval import rate_with_interval, success_interval
 from .policies import agent_policy, scripted
 from .protocols import Case, cases, run_cases, select_checkpoint, write_outputs
 
@@ -81,15 +81,13 @@ def evaluate_run(
 ) -> pd.DataFrame:
     run_dir, chosen = resolve_run(run)
     given = [o for o in overrides if o.startswith(EVAL_OVERRIDES)]
+    own = cfg = load_run_config(run_dir, given)
     plate = _with_plate_name([o for o in overrides if o.startswith(PLATE_OVERRIDES)])
-    if (
-        plate
-        and load_run_config(run_dir, given + plate).phantom
-        == load_run_config(run_dir, given).phantom
-    ):
-        plate = []  # the run's own plate (as the robot path passes it): no transfer
+    if plate:
+        cfg = load_run_config(run_dir, given + plate)
+        if cfg.phantom == own.phantom:  # the run's own plate (as the robot path passes it)
+            plate = []
     given += plate
-    cfg = load_run_config(run_dir, given)
     _refuse_changes_to_the_run(run, run_dir, given, cfg, overrides)
     ev = cfg.eval
     discrete = cfg.action.kind == "discrete"
@@ -99,7 +97,10 @@ def evaluate_run(
         return agent_policy(agent, discrete, stochastic=ev.stochastic)
 
     if plate:
-        return _evaluate_on_a_plate(run_dir, cfg, chosen, given, policy_for, progress, video)
+        return _evaluate_on_a_plate(
+            run_dir, cfg, own.phantom.name, chosen, [o for o in given if o not in plate],
+            policy_for, progress, video,
+        )  # fmt: skip
     selection = None
     if chosen is None and ev.select_checkpoint:
         chosen, selection = select_checkpoint(cfg, saved_checkpoints(run_dir), policy_for, progress)
@@ -181,12 +182,11 @@ def selected_on_val(run_dir: Path) -> str | None:
 
 
 def _evaluate_on_a_plate(
-    run_dir: Path, cfg: Config, chosen: str | None, given: list[str], policy_for,
-    progress: bool, video: bool,
+    run_dir: Path, cfg: Config, trained_on: str, chosen: str | None, eval_overrides: list[str],
+    policy_for, progress: bool, video: bool,
 ) -> pd.DataFrame:  # fmt: skip
     """The run's policy on a plate it never saw (every target of it), and the scripted
     baselines on the same episodes: ``eval/plate-<plate>-<checkpoint>/``."""
-    trained_on = load_run_config(run_dir, []).phantom.name
     if chosen is None:
         chosen = selected_on_val(run_dir)
         if chosen is not None:
@@ -194,8 +194,7 @@ def _evaluate_on_a_plate(
         else:
             chosen = resolve_checkpoint(run_dir, cfg.eval.checkpoint)
     label = plate_label(cfg)
-    plate = [o for o in given if o.startswith(PLATE_OVERRIDES)]
-    name = evaluation_name(f"plate-{label}", chosen, [o for o in given if o not in plate])
+    name = evaluation_name(f"plate-{label}", chosen, eval_overrides)
     out_dir = run_dir / "eval" / name
     case_list = plate_cases(cfg)
     log.info(
@@ -224,10 +223,8 @@ def _evaluate_on_a_plate(
         f.write("\n## The same episodes, each policy\n\n")
         f.write("| policy | episodes | success [Wilson 95 % CI] |\n|---|---|---|\n")
         for r in rows:
-            k = round(r["success"] * r["episodes"])
-            f.write(
-                f"| {r['policy']} | {r['episodes']} | {rate_with_interval(k, r['episodes'])} |\n"
-            )
+            share = rate_with_interval(r["successes"], r["episodes"])
+            f.write(f"| {r['policy']} | {r['episodes']} | {share} |\n")
     for r in rows:
         log.info(
             "%s on %s: %.0f%% of %d episodes", r["policy"], label, 100 * r["success"], r["episodes"]
@@ -236,9 +233,9 @@ def _evaluate_on_a_plate(
 
 
 def _success_row(policy: str, episodes: pd.DataFrame) -> dict:
-    n, k = len(episodes), int(episodes["success"].sum())
-    low, high = wilson(k, n)
-    return {"policy": policy, "episodes": n, "success": k / n, "ci_low": low, "ci_high": high}
+    s = success_interval(episodes["success"])
+    return {"policy": policy, "episodes": s["episodes"], "successes": s["successes"],
+            "success": s["mean"], "ci_low": s["mean_low"], "ci_high": s["mean_high"]}  # fmt: skip
 
 
 def _refuse_changes_to_the_run(

@@ -14,6 +14,14 @@ def wilson(successes: int, episodes: int, level: float = 0.95) -> tuple[float, f
     return float(ci.low), float(ci.high)
 
 
+def success_interval(success) -> dict[str, float]:
+    """Episodes, successes, the rate and its Wilson interval of a column of outcomes."""
+    n, k = len(success), int(sum(bool(s) for s in success))
+    low, high = wilson(k, n)
+    return {"episodes": n, "successes": k, "mean": k / n if n else float("nan"),
+            "mean_low": low, "mean_high": high}  # fmt: skip
+
+
 def rate_with_interval(successes: int, episodes: int) -> str:
     """``85 % [64, 95]``: the rate and its Wilson 95 % interval, in percent."""
     low, high = wilson(successes, episodes)

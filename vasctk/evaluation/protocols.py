@@ -56,9 +56,8 @@ def cases(cfg, splits: list[str] | None = None) -> list[Case]:
 
 
 def split_set(anatomies: str, split: str) -> str:
-    """The anatomy set a split of ``eval.anatomies`` draws from."""
-    if anatomies not in ("thesis", "mixed"):
-        raise ValueError(f"eval.anatomies={anatomies!r} is unknown: use thesis or mixed")
+    """The anatomy set a split of ``eval.anatomies`` (thesis or mixed, checked when
+    the config is built) draws from."""
     return split if anatomies == "thesis" else f"{anatomies}_{split}"
 
 

@@ -20,7 +20,7 @@ from tqdm import tqdm
 from ..config.compose import compose
 from ..env.make import assemble
 from ..phantoms.anatomies import generate_anatomy, kind_of
-from ..phantoms.anatomy_sets import ANATOMY_SETS, MANIFEST, PREFIX, geometry_digest, members
+from ..phantoms.anatomy_sets import MANIFEST, MIXED_SETS, geometry_digest, members
 from .episodes import run_episode
 from .expert import ExpertPolicy
 
@@ -30,7 +30,6 @@ OVERRIDES = ("backend=mujoco",)
 EPISODES = 3
 MAX_STEPS = 500
 SEED = 50000
-MIXED = [name for name in ANATOMY_SETS if name not in PREFIX]
 
 
 def certify_anatomy(
@@ -79,7 +78,7 @@ def certify(sets: list[str], workers: int = 2) -> dict:
             "max_steps": MAX_STEPS,
             "seeds": f"{SEED}+",
         },
-        "sets": {s: _counts(s, table) for s in MIXED},
+        "sets": {s: _counts(s, table) for s in MIXED_SETS},
         "anatomies": dict(sorted(table.items())),
     }
     MANIFEST.write_text(json.dumps(record, indent=1) + "\n")
@@ -101,7 +100,7 @@ def main(argv: list[str] | None = None) -> None:
         prog="python -m vasctk.evaluation.reachability",
         description="Certify which targets of the mixed anatomy sets the expert reaches.",
     )
-    parser.add_argument("--sets", nargs="+", default=MIXED, choices=MIXED)
+    parser.add_argument("--sets", nargs="+", default=MIXED_SETS, choices=MIXED_SETS)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")

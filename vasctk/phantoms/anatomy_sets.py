@@ -32,7 +32,8 @@ ANATOMY_SETS: dict[str, list[int]] = {
     "mixed_val": list(range(2000, 2008)),
     "mixed_test": list(range(3000, 3024)),
 }
-PREFIX = {"train": "proc", "val": "proc", "test": "proc"}
+PREFIX = {"train": "proc", "val": "proc", "test": "proc"}  # the others: anat
+MIXED_SETS = [name for name in ANATOMY_SETS if name not in PREFIX]
 
 
 def geometry_digest(tree: VesselTree) -> str:

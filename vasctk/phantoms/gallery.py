@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from . import load
-from .anatomy_sets import ANATOMY_SETS, PREFIX, anatomy_set, members
+from .anatomy_sets import MIXED_SETS, anatomy_set, members
 from .render import show_set
 
 
@@ -16,7 +16,7 @@ def draw_sets(folder: Path) -> list[Path]:
     from ..config.schema import PhantomConfig
 
     out = []
-    for name in (s for s in ANATOMY_SETS if s not in PREFIX):
+    for name in MIXED_SETS:
         trees = [load(PhantomConfig(name=a)) for a in anatomy_set(name)]
         left_out = len(members(name)) - len(trees)
         title = (

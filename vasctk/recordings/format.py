@@ -57,6 +57,13 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _arrays(data: bytes) -> dict[str, np.ndarray]:
+    """An episode file's arrays; ValueError for one that is not plain data (never
+    unpickled)."""
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        return {name: z[name] for name in z.files}
+
+
 class RecordingWriter:
     """Appends episodes to a recording folder (new, or an existing one of the same kind)."""
 
@@ -232,7 +239,8 @@ class Recording:
             out.append((p.name, sum(1 for line in p.read_text().splitlines() if line.strip())))
         return out
 
-    def episode(self, k: int) -> Episode:
+    def _verified_bytes(self, k: int) -> tuple[Path, bytes]:
+        """Episode ``k``'s file and bytes, after its size and checksum match the index."""
         if not 0 <= k < len(self.index):
             raise RecordingError(f"{self.path} has {len(self.index)} episodes; no episode {k}")
         entry = self.index[k]
@@ -246,9 +254,12 @@ class Recording:
             )
         if _sha256(data) != entry["sha256"]:
             raise RecordingError(f"episode {k}: {f} is corrupted (checksum mismatch)")
+        return f, data
+
+    def episode(self, k: int) -> Episode:
+        f, data = self._verified_bytes(k)
         try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                arrays = {name: z[name] for name in z.files}
+            arrays = _arrays(data)
         except ValueError as e:  # an object array: loading it would unpickle
             raise RecordingError(
                 f"episode {k}: {f} holds an array that is not plain data ({e}); it is not "
@@ -257,14 +268,16 @@ class Recording:
         return Episode(k, f, arrays)
 
     def intact(self) -> list[int]:
-        """The listed episodes that verify (size, checksum, arrays): the ones a replay serves."""
+        """The listed episodes whose files are there with their recorded size and checksum:
+        the ones a replay serves (read, not decompressed: a replay loads each when it
+        starts it, and skips one whose arrays then disagree)."""
         out = []
         for k in range(len(self.index)):
             try:
-                if not episode_problems(self.episode(k)):
-                    out.append(k)
-            except (RecordingError, OSError, ValueError):
+                self._verified_bytes(k)
+            except (RecordingError, OSError):
                 continue
+            out.append(k)
         return out
 
     def unlisted_files(self) -> list[Path]:
@@ -319,8 +332,7 @@ class Recording:
         for f in sorted(self.path.glob("ep_??????.npz")):
             data = f.read_bytes()
             try:
-                with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                    arrays = {name: z[name] for name in z.files}
+                arrays = _arrays(data)
                 problems = episode_problems(Episode(int(f.name[3:9]), f, arrays))
             except (OSError, ValueError, EOFError) as e:  # not a readable npz
                 problems = [f"{f.name} does not load ({type(e).__name__})"]

@@ -371,29 +371,24 @@ def _markdown_to_html(md: str, out_dir: Path) -> str:
     return f"<!doctype html><html><head>{head}</head><body>{body}</body></html>\n"
 
 
-def baseline_episodes(paths: list[Path]) -> pd.DataFrame:
-    """The scripted policies' episodes beside the runs (``<path>/baselines/<policy>/``, as
-    ``ReportWhenSweepEnds(baselines=...)`` writes them): policy, split, success."""
-    frames = []
-    for path in paths:
-        for f in sorted(Path(path).glob("baselines/*/episodes.csv")):
-            ep = pd.read_csv(f, usecols=lambda c: c in ("success", "split", "seed", "phantom"))
-            frames.append(ep.assign(policy=f.parent.name))
-    if not frames:
-        return pd.DataFrame(columns=["policy", "split", "success"])
-    return pd.concat(frames, ignore_index=True)
+def baseline_files(paths: list[Path]) -> list[Path]:
+    """The scripted policies' episode tables beside the runs (``<path>/baselines/<policy>/``,
+    as ``ReportWhenSweepEnds(baselines=...)`` writes them)."""
+    return [f for path in paths for f in sorted(Path(path).glob("baselines/*/episodes.csv"))]
 
 
-def baseline_table(episodes: pd.DataFrame) -> pd.DataFrame:
+def baseline_table(files: list[Path]) -> pd.DataFrame:
     """Per scripted policy and split: episodes, success and its Wilson 95 % interval."""
-    from ..evaluation.interval import wilson
+    from ..evaluation.interval import success_interval
 
     rows = []
-    for (policy, split), g in episodes.groupby(["policy", "split"], sort=False):
-        n, k = len(g), int(g.success.sum())
-        low, high = wilson(k, n)
-        rows.append({"policy": policy, "split": split, "episodes": n, "mean": k / n,
-                     "mean_low": low, "mean_high": high})  # fmt: skip
+    for f in files:
+        ep = pd.read_csv(f, usecols=lambda c: c in ("success", "split"))
+        for split, g in ep.groupby("split", sort=False):
+            s = success_interval(g.success)
+            rows.append({"policy": f.parent.name, "split": split, "episodes": s["episodes"],
+                         "mean": s["mean"], "mean_low": s["mean_low"],
+                         "mean_high": s["mean_high"]})  # fmt: skip
     return pd.DataFrame(rows, columns=["policy", "split", "episodes", "mean", "mean_low",
                                        "mean_high"])  # fmt: skip
 
@@ -407,15 +402,14 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
             + ", ".join(str(p) for p in paths)
             + " (a run directory holds .hydra/overrides.yaml and config.yaml)"
         )
-    baselines = baseline_episodes(paths)
+    baselines = baseline_files(paths)
     if archive:
         archive_runs(runs, out_dir)
-        for path in paths:  # the baselines travel with the runs they were measured beside
-            for f in Path(path).glob("baselines/*/episodes.csv"):
-                copy = out_dir / "runs" / "baselines" / f.parent.name / "episodes.csv"
-                copy.parent.mkdir(parents=True, exist_ok=True)
-                if f.resolve() != copy.resolve():
-                    shutil.copyfile(f, copy)
+        for f in baselines:  # the baselines travel with the runs they were measured beside
+            copy = out_dir / "runs" / "baselines" / f.parent.name / "episodes.csv"
+            copy.parent.mkdir(parents=True, exist_ok=True)
+            if f.resolve() != copy.resolve():
+                shutil.copyfile(f, copy)
     runs_df = run_table(runs)
     runs_df.to_csv(out_dir / "runs.csv", index=False)
     miss_df = pd.DataFrame(

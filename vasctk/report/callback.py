@@ -32,15 +32,15 @@ class ReportWhenSweepEnds(Callback):
         from .runs import find_runs
 
         sweep = Path(config.hydra.sweep.dir)
+        runs = find_runs([sweep])[0]
         if self.evaluate:
             from ..evaluation.command import evaluate_run
 
-            for run in find_runs([sweep])[0]:
+            for run in runs:
                 try:
                     evaluate_run(str(run.path), self.evaluate, progress=False)
                 except Exception as e:  # one failed job must not stop the others' results
                     log.error("evaluation of %s failed: %s", run.path, e)
-        runs = find_runs([sweep])[0]
         if self.baselines and runs:
             from ..evaluation.command import evaluate_scripted
             from ..runs.artifacts import load_run_config

@@ -104,7 +104,13 @@ def load_agent(
     run_dir = Path(run_dir)
     cfg = load_run_config(run_dir)
     path = run_dir / "checkpoints" / f"{resolve_checkpoint(run_dir, checkpoint)}.pt"
-    blob = ckpt.read(path)
+    return agent_from(ckpt.read(path), path, cfg, device), cfg
+
+
+def agent_from(blob: dict, path: Path, cfg, device: str = "cpu") -> Agent:
+    """The agent a checkpoint ``blob`` (read from ``path``) holds, under the run's ``cfg``;
+    a checkpoint of another algorithm or other networks is named as such."""
+    run_dir = Path(path).parent.parent
     meta = blob["meta"]
     lacking = [k for k in ("algo", "obs_shape", "action_size") if k not in meta]
     if lacking:
@@ -127,4 +133,4 @@ def load_agent(
             f"checkpoint {path} does not fit the networks {run_dir}/config.yaml describes "
             f"({str(e).splitlines()[0]}): it belongs to another run or another vasctk"
         ) from None
-    return agent, cfg
+    return agent

@@ -65,7 +65,7 @@ def _set_rng_state(state: dict) -> None:
 
 def save(path: Path, agent: Agent, progress: Progress, meta: dict, optimizers: bool = True) -> Path:
     """``agent`` and ``progress`` at ``path``; ``optimizers=False`` leaves the optimisers'
-    state out (a policy to evaluate, a third of the size; it cannot be resumed)."""
+    state out (a policy to evaluate, under half the size; it cannot be resumed)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = io.BytesIO()
@@ -144,10 +144,27 @@ def check_compatible(blob: dict, meta: dict, path: Path) -> None:
             )
 
 
+def progress_of(blob: dict) -> Progress:
+    """The training progress a checkpoint records."""
+    p = blob["progress"]
+    return Progress(**{**p, "best_score": tuple(p["best_score"])})
+
+
 def restore(blob: dict, agent: Agent, restore_rng: bool = True) -> Progress:
     agent.load_state_dict(blob["agent"])
-    p = blob["progress"]
-    progress = Progress(**{**p, "best_score": tuple(p["best_score"])})
     if restore_rng:
         _set_rng_state(blob["rng"])
-    return progress
+    return progress_of(blob)
+
+
+def folder_digests(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``folder``, by path relative to it (a saved replay
+    buffer's, kept in ``last.pt`` and checked on resume)."""
+    out = {}
+    for f in sorted(p for p in Path(folder).rglob("*") if p.is_file()):
+        h = hashlib.sha256()
+        with open(f, "rb") as stream:
+            for chunk in iter(lambda: stream.read(1 << 20), b""):
+                h.update(chunk)
+        out[str(f.relative_to(folder))] = h.hexdigest()
+    return out

@@ -12,7 +12,6 @@ Modes (``train.mode``):
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import math
 import multiprocessing as mp
@@ -39,7 +38,7 @@ from tqdm import tqdm
 from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
 from ..algos.returns import n_step_targets
 from ..config.schema import Config
-from ..config.validate import validate
+from ..config.validate import cannot_learn, validate
 from ..env.make import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
@@ -237,36 +236,6 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def folder_digests(folder: Path) -> dict[str, str]:
-    """SHA-256 of every file under ``folder``, by path relative to it."""
-    out = {}
-    for f in sorted(p for p in Path(folder).rglob("*") if p.is_file()):
-        h = hashlib.sha256()
-        with open(f, "rb") as stream:
-            for chunk in iter(lambda: stream.read(1 << 20), b""):
-                h.update(chunk)
-        out[str(f.relative_to(folder))] = h.hexdigest()
-    return out
-
-
-def refuse_setups_that_cannot_learn(cfg: Config) -> None:
-    """Settings under which a run would go to its end, exit 0 and never learn: refused
-    before anything is written, naming the keys."""
-    a, t = cfg.algo, cfg.train
-    if a.buffer_size < a.batch_size:
-        raise TrainingError(
-            f"algo.buffer_size={a.buffer_size} is below algo.batch_size={a.batch_size}: the "
-            "replay buffer can never hold one batch; raise algo.buffer_size or lower "
-            "algo.batch_size"
-        )
-    if a.learning_starts >= t.total_steps:
-        raise TrainingError(
-            f"algo.learning_starts={a.learning_starts} is not below train.total_steps="
-            f"{t.total_steps}: the run would end before its first update; lower "
-            "algo.learning_starts or raise train.total_steps"
-        )
-
-
 class Trainer:
     """One training run in ``run_dir``: new (``resume=False``) or continued."""
 
@@ -279,8 +248,10 @@ class Trainer:
         except ValueError as e:
             raise TrainingError(str(e)) from None
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
-        if not resume:  # a resumed run may have learned before; it goes on as it was
-            refuse_setups_that_cannot_learn(cfg)
+        # a resumed run may have learned before; it goes on as it was
+        problem = None if resume else cannot_learn(cfg)
+        if problem:
+            raise TrainingError(problem)
         set_host_memory(cfg.train.host_memory)  # before the first large tensor
         a = cfg.algo
         if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.train.prefill:
@@ -390,7 +361,7 @@ class Trainer:
                 f"{way_out}"
             )
         if digests is not None:
-            found = folder_digests(replay)
+            found = ckpt.folder_digests(replay)
             bad = sorted(k for k in set(digests) | set(found) if digests.get(k) != found.get(k))
             if bad:
                 raise TrainingError(
@@ -419,7 +390,7 @@ class Trainer:
             # TorchRL pickles its (unused, empty) prefetch queue: a file a resume would
             # unpickle, so it is not kept (loads() does without it)
             (tmp / "prefetch.pkl").unlink(missing_ok=True)
-            meta = {**self.meta, "replay_digests": folder_digests(tmp)}
+            meta = {**self.meta, "replay_digests": ckpt.folder_digests(tmp)}
             old = self.ckpt_dir / "replay.old"
             if replay.exists():
                 replay.rename(old)
