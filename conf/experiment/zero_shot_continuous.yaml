@@ -2,7 +2,7 @@
 # Zero-shot navigation with continuous SAC: experiment=zero_shot's split, backend and
 # evaluation (train across the 32 anatomies of mixed_train, select on mixed_val, report on
 # the 24 unseen anatomies of mixed_test beside the expert, always-forward and random on the
-# same episodes; 5 seeds, then a report) with experiment=fig1_continuous's learner: the
+# same episodes; 5 seeds of 20k steps, then a report) with experiment=fig1_continuous's learner: the
 # thesis's algorithm and reward with the paper's safe term (−5 on the force limit, as
 # large as the goal bonus at reward scale 0.1), 0.53 rad of rotation an action, 3-step TD
 # targets, 40 expert episodes across the anatomies as demonstrations (a quarter of every
@@ -43,7 +43,7 @@ algo:
 train:
   prefill: expert:40
   mode: sync
-  total_steps: 40000
+  total_steps: 20000
   eval_every: 5000
   eval_episodes: 20
   checkpoint_every: 10000
