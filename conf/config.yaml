@@ -27,3 +27,6 @@ hydra:
     # a parallel sweep signalled stops its workers, each saving last.pt (vasctk/train/sweep_signals.py)
     forward_signals:
       _target_: vasctk.train.sweep_signals.ForwardSignalsToWorkers
+    # a config that cannot run is refused before any directory is written (vasctk/config/refuse.py)
+    refuse:
+      _target_: vasctk.config.refuse.RefuseBeforeWriting

@@ -281,3 +281,25 @@ def test_a_run_exported_as_a_policy_evaluates_the_same_and_is_small(tmp_path, ds
     pd.testing.assert_frame_equal(runs[0][cols], runs[1][cols])  # the same policy
     res = vasctk("train", f"resume={out}")
     assert res.returncode == 2 and "no checkpoints/last.pt there" in res.stdout + res.stderr
+
+
+def test_a_missing_best_checkpoint_is_explained_by_what_the_run_did(tmp_path, dsac_run, caplog):
+    import shutil
+
+    from omegaconf import OmegaConf
+
+    from vasctk.runs.artifacts import resolve_checkpoint
+
+    run = tmp_path / "run"
+    shutil.copytree(dsac_run, run, ignore=shutil.ignore_patterns("replay", "eval"))
+    (run / "checkpoints" / "best.pt").unlink()
+    with caplog.at_level("WARNING"):
+        assert resolve_checkpoint(run, "best") == "last"
+    assert "evaluated during training, so best.pt was deleted" in caplog.text
+    saved = OmegaConf.load(run / "config.yaml")
+    saved.train.eval_every = 0
+    (run / "config.yaml").write_text(OmegaConf.to_yaml(saved))
+    caplog.clear()
+    with caplog.at_level("WARNING"):
+        assert resolve_checkpoint(run, "best") == "last"
+    assert "train.eval_every=0: it never evaluated" in caplog.text

@@ -188,6 +188,10 @@ def test_masks_that_are_not_white_vessels_on_black_are_named(tmp_path):
     white = _plate(tmp_path, "white.png", np.full((200, 200), 255, np.uint8))
     with pytest.raises(PhantomError, match="white everywhere"):
         from_mask(white, (100, 199), [(100, 10)])
+    specks = (grey // 3).copy()  # dim vessels, and a bright marker in a corner
+    specks[2:5, 2:5] = 255
+    with pytest.raises(PhantomError, match=r"only 9 pixels .* outshine the vessels"):
+        from_mask(_plate(tmp_path, "specks.png", specks), (300, 599), [(500, 200)])
     one = np.zeros((100, 100), bool)
     one[10:90, 40:50] = True
     with pytest.raises(PhantomError, match=r"target 0 .* mm from the outset"):

@@ -198,7 +198,9 @@ def test_a_lost_link_ends_with_a_clear_error_and_keeps_the_recording(tmp_path):
 
 
 def test_over_current_stops_within_one_control_step_and_ends_the_episode(tmp_path):
-    res = _record_under_faults(tmp_path, ["emulator.faults.overcurrent_after=8"],
+    # a jam a few millimetres deeper than the reset brings the wire (about 16 mm): the
+    # forward policy reaches it within the episode, the reset does not
+    res = _record_under_faults(tmp_path, ["emulator.faults.overcurrent_beyond_mm=24"],
                                "episodes=1", "env.max_steps=40")  # fmt: skip
     out = tmp_path / "rec"
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
@@ -219,10 +221,23 @@ def test_a_persistent_over_current_ends_the_run_with_an_error(tmp_path):
                                "backend.max_consecutive_safety_stops=3")  # fmt: skip
     out = res.stdout + res.stderr
     assert res.returncode == 2, out[-3000:]
-    assert "3 current-limit stops in a row" in out and "Traceback" not in out
+    assert "over-current" in out and "stopped 3 times in a row" in out
+    assert "Traceback" not in out
     from vasctk.recordings import Recording
 
     assert len(Recording(tmp_path / "rec")) <= 3  # not 20 one-step episodes
+
+
+def test_over_current_stops_while_resetting_are_counted_and_named(tmp_path):
+    # from the first motion command on, every move reads over-current: the first reset
+    # cannot move the wire, and the error says so instead of timing out on the camera
+    res = _record_under_faults(tmp_path, ["emulator.faults.overcurrent_after=1"],
+                               "episodes=5", "env.max_steps=10",
+                               "backend.max_consecutive_safety_stops=3")  # fmt: skip
+    out = res.stdout + res.stderr
+    assert res.returncode == 2, out[-3000:]
+    assert "over-current" in out and "3 of them while resetting the wire" in out
+    assert "check the camera" not in out and "Traceback" not in out
 
 
 def test_a_fault_free_expert_episode_over_the_serial_link_reaches_the_target(tmp_path):
@@ -233,7 +248,8 @@ def test_a_fault_free_expert_episode_over_the_serial_link_reaches_the_target(tmp
     try:
         cal = _calibrate(tmp_path)
         serial = [*_serial(ep, cal), "env.action_interval=0.5"]  # the paper's 0.5 s actions
-        res = vasctk("eval", "policy=expert", "phantom=fork", *serial, "eval.episodes=1",
+        # no phantom=: the plate is the calibration's (made on the emulator's fork)
+        res = vasctk("eval", "policy=expert", *serial, "eval.episodes=1",
                      "env.max_steps=150", f"hydra.run.dir={tmp_path / 'ev'}")  # fmt: skip
     finally:
         _stop(proc)
@@ -244,6 +260,21 @@ def test_a_fault_free_expert_episode_over_the_serial_link_reaches_the_target(tmp
 
     episode = pd.read_csv(tmp_path / "ev" / "episodes.csv").iloc[0]
     assert episode.success and episode.max_force < 0.7e-3 * 1.5
+    assert episode.phantom == "fork"  # labelled from the calibration, not phantom's default
+
+
+def test_a_phantom_that_contradicts_the_calibration_is_refused_before_anything_runs(
+    robot, tmp_path
+):
+    ep, cal, _ = robot  # the emulator runs the straight plate, and its calibration says so
+    assert json.loads((cal / "calibration.json").read_text())["plate"] == "straight"
+    out = tmp_path / "rec"
+    res = vasctk("record", *_serial(ep, cal), "phantom=fork", "policy=forward",
+                 "episodes=1", f"out={out}", f"hydra.run.dir={tmp_path / 'run'}")  # fmt: skip
+    logs = res.stdout + res.stderr
+    assert res.returncode == 2, logs[-3000:]
+    assert "phantom=fork contradicts backend.calibration" in logs and "'straight'" in logs
+    assert "Traceback" not in logs and not out.exists() and not (tmp_path / "run").exists()
 
 
 def test_the_travel_limit_is_reported_once_not_ignored(tmp_path):

@@ -11,11 +11,12 @@ from tensordict import TensorDict
 
 from vasctk.algos import make_agent
 from vasctk.config.compose import compose
+from vasctk.config.validate import ConfigError
 from vasctk.env.make import make_env
 from vasctk.evaluation.policies import sample_observations
 from vasctk.runs import checkpoint as ckpt
 from vasctk.train.policy import make_collector_policy
-from vasctk.train.trainer import Trainer, TrainingError, _make_collector, _spaces
+from vasctk.train.trainer import TrainingError, _make_collector, _spaces
 
 from .conftest import slow, vasctk
 
@@ -111,10 +112,9 @@ def test_the_onnx_runtime_actor_rebuilds_when_the_learners_weights_are_loaded():
         assert torch.allclose(in_ort.module._fast(x), learner.actor(x), atol=1e-5)
 
 
-def test_an_unknown_actor_runtime_is_refused_with_the_choices(tmp_path):
-    cfg = compose([*SMOKE, "train.actor_runtime=tensorrt"])
-    with pytest.raises(TrainingError, match=r"train.actor_runtime=.tensorrt.*auto, torch"):
-        Trainer(cfg, tmp_path / "run")
+def test_an_unknown_actor_runtime_is_refused_with_the_choices():
+    with pytest.raises(ConfigError, match=r"train.actor_runtime=.tensorrt.*auto, torch"):
+        compose([*SMOKE, "train.actor_runtime=tensorrt"])
 
 
 def test_ray_actors_on_a_local_ray_instance(tmp_path):
@@ -128,6 +128,19 @@ def test_ray_actors_on_a_local_ray_instance(tmp_path):
     assert train[train.metric == "critic"].value.notna().all()
     # Ray names an actor's log lines by its repr: not the collector's 76-line one
     assert "env=TransformedEnv(" not in res.stdout + res.stderr
+
+
+def test_a_local_ray_instance_without_token_authentication_is_refused(tmp_path, monkeypatch):
+    pytest.importorskip("ray")
+    monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
+    cfg = compose([*SMOKE, "train.mode=ray"])
+    from vasctk.train.trainer import _local_ray_instance
+
+    with pytest.raises(TrainingError, match=r"RAY_AUTH_MODE=disabled.*every network interface"):
+        _local_ray_instance(cfg.train)
+    monkeypatch.delenv("RAY_AUTH_MODE")
+    init = _local_ray_instance(cfg.train)
+    assert init["_node_ip_address"] == "127.0.0.1" and init["include_dashboard"] is False
 
 
 def test_submitit_local_sweep_runs_every_job(tmp_path):

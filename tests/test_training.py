@@ -120,20 +120,25 @@ def test_sac_continuous_learns_on_state_features(tmp_path):
     ("args", "message"),
     [
         (["algo=dsac_ae", "obs=state"], "use obs=image"),
+        (["action=continuous"], "chooses among the 10 discrete actions: use action=discrete"),
         (["resume=/nonexistent/run"], "no checkpoints/last.pt"),
-        (["train.mode=warp"], "train.mode='warp'"),
+        (["train.mode=warp"], "train.mode='warp' is unknown: use async, sync or ray"),
         (["train.host_memory=keep"], "train.host_memory='keep' is unknown: use reuse"),
         (["algo.bc_weight=1"], "train.prefill=<recording>"),
         (
             ["algo.demo_fraction=1.0", "train.prefill=somewhere"],
             "algo.demo_fraction=1.0 is out of range",
         ),
+        (["-m", "action=discrete,continuous"], "the sweep's job action=continuous"),
     ],
 )
-def test_bad_training_input_fails_at_start_with_the_fix(args, message):
-    res = vasctk("train", *SMOKE, *args, "hydra.run.dir=/tmp/vasctk-never-written")
+def test_bad_training_input_fails_while_composing_and_writes_nothing(args, message, tmp_path):
+    out = tmp_path / "never-written"
+    res = vasctk("train", *args, *SMOKE, f"hydra.run.dir={out}", f"hydra.sweep.dir={out}")
     assert res.returncode == 2
     assert message in res.stderr + res.stdout
+    assert "Traceback" not in res.stderr + res.stdout
+    assert not out.exists()
 
 
 def test_resume_of_a_directory_that_is_no_run_creates_nothing(tmp_path):
@@ -251,6 +256,15 @@ def test_train_says_what_it_trains_and_where_at_start_without_dependency_chatter
     assert "Initialized" not in res.stdout + res.stderr  # TorchRL's storage INFO lines
 
 
+def test_the_algo_option_list_offers_algorithms_not_schemas(tmp_path):
+    res = vasctk("train", "algo=foo", f"hydra.run.dir={tmp_path / 'run'}")
+    out = res.stdout + res.stderr
+    assert res.returncode != 0 and "Could not find 'algo/foo'" in out
+    options = out.split("Available options in 'algo':")[1].split("Config search path")[0]
+    assert options.split() == ["dsac_ae", "sac", "sac_discrete"]
+    assert not (tmp_path / "run").exists()
+
+
 def test_setups_that_cannot_learn_are_refused_before_anything_is_written(tmp_path):
     cases = (
         (["algo.buffer_size=32", "algo.batch_size=64"],
@@ -262,7 +276,7 @@ def test_setups_that_cannot_learn_are_refused_before_anything_is_written(tmp_pat
         res = vasctk("train", *SMOKE, "train.mode=sync", *args, f"hydra.run.dir={run_dir}")
         out = res.stdout + res.stderr
         assert res.returncode == 2 and says in out and "Traceback" not in out, out[-2000:]
-        assert not (run_dir / "checkpoints").exists() and not (run_dir / "metrics.parquet").exists()
+        assert not run_dir.exists()
 
 
 @pytest.fixture(scope="module")

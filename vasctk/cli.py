@@ -236,12 +236,14 @@ def _robot_calibrate(c: C.RobotCalibrateCommand) -> None:
     k = c.calibrate
     source = c.backend.camera_source()
     roi, outset, targets, width = k.roi, k.outset_px, k.targets_px, k.plate_width_mm
+    plate = k.plate
     with _exit_2_on(CalibrationError, CameraError, PhantomError, ValueError, OSError):
         if k.endpoint:
             ep = json.loads(Path(k.endpoint).read_text())
             source = source or ep["camera"]
             roi, outset = roi or ep["roi"], outset or ep["outset_px"]
             targets, width = targets or ep["targets_px"], ep.get("plate_width_mm", width)
+            plate = plate or ep.get("plate", "")
         if not source or not roi or not outset or not targets:
             raise CalibrationError(
                 "vasctk robot calibrate needs backend=serial backend.camera=<source> "
@@ -250,11 +252,14 @@ def _robot_calibrate(c: C.RobotCalibrateCommand) -> None:
             )
         targets = [pixel_pair(t, f"calibrate.targets_px[{i}]") for i, t in enumerate(targets)]
         out = Path(c.out) if c.out else _run_dir() / "calibration"
-        cal, overlay = calibrate(Camera.snapshot(source), roi, outset, targets, width, out)
+        frame = Camera.snapshot(source)
+        cal, overlay = calibrate(
+            frame, roi, outset, targets, width, out, plate=plate or "calibrated"
+        )
         tree = cal.phantom()
         log.info(
-            "calibration -> %s (correct path %.1f mm, %d targets); check %s",
-            out, tree.correct_path(0).length, len(tree.targets), overlay,
+            "calibration of plate '%s' -> %s (correct path %.1f mm, %d targets); check %s",
+            cal.plate, out, tree.correct_path(0).length, len(tree.targets), overlay,
         )  # fmt: skip
 
 
@@ -269,6 +274,13 @@ def _report(c: C.ReportCommand) -> int:
     from .report import build_report
 
     paths = [Path(p) for p in c.paths]
+    if c.summary:
+        from .report.summary import SummaryError, write_summary
+
+        with _exit_2_on(SummaryError, FileNotFoundError):
+            for written in write_summary(paths[0], Path(c.readme)):
+                log.info("results table -> %s", written)
+        return 0
     out = Path(c.out) if c.out else paths[0] / "report"
     with _exit_2_on(FileNotFoundError):
         build_report(paths, out, note=c.note, archive=c.archive)
@@ -427,6 +439,17 @@ class _Terminated(KeyboardInterrupt):
     """SIGTERM outside training, unwound as Ctrl-C is."""
 
 
+def _labelled_by_calibration(c):
+    """A robot's runs and recordings are labelled with the plate its calibration was made
+    on, not with the ``phantom`` default (a ``phantom=`` that contradicts it is refused
+    while composing: :func:`vasctk.config.validate.plate_problem`)."""
+    backend = getattr(c, "backend", None)
+    plate = backend.calibrated_plate() if backend is not None else None
+    if plate is not None and c.phantom.name != plate:
+        c.phantom.name = plate
+    return c
+
+
 def _terminated(signum, frame) -> None:
     raise _Terminated
 
@@ -441,7 +464,7 @@ def _hydra(cmd: Command, args: list[str]) -> int:
         previous = signal.signal(signal.SIGTERM, _terminated) if in_main else None
         try:
             with _exit_2_on(ConfigError):
-                cmd.run(validate(OmegaConf.to_object(node)))
+                cmd.run(_labelled_by_calibration(validate(OmegaConf.to_object(node))))
         except _Terminated:
             log.warning("terminated (SIGTERM): stopped, the robot sent STOP if one was driven")
             raise SystemExit(143) from None

@@ -1,5 +1,5 @@
 # {forward, backward} x {static, CCW slow, CCW fast, CW slow, CW fast}
 defaults:
-  - action_schema
+  - /schema/action/action@_here_
 
 kind: discrete

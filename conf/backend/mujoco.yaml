@@ -2,6 +2,6 @@
 # `discrete` integrator treats implicitly, with an angled tip the robot's roll points left,
 # right or ahead. Its parameters: vasctk/config/backends.py (MujocoWireParams).
 defaults:
-  - mujoco_schema
+  - /schema/backend/mujoco@_here_
 
 name: mujoco

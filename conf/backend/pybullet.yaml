@@ -1,5 +1,5 @@
 defaults:
-  - pybullet_schema
+  - /schema/backend/pybullet@_here_
   - wire: standard  # or angled: conf/backend/wire/
 
 name: pybullet

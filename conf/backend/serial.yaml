@@ -5,6 +5,6 @@
 #   vasctk eval backend=serial backend.port=/dev/pts/N backend.camera=http://... \
 #     backend.calibration=outputs/emu/cal policy=forward
 defaults:
-  - serial_schema
+  - /schema/backend/serial@_here_
 
 name: serial

@@ -1,5 +1,5 @@
 defaults:
-  - eval_schema
+  - /schema/eval/eval@_here_
 
 name: paper
 episodes: 20

@@ -2,7 +2,7 @@
 # never trained or validated on), several targets per anatomy, 5 runs each, limit 1000 steps;
 # checkpoint chosen on val, reported on test.
 defaults:
-  - eval_schema
+  - /schema/eval/eval@_here_
 
 name: split
 episodes: 5

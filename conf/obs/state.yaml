@@ -1,5 +1,5 @@
 # Path-following features for one device (thesis Table 3.4)
 defaults:
-  - obs_schema
+  - /schema/obs/obs@_here_
 
 kind: state

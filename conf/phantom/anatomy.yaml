@@ -3,6 +3,6 @@
 # mixed_train (anat1000-1031), mixed_val (anat2000-2007) and mixed_test (anat3000-3023)
 # keep the targets the scripted expert reached at certification (docs/anatomies.md).
 defaults:
-  - phantom_schema
+  - /schema/phantom/phantom@_here_
 
 name: anat1000

@@ -1,4 +1,4 @@
 defaults:
-  - phantom_schema
+  - /schema/phantom/phantom@_here_
 
 name: fig8

@@ -1,6 +1,6 @@
 # A generated anatomy; pick it with phantom.name=proc<seed> (train: 0-3, val: 100-101, test: 200-204).
 defaults:
-  - phantom_schema
+  - /schema/phantom/phantom@_here_
 
 name: proc0
 n_bifurcations: 4

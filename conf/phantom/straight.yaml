@@ -1,5 +1,5 @@
 defaults:
-  - phantom_schema
+  - /schema/phantom/phantom@_here_
 
 # a short, nearly straight vessel with the target ahead (smoke tests, sanity checks)
 name: straight

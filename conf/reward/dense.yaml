@@ -1,6 +1,6 @@
 # dense + safe (ablation, paper Fig. 7b)
 defaults:
-  - reward_schema
+  - /schema/reward/reward@_here_
 
 name: dense
 terms: [dense, safe]

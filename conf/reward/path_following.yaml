@@ -1,6 +1,6 @@
 # the thesis's reward (Algorithm 3) for one device, alone
 defaults:
-  - reward_schema
+  - /schema/reward/reward@_here_
 
 name: path_following
 terms: [path_following]

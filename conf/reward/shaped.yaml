@@ -2,7 +2,7 @@
 # correct path refunds nothing (the paper's +20 makes going in and out free, and a learned
 # policy then oscillates at a fork). Not the paper's reward: reward=full is.
 defaults:
-  - reward_schema
+  - /schema/reward/reward@_here_
 
 name: shaped
 dense:

@@ -1,6 +1,6 @@
 # sparse + safe (ablation, paper Fig. 7b)
 defaults:
-  - reward_schema
+  - /schema/reward/reward@_here_
 
 name: sparse
 terms: [sparse, safe]

@@ -5,7 +5,9 @@ serial and camera stack."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -32,6 +34,12 @@ class BackendOptions:
         """The plate is the backend's own (a real robot's calibration), whatever ``phantom``
         says."""
         return False
+
+    def calibrated_plate(self) -> str | None:
+        """The name of the plate the backend's calibration was made on, which labels the
+        run's episodes and metrics; None for a backend without a calibration (or one not
+        found yet: building the backend says so)."""
+        return None
 
     def simulated_wire(self) -> WireParams | None:
         """The simulated wire's parameters, for a backend that simulates one."""
@@ -255,7 +263,8 @@ class SerialBackendConfig(BackendOptions):
     reset_speed_mm_s: float = 6.0
     reset_tolerance_mm: float = 1.0
     reset_timeout_s: float = 60.0
-    # this many current-limit stops in a row (across episodes: a reset does not clear a jam)
+    # this many over-current stops in a row, in steps and in resets (a reset does not clear
+    # a jam: only a step that moves without a stop does)
     # end the run with an error; 0: never
     max_consecutive_safety_stops: int = 5
 
@@ -276,6 +285,17 @@ class SerialBackendConfig(BackendOptions):
     def calibration_folder(self) -> str | None:
         return self.calibration or None
 
+    def calibrated_plate(self) -> str | None:
+        if not self.calibration:
+            return None
+        path = Path(self.calibration)
+        path = path / "calibration.json" if path.is_dir() else path
+        try:  # plain JSON, read here so that composing does not import the robot package
+            plate = json.loads(path.read_text()).get("plate", "calibrated")
+        except (OSError, ValueError, AttributeError):
+            return None  # missing or unreadable: SerialBackend names the problem and the fix
+        return str(plate)
+
 
 @dataclass
 class FaultConfig:
@@ -287,6 +307,9 @@ class FaultConfig:
     delay_s: float = 0.0
     disconnect_after: int = 0  # the link goes dead after this many commands
     overcurrent_after: int = 0  # from this motion command on, the current reads high
+    # the current reads high while the wire is pushed in beyond this insertion (mm): a jam
+    # at a depth, which the episode's insertion reaches and the reset, short of it, does not
+    overcurrent_beyond_mm: float = 0.0
     overcurrent_ma: float = 2500.0
     # after this motion command's reply no reply goes out, but commands still run: the
     # robot-to-host line is broken while the robot hears the host (and its keep-alives)

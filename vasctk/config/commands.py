@@ -77,7 +77,9 @@ class RobotEmulateCommand(Config):
 class CalibrateConfig:
     """The plate's ROI [x, y, width, height] in the camera frame, outset and targets
     [column, row] inside the ROI. ``endpoint``: take camera, ROI, outset and targets from a
-    running emulator's endpoint file instead."""
+    running emulator's endpoint file instead. ``plate``: the plate's name, which labels the
+    runs and recordings made through the calibration (default: the emulator's plate, or
+    ``calibrated``)."""
 
     roi: list[int] = field(default_factory=list)
     outset_px: list[float] = field(default_factory=list)
@@ -85,6 +87,7 @@ class CalibrateConfig:
     targets_px: list[Any] = field(default_factory=list)
     plate_width_mm: float = 150.0
     endpoint: str = ""
+    plate: str = ""
 
 
 @dataclass
@@ -104,12 +107,16 @@ class RobotCheckCommand(Config):
 @dataclass
 class ReportCommand:
     """``vasctk report PATH... [out=DIR] [note=TEXT] [archive=true]``: the bare paths are
-    ``paths``; ``out`` defaults to ``<first path>/report``."""
+    ``paths``; ``out`` defaults to ``<first path>/report``. ``vasctk report docs/results
+    summary=true`` rebuilds the current results table (``readme`` and
+    ``docs/results/index.md``) from the archived studies instead."""
 
     paths: list[str] = field(default_factory=list)
     out: str = ""
     note: str = ""  # printed at the top of the report (e.g. the budget it ran at)
     archive: bool = False  # copy the runs' small files next to the report
+    summary: bool = False
+    readme: str = "README.md"  # the README whose results table summary=true rewrites
 
 
 @dataclass

@@ -410,14 +410,19 @@ def register_configs(root: type = Config) -> None:
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=root)
     _root[0] = root
-    cs.store(group="phantom", name="phantom_schema", node=PhantomConfig)
-    cs.store(group="backend", name="pybullet_schema", node=PyBulletBackendConfig)
-    cs.store(group="backend", name="mujoco_schema", node=MujocoBackendConfig)
-    cs.store(group="backend", name="replay_schema", node=ReplayBackendConfig)
-    cs.store(group="backend", name="serial_schema", node=SerialBackendConfig)
-    cs.store(group="obs", name="obs_schema", node=ObsConfig)
-    cs.store(group="action", name="action_schema", node=ActionConfig)
-    cs.store(group="reward", name="reward_schema", node=RewardConfig)
-    cs.store(group="algo", name="discrete_sac_schema", node=DiscreteSACConfig)
-    cs.store(group="algo", name="continuous_sac_schema", node=ContinuousSACConfig)
-    cs.store(group="eval", name="eval_schema", node=EvalConfig)
+    # under schema/<group>/, not <group>/: a group's option list (`algo=` in an error,
+    # `--help`) offers what a user chooses, not the schemas its options extend
+    for group, name, node in (
+        ("phantom", "phantom", PhantomConfig),
+        ("backend", "pybullet", PyBulletBackendConfig),
+        ("backend", "mujoco", MujocoBackendConfig),
+        ("backend", "replay", ReplayBackendConfig),
+        ("backend", "serial", SerialBackendConfig),
+        ("obs", "obs", ObsConfig),
+        ("action", "action", ActionConfig),
+        ("reward", "reward", RewardConfig),
+        ("algo", "discrete_sac", DiscreteSACConfig),
+        ("algo", "continuous_sac", ContinuousSACConfig),
+        ("eval", "eval", EvalConfig),
+    ):
+        cs.store(group=f"schema/{group}", name=name, node=node)

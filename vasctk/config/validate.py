@@ -42,6 +42,29 @@ LOGGERS = ("csv", "tensorboard", "wandb", "mlflow")
 # eval=split's anatomy sets (vasctk/phantoms/anatomy_sets.py)
 ANATOMIES = ("thesis", "mixed")
 
+# train.mode (vasctk/train/trainer.py)
+TRAIN_MODES = ("async", "sync", "ray")
+
+# the settings that take one of a few words, checked while composing (each implementation
+# checks its own again for configs built in Python); a key missing from the chosen config
+# group is skipped
+CHOICES: dict[str, tuple[str, ...]] = {
+    "train.mode": TRAIN_MODES,
+    "train.host_memory": ("reuse", "release"),
+    "train.actor_runtime": ("auto", "torch", "onnxruntime"),
+    "train.buffer_storage": ("memmap", "memory"),
+    "algo.aux_loss": ("focal", "ce", "none"),
+    "algo.critic_loss": ("mse", "huber"),
+    "algo.precision": ("fp32", "bf16", "auto"),
+    "obs.kind": ("image", "state"),
+    "action.kind": ("discrete", "continuous"),
+    "phantom.set_order": ("cycle", "random"),
+    "eval.name": ("paper", "split"),
+    "eval.anatomies": ANATOMIES,
+    "backend.order": ("sequential", "shuffle"),
+    "backend.on_mismatch": ("follow", "strict"),
+}
+
 POSITIVE = Range(0.0, low_open=True)
 AT_LEAST_1 = Range(1.0)
 NON_NEGATIVE = Range(0.0)
@@ -148,6 +171,10 @@ def unknown_loggers(names: list[str]) -> str | None:
     )
 
 
+def _one_of(words: tuple[str, ...]) -> str:
+    return ", ".join(words[:-1]) + f" or {words[-1]}" if len(words) > 1 else words[0]
+
+
 def _lookup(cfg: object, dotted: str) -> object:
     node = cfg
     for part in dotted.split("."):
@@ -176,6 +203,50 @@ def cannot_learn(cfg: object) -> str | None:
     return None
 
 
+def plate_problem(cfg: object, overrides: list[str]) -> str | None:
+    """A ``phantom=`` (or ``phantom.name=``) given for a backend whose plate is its
+    calibration's (a real robot), naming another plate than the calibration's: the run would
+    be labelled with a plate it never saw."""
+    backend = getattr(cfg, "backend", None)
+    plate = backend.calibrated_plate() if backend is not None else None
+    given = [o for o in overrides if o.lstrip("+~").split("=")[0] in ("phantom", "phantom.name")]
+    if plate is None or not given or cfg.phantom.name == plate:
+        return None
+    return (
+        f"{given[0]} contradicts backend.calibration={backend.calibration}, which was made on "
+        f"plate '{plate}': a robot's plate is its calibration's, so leave phantom= out (or "
+        "calibrate that plate: `vasctk robot calibrate ... calibrate.plate=<name>`)"
+    )
+
+
+def training_problems(cfg: object, resume: bool = False) -> list[str]:
+    """What stops ``cfg`` from training, each naming its keys and the fix: an unknown
+    ``train.mode``, an algorithm that does not fit the observation or action, options that
+    act on demonstrations never given, and (for a fresh run; a resumed one goes on as it
+    was) a setup that would never learn. Checked while composing, before a run directory
+    is written (:mod:`vasctk.config.refuse`), and again by the trainer for configs built in
+    Python."""
+    problems = []
+    t, a = cfg.train, cfg.algo
+    misfit = a.fit_problem(cfg.obs.kind, cfg.action.kind)
+    if misfit:
+        problems.append(misfit)
+    if (a.demo_fraction > 0 or a.bc_weight > 0) and not t.prefill:
+        problems.append(
+            "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
+            "train.prefill=<recording> (e.g. from `vasctk record policy=expert`)"
+        )
+    if a.bc_trains_the_encoder() and (a.bc_weight <= 0 or cfg.obs.kind != "image"):
+        problems.append(
+            "algo.bc_trains_encoder=true sends behaviour cloning into the pixel encoder: it "
+            "needs algo.bc_weight > 0 and obs=image"
+        )
+    never = None if resume else cannot_learn(cfg)
+    if never:
+        problems.append(never)
+    return problems
+
+
 def validate(cfg: object) -> object:
     """Raise :class:`ConfigError` naming every key outside its range; return ``cfg``."""
     bad = []
@@ -185,6 +256,10 @@ def validate(cfg: object) -> object:
             continue
         if not rule.allows(float(value)):
             bad.append(f"{key}={value} is out of range: it must be {rule}")
+    for key, allowed in CHOICES.items():
+        value = _lookup(cfg, key)
+        if value is not None and value not in allowed:
+            bad.append(f"{key}={value!r} is unknown: use {_one_of(allowed)}")
     env = getattr(cfg, "env", None)
     if env is not None and getattr(env, "start_min_px", 0) > getattr(env, "start_max_px", 0):
         bad.append(
@@ -196,9 +271,6 @@ def validate(cfg: object) -> object:
             reward.chosen()
         except ValueError as e:
             bad.append(str(e))
-    ev = getattr(cfg, "eval", None)
-    if getattr(ev, "anatomies", "thesis") not in ANATOMIES:
-        bad.append(f"eval.anatomies={ev.anatomies!r} is unknown: choose {' or '.join(ANATOMIES)}")
     logger_problem = unknown_loggers(list(getattr(cfg, "logger", None) or []))
     if logger_problem:
         bad.append(logger_problem)

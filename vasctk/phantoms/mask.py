@@ -41,7 +41,24 @@ def read_mask(path: str | Path) -> np.ndarray:
             img = colour.astype(np.float64).mean(axis=2)
     img = img.astype(np.float64)
     top = float(img.max())
-    return img > top / 2 if top > 0 else np.zeros(img.shape, bool)
+    mask = img > top / 2 if top > 0 else np.zeros(img.shape, bool)
+    _check_threshold(img, mask, path)
+    return mask
+
+
+def _check_threshold(img: np.ndarray, mask: np.ndarray, path: Path) -> None:
+    """Refuse a mask whose brightest pixels are a few specks (a marker, noise, a scale bar)
+    above dimmer vessels: half the brightest value would keep the specks and drop the
+    vessels, and the plate would read as vessels too thin for a centerline."""
+    dim = int(((img > 0) & ~mask).sum())
+    kept = int(mask.sum())
+    if kept < 100 and dim >= 10 * max(kept, 1):
+        raise PhantomError(
+            f"phantom mask '{path}': only {kept} pixels are brighter than half its brightest "
+            f"value ({img.max():g}) while {dim} dimmer pixels are not black: a few bright "
+            "pixels (a marker, noise, a scale bar) outshine the vessels. Draw the vessels in "
+            "one bright value on black, or erase the bright specks"
+        )
 
 
 def _check_polarity(mask: np.ndarray, label: str) -> None:
@@ -95,7 +112,10 @@ def from_mask(
     skel = skeletonize(mask)
     rows, cols = np.nonzero(skel)
     if len(rows) < 2:
-        raise PhantomError(f"phantom mask '{label}': vessels too thin to find a centerline")
+        raise PhantomError(
+            f"phantom mask '{label}': its {int(mask.sum())} vessel pixels make no centerline; "
+            "draw vessels at least 3 pixels wide and longer than they are wide"
+        )
     rows, cols, edges = skeleton_graph(skel, dist)
     # Skeleton pixels form a staircase; Laplacian smoothing of the chain points (ends and
     # junctions fixed) removes most of the ~8 % length excess a pixel chain has on diagonals.

@@ -58,7 +58,9 @@ class SerialBackend(Backend):
         self._last_tip = self.phantom.nodes[self.phantom.outset].copy()
         self._last_dir = np.asarray(self.phantom.outset_direction, np.float64)
         self._t0 = time.monotonic()
-        self._stops_in_a_row = 0
+        self._stops_in_a_row = 0  # over-current stops since the last step that made none
+        self._reset_stops = 0  # of those, the ones made while resetting the wire
+        self.over_current_stops = 0  # every one this run, in steps and in resets
         self._warned_travel_limit = False
         self._last_flags: set[str] = set()
 
@@ -120,6 +122,8 @@ class SerialBackend(Backend):
                     break
                 if time.monotonic() > deadline:
                     seen = "not seen" if s is None else f"at {s:.1f} mm"
+                    if self._reset_stops:  # the wire could not move: not a camera fault
+                        raise RobotFault("OC", self._over_current_message("the reset timed out"))
                     raise RobotFault(  # not a link fault: the robot is stopped on the way out
                         "RESET",
                         f"tip not within {cfg.reset_tolerance_mm} mm of "
@@ -130,7 +134,8 @@ class SerialBackend(Backend):
                 # wire out of view: advance until it shows; else move by the error
                 v = cfg.reset_speed_mm_s * (1.0 if s is None else -np.sign(error))
                 dt = min(abs(error) / cfg.reset_speed_mm_s, 1.0) if s is not None else 0.5
-                self._move_and_wait(v, 0.0, max(dt, 0.05))
+                _, stopped = self._move_and_wait(v, 0.0, max(dt, 0.05))
+                self._count_safety_stop(stopped, resetting=True)
                 if "LIM" in self._last_flags:
                     seen = "not seen" if s is None else f"at {s:.1f} mm along the path"
                     raise RobotFault(
@@ -143,7 +148,8 @@ class SerialBackend(Backend):
             turn = float(np.degrees((start.rotation + np.pi) % (2 * np.pi) - np.pi))
             if abs(turn) > 1.0:
                 w = np.sign(turn) * cfg.max_rotation_deg_s
-                self._move_and_wait(0.0, w, abs(turn) / cfg.max_rotation_deg_s)
+                _, stopped = self._move_and_wait(0.0, w, abs(turn) / cfg.max_rotation_deg_s)
+                self._count_safety_stop(stopped, resetting=True)
             det = self.detect(time.monotonic())
             return self._telemetry(det, self.robot.status().current_ma, False)
 
@@ -191,18 +197,32 @@ class SerialBackend(Backend):
                 )
             return tel
 
-    def _count_safety_stop(self, stopped: bool) -> None:
-        """A jam that outlasts resets must end the run, not record 1-step episodes forever."""
-        self._stops_in_a_row = self._stops_in_a_row + 1 if stopped else 0
+    def _count_safety_stop(self, stopped: bool, resetting: bool = False) -> None:
+        """Count every over-current stop, in steps and in resets. A jam that outlasts resets
+        must end the run, naming the over-current, not record 1-step episodes forever or
+        time the reset out as if the camera had lost the tip. Only a step that moves
+        without a stop clears the count: a reset that ends does not free a jammed wire."""
+        if stopped:
+            self.over_current_stops += 1
+            self._stops_in_a_row += 1
+            self._reset_stops += resetting
+        elif not resetting:
+            self._stops_in_a_row = self._reset_stops = 0
         limit = self.cfg.max_consecutive_safety_stops
         if limit and self._stops_in_a_row >= limit:
-            raise RobotFault(
-                "OC",
-                f"{self._stops_in_a_row} current-limit stops in a row (limit "
-                f"{self.cfg.current_limit_ma:.0f} mA): the wire is jammed or the robot is "
-                "faulty; free it, then run again (backend.max_consecutive_safety_stops="
-                f"{limit})",
-            )
+            raise RobotFault("OC", self._over_current_message("the run ends"))
+
+    def _over_current_message(self, outcome: str) -> str:
+        n = self._reset_stops
+        in_resets = f", {n} of them while resetting the wire" if n else ""
+        return (
+            f"over-current: the motors went above the {self.cfg.current_limit_ma:.0f} mA "
+            f"limit and were stopped {self._stops_in_a_row} times in a row{in_resets} "
+            f"({self.over_current_stops} this run), so {outcome}: the wire is jammed or the "
+            "robot is faulty; free it, then run again (at most "
+            f"backend.max_consecutive_safety_stops={self.cfg.max_consecutive_safety_stops} "
+            "stops in a row)"
+        )
 
     @contextmanager
     def _stop_on_error(self) -> Iterator[None]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +37,8 @@ class Calibration:
     plate_width_mm: float
     segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
     folder: Path = Path(".")
+    # the plate's name: it labels the runs and recordings made through this calibration
+    plate: str = "calibrated"
 
     @property
     def mm_per_px(self) -> float:
@@ -65,9 +68,9 @@ class Calibration:
             tuple(self.outset_px),
             [tuple(t) for t in self.targets_px],
             plate_width_mm=self.plate_width_mm,
-            name="calibrated",
+            name=self.plate,
         )
-        tree.name = "calibrated"
+        tree.name = self.plate
         return tree
 
     def save(self) -> Path:
@@ -115,11 +118,17 @@ def calibrate(
     plate_width_mm: float,
     out: Path,
     segmentation: SegmentationConfig | None = None,
+    plate: str = "calibrated",
 ) -> tuple[Calibration, Path]:
     """Calibrate from a reference frame (wire out of view). Writes the calibration and an
     overlay PNG (vessel map, correct path, outset, targets) for the user to check; fails,
-    naming the problem, if the vessel map does not make a usable phantom."""
+    naming the problem, if the vessel map does not make a usable phantom. ``plate`` names
+    the plate in the runs and recordings made through the calibration."""
     seg = segmentation or SegmentationConfig()
+    if not re.fullmatch(r"[A-Za-z0-9._-]+", plate):
+        raise CalibrationError(
+            f"calibrate.plate={plate!r}: name the plate with letters, digits, '.', '_' or '-'"
+        )
     if len(roi) != 4 or roi[2] <= 0 or roi[3] <= 0:
         raise CalibrationError(f"roi must be [x, y, width, height] in pixels, got {roi}")
     ref = crop(frame, roi)
@@ -131,7 +140,7 @@ def calibrate(
             "segmentation.vessel_min_saturation"
         )
     cal = Calibration(list(map(int, roi)), list(outset_px), [list(t) for t in targets_px],
-                      float(plate_width_mm), seg, Path(out))  # fmt: skip
+                      float(plate_width_mm), seg, Path(out), plate)  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(out / "reference.png"), ref)
     cv2.imwrite(str(out / "vessel_mask.png"), lumen.astype(np.uint8) * 255)

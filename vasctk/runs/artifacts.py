@@ -92,9 +92,32 @@ def _leaves(node, prefix: str = "") -> list[str]:
 def resolve_checkpoint(run_dir: Path, name: str) -> str:
     """``best`` falls back to ``last`` for a run that never evaluated during training."""
     if name == "best" and not (Path(run_dir) / "checkpoints" / "best.pt").is_file():
-        log.warning("%s has no best.pt (no evaluation during training): using last", run_dir)
+        why = _why_no_best(run_dir)
+        log.warning("%s has no checkpoints/best.pt (%s): using last", run_dir, why)
         return "last"
     return name
+
+
+def _why_no_best(run_dir: Path) -> str:
+    """Why a run has no best checkpoint: it was never meant to evaluate, it stopped before
+    its first evaluation, or the file went missing after it evaluated."""
+    try:
+        every = int(OmegaConf.load(Path(run_dir) / "config.yaml").train.eval_every)
+    except (OSError, ValueError, TypeError, AttributeError, OmegaConfBaseException):
+        # an unreadable config is reported when the run's config is loaded
+        return "its config does not say whether it evaluated during training"
+    if every <= 0:
+        return "train.eval_every=0: it never evaluated during training"
+    metrics = Path(run_dir) / "metrics.parquet"
+    try:
+        import pandas as pd
+
+        evaluated = metrics.is_file() and bool((pd.read_parquet(metrics).phase == "eval").any())
+    except (OSError, ValueError, AttributeError):  # unreadable metrics: say what is known
+        evaluated = False
+    if evaluated:
+        return "the run evaluated during training, so best.pt was deleted or not copied with it"
+    return f"it stopped before its first evaluation at step {every}"
 
 
 def load_agent(

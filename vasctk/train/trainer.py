@@ -35,10 +35,11 @@ from torchrl.collectors import Collector
 from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayBuffer
 from tqdm import tqdm
 
-from ..algos import Agent, Batch, check_fit, make_agent, resolve_device
+from ..algos import Agent, Batch, make_agent, resolve_device
+from ..algos.networks import check_precision
 from ..algos.returns import n_step_targets
 from ..config.schema import Config
-from ..config.validate import cannot_learn, validate
+from ..config.validate import training_problems, validate
 from ..env.make import make_env
 from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
@@ -55,7 +56,6 @@ from .policy import make_collector_policy
 
 log = logging.getLogger(__name__)
 
-MODES = ("async", "sync", "ray")
 RAY_JOIN_TIMEOUT = timedelta(minutes=10)
 BUFFER_KEYS = [
     "observation",
@@ -141,7 +141,7 @@ def _make_collector(cfg, policy, frames: int, env=None):
         import ray  # noqa: F401
     except ImportError as e:
         raise TrainingError("train.mode=ray needs Ray: pip install 'vasctk[ray]'") from e
-    init = {"address": t.ray_address} if t.ray_address else {"num_cpus": max(2, t.num_collectors)}
+    init = {"address": t.ray_address} if t.ray_address else _local_ray_instance(t)
     kwargs.pop("auto_register_policy_transforms")  # not a RayCollector argument
     from torchrl.weight_update import _ray as ray_weights
 
@@ -157,6 +157,28 @@ def _make_collector(cfg, policy, frames: int, env=None):
         backend_options={"ray_init_config": init, "collector_class": RayWorkerCollector},
         **kwargs,
     )
+
+
+def _local_ray_instance(t) -> dict:
+    """``ray.init`` settings of the local instance ``train.mode=ray`` starts when no
+    ``train.ray_address`` is given. Ray 2.60's gRPC servers (GCS, raylet, workers) listen on
+    every interface whatever the node address, and no setting moves them to loopback; what
+    keeps others out of the instance is Ray's token authentication, on by default, so a
+    local instance is refused with it turned off. The node's address is loopback (nothing
+    is advertised on the network) and the dashboard is off."""
+    if os.environ.get("RAY_AUTH_MODE", "").strip().lower() == "disabled":
+        raise TrainingError(
+            "train.mode=ray with RAY_AUTH_MODE=disabled: the local Ray instance's servers "
+            "listen on every network interface, and without Ray's token authentication "
+            "anyone who reaches this machine could run code in it. Unset RAY_AUTH_MODE, or "
+            "join a cluster you secured yourself with train.ray_address=<address> "
+            "(https://docs.ray.io/en/latest/ray-security/index.html)"
+        )
+    return {
+        "num_cpus": max(2, t.num_collectors),
+        "_node_ip_address": "127.0.0.1",
+        "include_dashboard": False,
+    }
 
 
 class RayWorkerCollector(Collector):
@@ -240,30 +262,16 @@ class Trainer:
     """One training run in ``run_dir``: new (``resume=False``) or continued."""
 
     def __init__(self, cfg, run_dir: Path, resume: bool = False) -> None:
-        if cfg.train.mode not in MODES:
-            raise TrainingError(f"train.mode='{cfg.train.mode}' is unknown: use async, sync or ray")
         validate(cfg)  # ranges (a config built by hand has not been through compose)
+        problems = training_problems(cfg, resume=resume)
+        if problems:
+            raise TrainingError("; ".join(problems))
         try:
             resolve_actor_runtime(cfg.train.actor_runtime)
         except ValueError as e:
             raise TrainingError(str(e)) from None
-        check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
-        # a resumed run may have learned before; it goes on as it was
-        problem = None if resume else cannot_learn(cfg)
-        if problem:
-            raise TrainingError(problem)
+        check_precision(cfg.algo.precision)
         set_host_memory(cfg.train.host_memory)  # before the first large tensor
-        a = cfg.algo
-        if (a.demo_fraction > 0 or a.bc_weight > 0) and not cfg.train.prefill:
-            raise TrainingError(
-                "algo.demo_fraction and algo.bc_weight act on demonstrations: give them with "
-                "train.prefill=<recording> (e.g. from `vasctk record policy=expert`)"
-            )
-        if a.bc_trains_the_encoder() and (a.bc_weight <= 0 or cfg.obs.kind != "image"):
-            raise TrainingError(
-                "algo.bc_trains_encoder=true sends behaviour cloning into the pixel encoder: it "
-                "needs algo.bc_weight > 0 and obs=image"
-            )
         if cfg.backend.one_robot():
             cfg = _one_robot(cfg)
         self.cfg, self.run_dir = cfg, Path(run_dir)

@@ -81,6 +81,7 @@ class RobotEmulator:
             "outset_px": [round(float(v), 1) for v in outset],
             "targets_px": [[round(float(v), 1) for v in t] for t in targets],
             "plate_width_mm": float(self.tree.plate_size[0]),
+            "plate": self.tree.name,
             "pid": os.getpid(),
         }
 

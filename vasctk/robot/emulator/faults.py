@@ -25,11 +25,16 @@ class FaultInjector:
         if self.motion_commands == self.cfg.mute_after_moves:
             self._mute_next = True
 
-    def current(self, moving: bool) -> float | None:
+    def current(
+        self, moving: bool, insertion_mm: float = 0.0, pushing: bool = False
+    ) -> float | None:
         """The over-current reading that replaces the sensor's while the motors run, from
-        the ``overcurrent_after``-th motion command on; None: no fault."""
-        after = self.cfg.overcurrent_after
-        if not (moving and after and self.motion_commands >= after):
+        the ``overcurrent_after``-th motion command on, or while the wire is pushed in beyond
+        ``overcurrent_beyond_mm``; None: no fault."""
+        after, depth = self.cfg.overcurrent_after, self.cfg.overcurrent_beyond_mm
+        by_count = bool(after) and self.motion_commands >= after
+        by_depth = bool(depth) and pushing and insertion_mm > depth
+        if not (moving and (by_count or by_depth)):
             return None
         if not self._overcurrent_injected:
             self._overcurrent_injected = True

@@ -127,7 +127,7 @@ class Motors:
         current = cfg.idle_current_ma + load + self.rng.normal(0.0, cfg.current_noise_ma)
         a = cfg.tick_s / (cfg.current_filter_s + cfg.tick_s)
         self._filtered_ma += a * (current - self._filtered_ma)
-        injected = self.faults.current(moving)
+        injected = self.faults.current(moving, self.tel.insertion, self.motion.v > 0)
         return float(self._filtered_ma) if injected is None else injected
 
     def wire_points(self) -> np.ndarray | None:
