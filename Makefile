@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test bench lint format docs gallery anatomy-sets clean
+.PHONY: setup run test results bench lint format docs gallery anatomy-sets clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -29,6 +29,11 @@ run: setup
 TEST_JOBS ?= 2
 test: setup
 	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile
+
+# the README's results table and docs/results/index.md, from the archived studies that
+# docs/results/current.yaml names (a test fails when the committed ones differ)
+results: setup
+	$(BIN)/vasctk report docs/results summary=true
 
 bench: setup
 	$(BIN)/python -m vasctk.bench

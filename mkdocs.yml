@@ -43,7 +43,8 @@ nav:
       - Architecture: guide/architecture.md
       - What is guarded: guarded.md
   - Results:
-      - Overview: results/README.md
+      - Current results: results/index.md
+      - Study log: results/history.md
       - Learning that works: results/learning.md
       - Current:
           - zero_shot: results/zero_shot/study.md

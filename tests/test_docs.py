@@ -109,3 +109,21 @@ def test_the_product_speaks_of_the_project_not_of_how_it_was_built():
         found += [f"{path.relative_to(ROOT)}:{i}" for i, line in enumerate(text.splitlines(), 1)
                   if word.search(line)]  # fmt: skip
     assert not found, "development history in: " + ", ".join(found[:20])
+
+
+def test_the_results_table_is_what_make_results_generates():
+    """The README's results table and docs/results/index.md are rebuilt from the archived
+    studies by `make results`; editing either by hand, or an archive that changed, fails
+    here."""
+    from vasctk.report.summary import index_page, readme_with_table, rows
+
+    found = rows(ROOT / "docs" / "results")
+    assert len(found) >= 5
+    for row in found:  # each row rests on several seeds and has its baselines
+        assert row.seeds >= 3 and len(row.seed_rates) == row.seeds, row.preset
+        assert row.low <= row.mean <= row.high, row.preset
+        assert set(row.baselines) == {"expert", "forward", "random"}, row.preset
+    index = (ROOT / "docs" / "results" / "index.md").read_text()
+    assert index == index_page(found), "docs/results/index.md is stale: run `make results`"
+    readme = (ROOT / "README.md").read_text()
+    assert readme == readme_with_table(readme, found), "README's table is stale: `make results`"

@@ -1,8 +1,16 @@
 """The report's statistics on synthetic groups whose answer is known."""
 
 import numpy as np
+import pandas as pd
+import pytest
 
-from vasctk.report.stats import iqm, probability_of_improvement, success_estimates
+from vasctk.report.stats import (
+    iqm,
+    outcomes_from_rates,
+    probability_of_improvement,
+    success_estimates,
+    summary_table,
+)
 
 
 def test_groups_that_always_or_never_succeed_have_a_point_interval():
@@ -40,3 +48,17 @@ def test_probability_of_improvement_of_a_dominating_and_of_an_equal_group():
     x, y = np.array([0.7, 0.9, 0.8, 1.0]), np.array([0.75, 0.85, 0.6])
     total = probability_of_improvement(x, y).value + probability_of_improvement(y, x).value
     assert np.isclose(total, 1.0)
+
+
+def test_rates_over_episodes_are_expanded_to_the_episodes_they_count():
+    table = pd.DataFrame({
+        "group": ["a", "a", "b"], "seed": [0, 1, 0], "split": "paper",
+        "success": [0.9, 1.0, 0.25], "episodes": [20, 20, 4],
+    })  # fmt: skip
+    episodes = outcomes_from_rates(table, "20 held-out episodes")
+    assert len(episodes) == 44 and episodes.success.sum() == 18 + 20 + 1
+    stats_ = summary_table(episodes).set_index("group")
+    assert stats_.loc["a", "seeds"] == 2 and stats_.loc["a", "episodes"] == 40
+    assert stats_.loc["a", "mean"] == pytest.approx(0.95)
+    with pytest.raises(ValueError, match=r"group b seed 0: success 0\.3 is not a count of 4"):
+        outcomes_from_rates(table.assign(success=0.3)[2:], "x")

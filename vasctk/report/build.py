@@ -393,6 +393,50 @@ def baseline_table(files: list[Path]) -> pd.DataFrame:
                                        "mean_high"])  # fmt: skip
 
 
+def held_out_markdown(held_stats: pd.DataFrame, labels: dict[str, str]) -> list[str]:
+    """The report's section on held-out success across seeds: mean and IQM with CIs."""
+    if held_stats.empty:
+        return []
+    shown_stats = held_stats.assign(
+        group=held_stats.group.map(labels),
+        mean=_ci(held_stats, "mean", percent=True),
+        iqm=_ci(held_stats, "iqm", percent=True),
+    ).rename(columns={"mean": "mean success [95 % CI]", "iqm": "IQM [95 % CI]"})
+    shown_stats = shown_stats[["group", "evaluation", "split", "seeds", "episodes",
+                               "mean success [95 % CI]", "IQM [95 % CI]"]]  # fmt: skip
+    return [
+        "## Held-out success across seeds",
+        "",
+        "The mean and the interquartile mean (IQM) of the seeds' held-out success rates, "
+        "each with a 95 % stratified bootstrap confidence interval (episodes resampled "
+        f"within each seed, scipy, {RESAMPLES} resamples); held_out_stats.csv.",
+        "",
+        _md_table(shown_stats),
+    ]
+
+
+def improvement_markdown(improvement: pd.DataFrame, labels: dict[str, str]) -> list[str]:
+    """The report's section on the probability of improvement between its groups."""
+    if improvement.empty:
+        return []
+    shown_pairs = pd.DataFrame({
+        "X": improvement.X.map(labels), "Y": improvement.Y.map(labels),
+        "evaluation": improvement.evaluation, "split": improvement.split,
+        "seeds X / Y": [f"{a} / {b}" for a, b in zip(improvement.seeds_x,
+                                                     improvement.seeds_y, strict=True)],
+        "P(X > Y) [95 % CI]": _ci(improvement, "p", percent=False),
+    })  # fmt: skip
+    return [
+        "## Probability of improvement",
+        "",
+        "P(X > Y): the chance that a seed of X scores above a seed of Y on the same "
+        "evaluation (ties count half), with its 95 % bootstrap CI over the seeds; "
+        "improvement.csv.",
+        "",
+        _md_table(shown_pairs),
+    ]
+
+
 def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool = False) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     runs, missing = find_runs(paths)
@@ -517,23 +561,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
         _md_table(train_ev_md),
     ]
     md += ["## Evaluation (`vasctk eval`)", "", "All metrics: eval.csv.", "", _md_table(ev_md)]
-    if not held_stats.empty:
-        shown_stats = held_stats.assign(
-            group=held_stats.group.map(labels),
-            mean=_ci(held_stats, "mean", percent=True),
-            iqm=_ci(held_stats, "iqm", percent=True),
-        ).rename(columns={"mean": "mean success [95 % CI]", "iqm": "IQM [95 % CI]"})
-        shown_stats = shown_stats[["group", "evaluation", "split", "seeds", "episodes",
-                                   "mean success [95 % CI]", "IQM [95 % CI]"]]  # fmt: skip
-        md += [
-            "## Held-out success across seeds",
-            "",
-            "The mean and the interquartile mean (IQM) of the seeds' held-out success rates, "
-            "each with a 95 % stratified bootstrap confidence interval (episodes resampled "
-            f"within each seed, scipy, {RESAMPLES} resamples); held_out_stats.csv.",
-            "",
-            _md_table(shown_stats),
-        ]
+    md += held_out_markdown(held_stats, labels)
     base = baseline_table(baselines)
     if not base.empty:
         base.to_csv(out_dir / "baselines.csv", index=False)
@@ -547,23 +575,7 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
             "",
             _md_table(shown_base[["policy", "split", "episodes", "success"]]),
         ]
-    if not improvement.empty:
-        shown_pairs = pd.DataFrame({
-            "X": improvement.X.map(labels), "Y": improvement.Y.map(labels),
-            "evaluation": improvement.evaluation, "split": improvement.split,
-            "seeds X / Y": [f"{a} / {b}" for a, b in zip(improvement.seeds_x,
-                                                         improvement.seeds_y, strict=True)],
-            "P(X > Y) [95 % CI]": _ci(improvement, "p", percent=False),
-        })  # fmt: skip
-        md += [
-            "## Probability of improvement",
-            "",
-            "P(X > Y): the chance that a seed of X scores above a seed of Y on the same "
-            "evaluation (ties count half), with its 95 % bootstrap CI over the seeds; "
-            "improvement.csv.",
-            "",
-            _md_table(shown_pairs),
-        ]
+    md += improvement_markdown(improvement, labels)
     md += [
         "## Runs",
         "",

@@ -124,6 +124,28 @@ def held_out_episodes(runs: list) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def outcomes_from_rates(table: pd.DataFrame, evaluation: str) -> pd.DataFrame:
+    """The episodes of an evaluation table that kept only each run's success rate and its
+    number of episodes (``group``, ``seed``, ``split``, ``success``, ``episodes``): a success
+    is 0 or 1, so a rate over n episodes is exactly round(rate × n) successes, and the
+    bootstrap over episodes within a seed needs nothing more. ``evaluation`` names the
+    protocol the rows share."""
+    frames = []
+    for row in table.itertuples(index=False):
+        n = int(row.episodes)
+        k = round(float(row.success) * n)
+        if not 0 <= k <= n or abs(k - float(row.success) * n) > 1e-6:
+            raise ValueError(
+                f"group {row.group} seed {row.seed}: success {row.success} is not a count "
+                f"of {n} episodes"
+            )
+        frames.append(pd.DataFrame({
+            "success": [1.0] * k + [0.0] * (n - k), "split": row.split, "group": row.group,
+            "evaluation": evaluation, "run": f"{row.group} seed {row.seed}",
+        }))  # fmt: skip
+    return pd.concat(frames, ignore_index=True)
+
+
 def summary_table(episodes: pd.DataFrame) -> pd.DataFrame:
     """Per (group, evaluation, split): seeds, episodes, mean and IQM of held-out success
     with their 95 % CIs."""

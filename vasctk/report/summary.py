@@ -22,6 +22,7 @@ import pandas as pd
 import yaml
 
 from ..evaluation.interval import success_interval
+from .stats import evaluation_label
 
 BEGIN, END = "<!-- results-table: begin -->", "<!-- results-table: end -->"
 MANIFEST = "current.yaml"
@@ -90,8 +91,11 @@ def _row(results: Path, entry: dict) -> Row:
     seen = f"{obs['image_size']} px images" if obs["kind"] == "image" else "path features"
     seed_rates = []
     for r in runs:
-        episodes = r / "eval" / entry["evaluation"] / "episodes.csv"
-        table = _read(episodes, "a run's held-out episodes")
+        # a checkpoint selected on val names its step in the folder: match by the label
+        found = [f for f in sorted((r / "eval").glob("*/episodes.csv"))
+                 if evaluation_label(f.parent) == entry["evaluation"]]  # fmt: skip
+        where = found[0] if found else r / "eval" / entry["evaluation"] / "episodes.csv"
+        table = _read(where, "a run's held-out episodes")
         seed_rates.append(float(table[table.split == split].success.mean()))
     baselines = {}
     for policy in BASELINES:
@@ -172,7 +176,7 @@ def index_page(found: list[Row]) -> str:
         "(deterministic policy, the best checkpoint), the mean over seeds × episodes with "
         "its 95 % stratified bootstrap interval, and the scripted policies on the same "
         "episodes. Wall time of one run on an AMD EPYC, 2 cores, shared with the study's "
-        "other runs. The dated history of every study is in [the study log](README.md).\n\n"
+        "other runs. The dated history of every study is in [the study log](history.md).\n\n"
         + table(found)
         + "\nThe seeds' own rates:\n\n"
         + seeds
