@@ -83,9 +83,6 @@ nav:
           - quickstart_precision: results/quickstart_precision/report.md
           - quickstart_walls11: results/quickstart_walls11/report.md
           - quickstart_walls_held: results/quickstart_walls_held/report.md
-          - superseded paper_fig5_cpu: results/superseded/paper_fig5_cpu/report.md
-          - superseded paper_fig7b_cpu: results/superseded/paper_fig7b_cpu/report.md
-          - superseded paper_fig8_pilot: results/superseded/paper_fig8_pilot/report.md
   - API:
       - vasctk.api: api/api.md
       - Environment: api/env.md
