@@ -21,7 +21,6 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from ..evaluation.interval import success_interval
 from .stats import evaluation_label
 
 BEGIN, END = "<!-- results-table: begin -->", "<!-- results-table: end -->"
@@ -65,6 +64,8 @@ def _read(path: Path, what: str) -> pd.DataFrame:
 
 
 def _row(results: Path, entry: dict) -> Row:
+    from ..evaluation.interval import success_interval  # the package loads envs: only here
+
     study = results / entry["study"]
     stats = _read(study / "held_out_stats.csv", "the held-out statistics")
     runs = sorted(p for p in (study / "runs").glob(entry["runs"]) if p.is_dir())

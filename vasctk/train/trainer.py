@@ -41,7 +41,6 @@ from ..algos.returns import n_step_targets
 from ..config.schema import Config
 from ..config.validate import training_problems, validate
 from ..env.make import make_env
-from ..env.torchrl_env import EnvFactory
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy, scripted
 from ..recordings.format import read_index
@@ -53,6 +52,7 @@ from .host_memory import set_host_memory
 from .loggers import make_trackers
 from .metrics import MetricsWriter, run_tags
 from .policy import make_collector_policy
+from .workers import EnvFactory
 
 log = logging.getLogger(__name__)
 
