@@ -1,6 +1,6 @@
 # @package _global_
-# How budget=cpu trains DSAC-AE (and SAC-Discrete) from images: the recipe that solved fig1
-# on 2026-12-15 (experiment=fig1_image, docs/results/fig1_image/: 95 / 90 / 95 % held out).
+# How budget=cpu trains DSAC-AE (and SAC-Discrete) from images: experiment=fig1_image's
+# recipe (docs/results/fig1_image/).
 # Picked by config.yaml's `budget_recipe: ${budget}_${algo}_${obs}`. NOT the paper's:
 # - 20 expert episodes recorded into the run first, kept in their own buffer as a quarter
 #   of each batch, with behaviour cloning (weight 1) on them that also trains the encoder;

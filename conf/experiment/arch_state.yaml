@@ -2,13 +2,9 @@
 # SAC-Discrete on path-following features (obs=state) on the aortic-arch-like plate, into
 # its second side branch (phantom.target=1: the trunk goes on past the opening, and past the
 # first branch before it), with the default wire, 3 seeds, then a report:
-# `vasctk train experiment=arch_state`. Measured (2026-12-18, docs/results/arch_state/):
-# best checkpoints 95, 95 and 90 % on 20 held-out episodes (seeds 0, 1, 2), >= 95 % at each
-# of the last three evaluations of every seed, 17 min a run (3 side by side, 2 cores); on
-# the same episodes the scripted expert 55 % (its failures end on the first over-force at
-# the ostium: env.end_on_unsafe), always-forward and random 0 %. The first and third
-# branches (phantom.target=0,2; docs/results/arch_state_targets02/): 100/100/100 % and
-# 100/100/90 % (expert 100 and 95 %, always-forward 50 and 30 %).
+# `vasctk train experiment=arch_state` (results: docs/results/index.md). On PyBullet's
+# default wire the scripted expert fails at this ostium in about half the episodes (the
+# first over-force ends them: env.end_on_unsafe); `backend=mujoco` reaches it every time.
 # The recipe of experiment=fig1_state (see its header for what differs from Table I and
 # why): 20 scripted-expert episodes recorded first with behaviour cloning on them, the last
 # 4 feature vectors as the observation, 400-step episodes, sync mode; 20k env steps.

@@ -1,13 +1,7 @@
 # @package _global_
 # DSAC-AE (focal) from images on fig1, with the scripted expert's demonstrations:
-# `vasctk train experiment=fig1_image` (3 seeds, then a report). Measured (2026-12-15,
-# docs/results/fig1_image/): best checkpoints 95, 90 and 95 % on 20 held-out episodes
-# (seeds 0, 1, 2; mean 93 %), evaluations during training reaching 95 % by 10k steps in
-# every seed; the runs were stopped at 16.75k, 17.25k and 10.25k steps (out of
-# time), so stability past that is not measured. Seeds 0 and 1 took 54 min for ~17k steps
-# with 2-3 runs side by side on the 2 cores (one learner thread each).
-# On the graded shaft, the default wire since 2026-12-18, at 10k steps: 80, 70 and 95 %
-# (docs/results/fig1_image_proximal6/; the expert 100 %).
+# `vasctk train experiment=fig1_image` (3 seeds, then a report; results:
+# docs/results/index.md and docs/results/learning.md).
 # NOT the paper's settings (Table I, 140 px, 50k steps); what differs:
 # - 64 px images (2.3 mm a pixel on the 15 cm plate), an 8 px marker along the tip's heading
 #   and the previous wire frame as a third channel: with the paper's 2 channels the heading
@@ -15,14 +9,13 @@
 #   20° apart differ by at least 14 pixels at 64 px, as at 96 px (heading_visibility, fig1);
 # - a 3-layer encoder (16, 32, 32 channels), 256-unit heads, batch 64, one update per env
 #   step, target EMA 5e-3 (Table I: 3e-5), 1k random steps (2k), buffer 50k (10k);
-# - 20 expert episodes recorded into the run first (train.prefill=expert:20), kept in their own
-#   buffer as a quarter of each batch, with behaviour cloning (weight 1) on them that also
-#   trains the encoder (algo.bc_trains_encoder; SAC-AE's rule otherwise keeps every policy
-#   loss out of it). A first run at 96 px without it: 0 % at 2.5k and 5k steps, BC loss
-#   1.47 at 6k; with it (and 64 px, not separated) 30-65 % at 5k, BC loss 0.83 at 10k;
+# - 20 expert episodes recorded into the run first (train.prefill=expert:20), kept in their
+#   own buffer as a quarter of each batch, with behaviour cloning (weight 1) on them that
+#   also trains the encoder (algo.bc_trains_encoder; SAC-AE's rule otherwise keeps every
+#   policy loss out of it): without it the image learner does not leave the start;
 # - reward=shaped, a jammed tip ends the episode, 3-step TD targets, rewards scaled by 0.1,
 #   initial temperature 0.1 with learning rate 3e-4 and a target entropy of 0.5 ln 10, as in
-#   experiment=fig1_state; episodes of 400 steps (the expert needs 131, median).
+#   experiment=fig1_state; episodes of 400 steps (the expert needs about 130).
 defaults:
   - /budget_recipe/cpu_dsac_ae_image  # demonstrations, BC, temperature, reward scale
   - override /phantom: fig1

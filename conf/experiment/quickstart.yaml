@@ -1,20 +1,11 @@
 # @package _global_
 # CPU quickstart (`make run`): DSAC-AE with focal loss learns the one-fork phantom from
-# images in 4.7 minutes on an idle 2-core CPU (6-8 with other runs beside it); its best
-# checkpoint reaches the target in the side daughter in 100, 100 and 80 % of 20 held-out
-# episodes (seeds 0, 1, 2; make run uses seed 0), against 40 % for always-forward and 7 %
-# for random.
-# On the walls of 2026-12-16 (2026-12-16, docs/results/quickstart_walls11/): 80, 100 and 80 %
-# held out (always-forward 45 %, random 5 %, the expert 90 % on the same episodes).
-# On the graded shaft, the default wire since 2026-12-18 (docs/results/quickstart_proximal6/):
-# 85, 100 and 100 % held out (always-forward 50 %, random 5 %, the expert 90 %).
-# With the robot held at the walls (backend.wire.wall_limit_mm=0.2, 2026-12-18)
-# (docs/results/quickstart_walls_held/): 90, 95 and 95 % (always-forward 50 %, random 20 %,
-# the expert 90 %).
+# images in minutes on a 2-core CPU; its best checkpoint is then evaluated on 20 held-out
+# episodes beside always-forward and random (results: docs/results/index.md).
 # NOT the paper's settings (Table I on the 15 cm Fig. 1 plate); what differs (README
 # "Learning that works", docs/results/learning.md):
 # - phantom=fork: one fork on a 60 mm plate, the target in the daughter that is not
-#   straight ahead (always-forward reaches it in 30-55 % of episodes, random in 5-7 %);
+#   straight ahead (always-forward reaches it in about half the episodes, random rarely);
 # - 48 px images (the small plate makes one pixel 1.25 mm), a 5 px marker along the tip's
 #   heading and the previous wire frame as a third channel: with the paper's 2 channels the
 #   heading, and which way a roll turns it, is not visible at this size;

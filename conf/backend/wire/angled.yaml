@@ -12,7 +12,7 @@
 # sharp-cornered masks no wire point gets further than 2.9 mm beyond the lumen (23.7 mm,
 # a jammed shaft pushed through a wall).
 # A uniform shaft of 4 mm links: with 6 mm links behind the distal 30 mm (the standard
-# wire's default since 2026-12-18) it entered side branches in 7 of 16 episodes, not 16
+# wire's graded shaft) it enters side branches in fewer than half the episodes
 # (docs/physics.md, "Longer links behind the distal segment").
 # Select with `backend/wire=angled`.
 tip_model: planar
