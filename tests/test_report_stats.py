@@ -62,3 +62,16 @@ def test_rates_over_episodes_are_expanded_to_the_episodes_they_count():
     assert stats_.loc["a", "mean"] == pytest.approx(0.95)
     with pytest.raises(ValueError, match=r"group b seed 0: success 0\.3 is not a count of 4"):
         outcomes_from_rates(table.assign(success=0.3)[2:], "x")
+
+
+def test_curve_bands_are_the_means_confidence_interval_and_one_seed_has_none():
+    from vasctk.report.build import across_seeds
+
+    seeds = np.array([[0.5, 1.0], [0.7, 1.0], [0.9, 1.0]])  # 3 seeds × 2 steps
+    agg = across_seeds(seeds)
+    half = 4.302653 * 0.2 / np.sqrt(3)  # t(0.975, 2) × sample std / √n
+    assert np.allclose(agg["mean"], [0.7, 1.0]) and np.allclose(agg["std"], [0.2, 0.0])
+    assert np.allclose(agg["low"], [0.7 - half, 1.0])
+    assert np.allclose(agg["high"], [0.7 + half, 1.0])
+    one = across_seeds(seeds[:1])
+    assert np.array_equal(one["low"], one["high"]) and np.array_equal(one["low"], seeds[0])

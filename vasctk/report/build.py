@@ -2,9 +2,10 @@
 
 Writes into the output directory: ``report.md``, a self-contained ``report.html`` (PNG plots
 embedded), the PNGs, and CSV tables: ``runs.csv`` (one row per run: status, steps, wall time,
-steps/s), ``curves.csv`` (the plotted means and stds), ``eval.csv`` (every evaluation summary
-found), ``held_out_stats.csv`` (per group and evaluation: the mean and IQM of the seeds'
-held-out success with 95 % stratified bootstrap CIs, :mod:`vasctk.report.stats`),
+steps/s), ``curves.csv`` (the plotted means, standard deviations and 95 % CIs over
+seeds), ``eval.csv`` (every evaluation summary found), ``held_out_stats.csv`` (per group
+and evaluation: the mean and IQM of the seeds' held-out success with 95 % stratified
+bootstrap CIs, :mod:`vasctk.report.stats`),
 ``improvement.csv`` (the probability of improvement between groups evaluated alike),
 ``performance_profile.png`` and ``missing.csv``. With ``archive=true`` it also copies each
 run's tidy data (configs, metrics, evaluation summaries and episodes; no buffers or
@@ -29,6 +30,7 @@ import markdown
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from .runs import GROUP_KEYS, Run, find_runs
 from .stats import (
@@ -66,9 +68,22 @@ def eval_curve(run: Run, metric: str) -> pd.Series:
     return ev.set_index("step").value.sort_index()
 
 
+def across_seeds(values: np.ndarray) -> dict[str, np.ndarray]:
+    """Per column of ``values`` (seeds × points): the mean, the sample standard deviation
+    and the mean's 95 % confidence interval (Student's t with n − 1 degrees of freedom: few
+    seeds widen it, as they should); one seed gives a point, not an interval."""
+    n = values.shape[0]
+    mean = values.mean(0)
+    if n < 2:
+        return {"mean": mean, "std": np.zeros_like(mean), "low": mean, "high": mean}
+    std = values.std(0, ddof=1)
+    half = stats.t.ppf(0.975, n - 1) * std / np.sqrt(n)
+    return {"mean": mean, "std": std, "low": mean - half, "high": mean + half}
+
+
 def group_eval_curves(runs: list[Run], metric: str) -> pd.DataFrame:
-    """Mean ± std across seeds at the evaluation steps every seed of a group has (no
-    interpolation: the points are the evaluations)."""
+    """The mean across seeds with its 95 % CI at the evaluation steps every seed of a group
+    has (no interpolation: the points are the evaluations)."""
     by_group: dict[str, list[pd.Series]] = {}
     for r in runs:
         if r.metrics is not None and len(s := eval_curve(r, metric)):
@@ -76,15 +91,18 @@ def group_eval_curves(runs: list[Run], metric: str) -> pd.DataFrame:
     rows = []
     for group, series in by_group.items():
         steps = sorted(set.intersection(*(set(s.index) for s in series)))
-        for x in steps:
-            v = np.array([s[x] for s in series], dtype=float)
+        if not steps:
+            continue
+        agg = across_seeds(np.array([[s[x] for x in steps] for s in series], dtype=float))
+        for i, x in enumerate(steps):
             rows.append({"group": group, "metric": f"eval_{metric}", "step": x,
-                         "mean": v.mean(), "std": v.std(), "seeds": len(series)})  # fmt: skip
+                         **{k: v[i] for k, v in agg.items()}, "seeds": len(series)})  # fmt: skip
     return pd.DataFrame(rows)
 
 
 def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.DataFrame:
-    """Mean ± std across the runs (seeds) of each group, on a common step grid."""
+    """The mean across the runs (seeds) of each group with its 95 % CI, on a common step
+    grid."""
     rows = []
     by_group: dict[str, list[pd.Series]] = {}
     for r in runs:
@@ -98,17 +116,10 @@ def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.Da
         lo = max(s.index.min() for s in series)
         grid = np.linspace(lo, hi, points) if hi > lo else np.array([hi])
         values = np.stack([np.interp(grid, s.index.values, s.values) for s in series])
-        for x, m, sd in zip(grid, values.mean(0), values.std(0), strict=True):
-            rows.append(
-                {
-                    "group": group,
-                    "metric": metric,
-                    "step": x,
-                    "mean": m,
-                    "std": sd,
-                    "seeds": len(series),
-                }
-            )
+        agg = across_seeds(values)
+        for i, x in enumerate(grid):
+            rows.append({"group": group, "metric": metric, "step": x,
+                         **{k: v[i] for k, v in agg.items()}, "seeds": len(series)})  # fmt: skip
     return pd.DataFrame(rows)
 
 
@@ -146,8 +157,9 @@ def plot_curves(
     limits: tuple[float, float] | None = None,
     labels: dict[str, str] | None = None,
 ) -> Path | None:
-    """Mean ± std over seeds per group, shaded; ``limits`` clips the band (a rate stays in
-    [0, 1]). Written as PNG and, beside it, PDF (vector, for a paper)."""
+    """The mean over seeds per group, its 95 % confidence interval shaded (groups of one
+    seed: the line alone); ``limits`` clips the band (a rate stays in [0, 1]). Written as
+    PNG and, beside it, PDF (vector, for a paper)."""
     if curves.empty:
         return None
     labels = labels or {}
@@ -162,8 +174,7 @@ def plot_curves(
                 label=f"{labels.get(group, group)} ({seeds})",
             )  # fmt: skip
             if n > 1:
-                band_lo = (g["mean"] - g["std"]).clip(lo, hi)
-                ax.fill_between(g.step, band_lo, (g["mean"] + g["std"]).clip(lo, hi), alpha=0.2)
+                ax.fill_between(g.step, g["low"].clip(lo, hi), g["high"].clip(lo, hi), alpha=0.2)
         if limits is not None:
             ax.set_ylim(limits[0] - 0.03, limits[1] + 0.03)
         ax.set_xlabel("environment steps")
@@ -492,13 +503,13 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
         (
             "eval_success_rate",
             "success rate (deterministic evaluation)",
-            "Evaluation success during training, mean ± std over seeds",
+            "Evaluation success during training",
             "eval_success.png",
         ),
         (
             "eval_progress",
             "progress along the correct path",
-            "Evaluation progress during training, mean ± std over seeds",
+            "Evaluation progress during training",
             "eval_progress.png",
         ),
         (
@@ -521,6 +532,9 @@ def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool
         ),
     ):
         c = curves[curves.metric == metric] if not curves.empty else curves
+        if not c.empty:  # a figure of single-seed groups claims no spread over seeds
+            several = c.seeds.max() > 1
+            title += ", mean over seeds with its 95 % CI" if several else " (one seed a group)"
         bounded = "success" in metric or "progress" in metric
         markers = metric.startswith("eval_")
         limits = (0.0, 1.0) if bounded else None
