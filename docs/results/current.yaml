@@ -33,3 +33,10 @@
   split: test
   also: [train]
   baselines: runs/baselines
+- preset: "`zero_shot_continuous`: the same split, continuous SAC"
+  study: zero_shot_continuous
+  runs: sac-none-path_following-set_mixed_train-state-seed*
+  evaluation: split-selected_on_val
+  split: test
+  also: [train]
+  baselines: runs/baselines

@@ -1,0 +1,3 @@
+- seed=1
+- experiment=zero_shot_continuous
+- train.progress=False
