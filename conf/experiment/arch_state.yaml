@@ -1,7 +1,7 @@
 # @package _global_
 # SAC-Discrete on path-following features (obs=state) on the aortic-arch-like plate, into
 # its second side branch (phantom.target=1: the trunk goes on past the opening, and past the
-# first branch before it), with the default wire, 3 seeds, then a report:
+# first branch before it), with the default wire, 5 seeds, then a report:
 # `vasctk train experiment=arch_state` (results: docs/results/index.md). On PyBullet's
 # default wire the scripted expert fails at this ostium in about half the episodes (the
 # first over-force ends them: env.end_on_unsafe); `backend=mujoco` reaches it every time.
@@ -51,7 +51,7 @@ hydra:
     dir: outputs/multirun/arch_state/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      seed: 0,1,2
+      seed: 0,1,2,3,4
   callbacks:
     report:
       _target_: vasctk.report.callback.ReportWhenSweepEnds

@@ -40,3 +40,10 @@
   split: test
   also: [train]
   baselines: runs/baselines
+- preset: "`thesis_split budget=cpu backend=mujoco` (30k steps): 5 unseen Y-fork trees"
+  study: thesis_split
+  runs: sac-none-path_following-set_train-state-seed*
+  evaluation: split-selected_on_val-episodes5-targets_per_anatomy5-max_steps1000
+  split: test
+  also: [train]
+  baselines: runs/baselines

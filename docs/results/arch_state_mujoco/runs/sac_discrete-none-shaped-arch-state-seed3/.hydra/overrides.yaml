@@ -1,0 +1,4 @@
+- experiment=arch_state
+- backend=mujoco
+- seed=3
+- train.learner_threads=1

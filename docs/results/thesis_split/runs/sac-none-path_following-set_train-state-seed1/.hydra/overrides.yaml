@@ -1,0 +1,9 @@
+- seed=1
+- experiment=thesis_split
+- budget=cpu
+- backend=mujoco
+- train.total_steps=30000
+- train.eval_every=5000
+- train.checkpoint_every=5000
+- train.mode=sync
+- train.progress=False
