@@ -13,6 +13,7 @@ from tensordict import TensorDict
 
 from vasctk.algos import Batch, make_agent
 from vasctk.config.compose import compose
+from vasctk.config.validate import ConfigError
 from vasctk.runs import checkpoint as ckpt
 
 SMALL = ["obs.image_size=48", "algo.hidden_units=32", "algo.batch_size=8"]
@@ -225,15 +226,22 @@ def test_a_checkpoint_restores_every_random_generator(tmp_path):
         (["algo=dsac_ae", "obs=state"], "use obs=image"),
         (["algo=sac"], "use action=continuous"),
         (["algo=dsac_ae", "action=continuous"], "use action=discrete"),
-        (["algo=dsac_ae", "algo.aux_loss=l2"], "aux_loss='l2'"),
+        (["algo=dsac_ae"], "aux_loss='l2'"),
     ],
 )
 def test_algorithm_that_does_not_fit_obs_or_action_fails_clearly(overrides, message):
     from vasctk.algos import check_fit
 
     cfg = compose(overrides)
+    if message == "aux_loss='l2'":  # composing refuses it first; a config built in code
+        cfg.algo.aux_loss = "l2"  # still meets the algorithm's own check
     with pytest.raises(ValueError, match=message):
         check_fit(cfg.algo, cfg.obs.kind, cfg.action.kind)
+
+
+def test_an_unknown_reconstruction_loss_is_refused_while_composing_with_the_choices():
+    with pytest.raises(ConfigError, match=r"algo.aux_loss='l2' is unknown: use focal, ce or none"):
+        compose(["algo=dsac_ae", "algo.aux_loss=l2"])
 
 
 def test_actor_samples_actions_with_the_policys_probabilities():
@@ -294,7 +302,7 @@ def test_bf16_keeps_the_gradient_routing():
 
 
 def test_unknown_precision_is_refused_with_the_choices():
-    with pytest.raises(ValueError, match=r"algo.precision=.fp8.*fp32, bf16, or auto"):
+    with pytest.raises(ConfigError, match=r"algo.precision=.fp8.*fp32, bf16 or auto"):
         dsac(["algo.precision=fp8"])
 
 
