@@ -194,7 +194,7 @@ def test_eval_video_has_a_frame_per_step(tmp_path):
 
 
 def test_a_scripted_baseline_under_a_seed_sweeping_preset_runs_once(tmp_path):
-    # experiment=arch_state sweeps seed=0,1,2 for training (hydra.mode=MULTIRUN)
+    # experiment=arch_state sweeps seed=0,1,2,3,4 for training (hydra.mode=MULTIRUN)
     out = tmp_path / "ev"
     res = vasctk("eval", "policy=forward", "experiment=arch_state", "env.max_steps=10",
                  "eval.episodes=1", f"hydra.run.dir={out}")  # fmt: skip

@@ -1,5 +1,5 @@
 # @package _global_
-# SAC-Discrete on path-following features (obs=state) on fig1, 3 seeds, then a report:
+# SAC-Discrete on path-following features (obs=state) on fig1, 5 seeds, then a report:
 # `vasctk train experiment=fig1_state` (results: docs/results/index.md; why each choice
 # below: docs/results/learning.md).
 # The recipe of experiment=fork_state (see its header for what differs from Table I) with:
@@ -55,7 +55,7 @@ hydra:
     dir: outputs/multirun/fig1_state/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      seed: 0,1,2
+      seed: 0,1,2,3,4
   callbacks:
     report:
       _target_: vasctk.report.callback.ReportWhenSweepEnds

@@ -1,0 +1,4 @@
+- experiment=fig1_state
+- backend=mujoco
+- seed=3
+- train.learner_threads=1

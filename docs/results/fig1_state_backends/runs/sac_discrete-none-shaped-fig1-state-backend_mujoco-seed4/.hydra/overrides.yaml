@@ -1,0 +1,4 @@
+- experiment=fig1_state
+- backend=mujoco
+- seed=4
+- train.learner_threads=1
