@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 from vasctk.report.stats import (
+    across_seeds,
     iqm,
     outcomes_from_rates,
     probability_of_improvement,
@@ -65,8 +66,6 @@ def test_rates_over_episodes_are_expanded_to_the_episodes_they_count():
 
 
 def test_curve_bands_are_the_means_confidence_interval_and_one_seed_has_none():
-    from vasctk.report.build import across_seeds
-
     seeds = np.array([[0.5, 1.0], [0.7, 1.0], [0.9, 1.0]])  # 3 seeds × 2 steps
     agg = across_seeds(seeds)
     half = 4.302653 * 0.2 / np.sqrt(3)  # t(0.975, 2) × sample std / √n

@@ -445,7 +445,7 @@ def _labelled_by_calibration(c):
     while composing: :func:`vasctk.config.validate.plate_problem`)."""
     backend = getattr(c, "backend", None)
     plate = backend.calibrated_plate() if backend is not None else None
-    if plate is not None and c.phantom.name != plate:
+    if plate is not None:
         c.phantom.name = plate
     return c
 

@@ -284,7 +284,9 @@ def async_vs_sync(steps: int = 3000) -> dict[str, float]:
         "algo.random_steps=0",
     ]
     torch.set_num_threads(2)
-    collect_only = [*base, "train.mode=sync", f"algo.learning_starts={steps + 1}"]
+    # collection alone: the first update comes with the last batch (a run that would never
+    # update is refused as one that cannot learn), one update in `steps` env steps
+    collect_only = [*base, "train.mode=sync", f"algo.learning_starts={steps - 1}"]
     _, collect_rate, _ = _train(collect_only)
     # what the actor's runtime is worth to collection: the same steps with a torch actor
     _, collect_torch, _ = _train([*collect_only, "train.actor_runtime=torch"])

@@ -30,11 +30,11 @@ import markdown
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from .runs import GROUP_KEYS, Run, find_runs
+from .runs import ALGORITHMS, GROUP_KEYS, Run, find_runs
 from .stats import (
     RESAMPLES,
+    across_seeds,
     evaluation_label,
     held_out_episodes,
     improvement_table,
@@ -68,17 +68,12 @@ def eval_curve(run: Run, metric: str) -> pd.Series:
     return ev.set_index("step").value.sort_index()
 
 
-def across_seeds(values: np.ndarray) -> dict[str, np.ndarray]:
-    """Per column of ``values`` (seeds × points): the mean, the sample standard deviation
-    and the mean's 95 % confidence interval (Student's t with n − 1 degrees of freedom: few
-    seeds widen it, as they should); one seed gives a point, not an interval."""
-    n = values.shape[0]
-    mean = values.mean(0)
-    if n < 2:
-        return {"mean": mean, "std": np.zeros_like(mean), "low": mean, "high": mean}
-    std = values.std(0, ddof=1)
-    half = stats.t.ppf(0.975, n - 1) * std / np.sqrt(n)
-    return {"mean": mean, "std": std, "low": mean - half, "high": mean + half}
+def _curve_rows(group: str, metric: str, steps, values: np.ndarray) -> list[dict]:
+    """One row per step of a group's curve: the mean over its seeds (``values``: seeds ×
+    steps) with the standard deviation and the mean's 95 % CI."""
+    agg = across_seeds(values)
+    return [{"group": group, "metric": metric, "step": x, **{k: v[i] for k, v in agg.items()},
+             "seeds": len(values)} for i, x in enumerate(steps)]  # fmt: skip
 
 
 def group_eval_curves(runs: list[Run], metric: str) -> pd.DataFrame:
@@ -93,10 +88,8 @@ def group_eval_curves(runs: list[Run], metric: str) -> pd.DataFrame:
         steps = sorted(set.intersection(*(set(s.index) for s in series)))
         if not steps:
             continue
-        agg = across_seeds(np.array([[s[x] for x in steps] for s in series], dtype=float))
-        for i, x in enumerate(steps):
-            rows.append({"group": group, "metric": f"eval_{metric}", "step": x,
-                         **{k: v[i] for k, v in agg.items()}, "seeds": len(series)})  # fmt: skip
+        values = np.array([[s[x] for x in steps] for s in series], dtype=float)
+        rows += _curve_rows(group, f"eval_{metric}", steps, values)
     return pd.DataFrame(rows)
 
 
@@ -116,14 +109,10 @@ def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.Da
         lo = max(s.index.min() for s in series)
         grid = np.linspace(lo, hi, points) if hi > lo else np.array([hi])
         values = np.stack([np.interp(grid, s.index.values, s.values) for s in series])
-        agg = across_seeds(values)
-        for i, x in enumerate(grid):
-            rows.append({"group": group, "metric": metric, "step": x,
-                         **{k: v[i] for k, v in agg.items()}, "seeds": len(series)})  # fmt: skip
+        rows += _curve_rows(group, metric, grid, values)
     return pd.DataFrame(rows)
 
 
-ALGORITHMS = {"dsac_ae": "DSAC-AE", "sac_discrete": "SAC-Discrete", "sac": "SAC (continuous)"}
 AUX_LOSSES = {"focal": "focal", "ce": "cross-entropy"}
 
 

@@ -20,6 +20,8 @@ import yaml
 log = logging.getLogger(__name__)
 
 GROUP_KEYS = ["algo", "aux_loss", "reward", "phantom", "obs"]
+# the learners by name, in the reports' legends and the results table
+ALGORITHMS = {"dsac_ae": "DSAC-AE", "sac_discrete": "SAC-Discrete", "sac": "SAC (continuous)"}
 
 
 @dataclass

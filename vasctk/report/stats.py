@@ -96,6 +96,19 @@ def probability_of_improvement(x_rates: np.ndarray, y_rates: np.ndarray, seed: i
     return Estimate(value, low, high, len(x) + len(y), 0)
 
 
+def across_seeds(values: np.ndarray) -> dict[str, np.ndarray]:
+    """Per column of ``values`` (seeds × points): the mean, the sample standard deviation
+    and the mean's 95 % confidence interval (Student's t with n − 1 degrees of freedom: few
+    seeds widen it, as they should); one seed gives a point, not an interval."""
+    n = values.shape[0]
+    mean = values.mean(0)
+    if n < 2:
+        return {"mean": mean, "std": np.zeros_like(mean), "low": mean, "high": mean}
+    std = values.std(0, ddof=1)
+    half = stats.t.ppf(0.975, n - 1) * std / np.sqrt(n)
+    return {"mean": mean, "std": std, "low": mean - half, "high": mean + half}
+
+
 def evaluation_label(folder: Path) -> str:
     """An evaluation's folder name; one whose checkpoint was selected on val
     (``selection.csv``) is named by that, not by the step each seed's selection chose, so

@@ -21,12 +21,12 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from .runs import ALGORITHMS
 from .stats import evaluation_label
 
 BEGIN, END = "<!-- results-table: begin -->", "<!-- results-table: end -->"
 MANIFEST = "current.yaml"
 BASELINES = ("expert", "forward", "random")
-LEARNERS = {"dsac_ae": "DSAC-AE", "sac_discrete": "SAC-Discrete", "sac": "continuous SAC"}
 BACKENDS = {"pybullet": "PyBullet", "mujoco": "MuJoCo", "replay": "replay", "serial": "robot"}
 
 
@@ -47,6 +47,7 @@ class Row:
     mean: float
     low: float
     high: float
+    seeds_run: list[int]  # each run's seed, in the order of seed_rates
     seed_rates: list[float]
     baselines: dict[str, float]
     minutes: tuple[float, float]
@@ -64,17 +65,18 @@ def _read(path: Path, what: str) -> pd.DataFrame:
 
 
 def _row(results: Path, entry: dict) -> Row:
-    from ..evaluation.interval import success_interval  # the package loads envs: only here
-
     study = results / entry["study"]
     stats = _read(study / "held_out_stats.csv", "the held-out statistics")
     runs = sorted(p for p in (study / "runs").glob(entry["runs"]) if p.is_dir())
     if not runs:
         raise SummaryError(f"no archived run matches {study / 'runs' / entry['runs']}")
     split = entry.get("split", "paper")
-    pick = stats[(stats.evaluation == entry["evaluation"]) & (stats.split == split)]
-    if "group" in entry:
-        pick = pick[pick.group == entry["group"]]
+
+    def stat_of(which: str) -> pd.DataFrame:  # the manifest's evaluation, group and a split
+        pick = stats[(stats.evaluation == entry["evaluation"]) & (stats.split == which)]
+        return pick[pick.group == entry["group"]] if "group" in entry else pick
+
+    pick = stat_of(split)
     if len(pick) != 1:
         raise SummaryError(
             f"{study / 'held_out_stats.csv'} has {len(pick)} rows for evaluation "
@@ -101,31 +103,26 @@ def _row(results: Path, entry: dict) -> Row:
     baselines = {}
     for policy in BASELINES:
         table = _read(study / entry["baselines"] / policy / "episodes.csv", f"the {policy}")
-        baselines[policy] = success_interval(table[table.split == split].success)["mean"]
+        baselines[policy] = float(table[table.split == split].success.mean())
     minutes = [
         pd.read_parquet(r / "metrics.parquet", columns=["wall_time"]).wall_time.max() / 60
         for r in runs
     ]
-    also = {}
-    for other in entry.get("also", []):
-        more = stats[(stats.evaluation == entry["evaluation"]) & (stats.split == other)]
-        if "group" in entry:
-            more = more[more.group == entry["group"]]
-        also[other] = float(more.iloc[0]["mean"])
     return Row(
         preset=entry["preset"],
         study=entry["study"],
-        learner=f"{LEARNERS.get(algos.pop(), 'unknown learner')}, {seen}",
+        learner=f"{ALGORITHMS.get(algos.pop(), 'unknown learner')}, {seen}",
         backend=BACKENDS.get(backends.pop(), "unknown backend"),
         seeds=int(stat.seeds),
         episodes=int(stat.episodes) // int(stat.seeds),
         mean=float(stat["mean"]),
         low=float(stat.mean_low),
         high=float(stat.mean_high),
+        seeds_run=[int(c["seed"]) for c in configs],
         seed_rates=seed_rates,
         baselines=baselines,
         minutes=(min(minutes), max(minutes)),
-        also=also,
+        also={other: float(stat_of(other).iloc[0]["mean"]) for other in entry.get("also", [])},
     )
 
 
@@ -166,7 +163,7 @@ def index_page(found: list[Row]) -> str:
     """``docs/results/index.md``: the table, each study linked, and the seeds' own rates."""
     seeds = "\n".join(
         f"- {r.preset}: " + " / ".join(_pct(s) for s in r.seed_rates) + " % "
-        f"(seeds {', '.join(str(k) for k in range(len(r.seed_rates)))}), "
+        f"(seeds {', '.join(str(k) for k in r.seeds_run)}), "
         f"[report]({r.study}/report.md)"
         for r in found
     )

@@ -36,7 +36,6 @@ from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayB
 from tqdm import tqdm
 
 from ..algos import Agent, Batch, make_agent, resolve_device
-from ..algos.networks import check_precision
 from ..algos.returns import n_step_targets
 from ..config.schema import Config
 from ..config.validate import training_problems, validate
@@ -262,7 +261,7 @@ class Trainer:
     """One training run in ``run_dir``: new (``resume=False``) or continued."""
 
     def __init__(self, cfg, run_dir: Path, resume: bool = False) -> None:
-        validate(cfg)  # ranges (a config built by hand has not been through compose)
+        validate(cfg)  # ranges and choices (a config built by hand was never composed)
         problems = training_problems(cfg, resume=resume)
         if problems:
             raise TrainingError("; ".join(problems))
@@ -270,7 +269,6 @@ class Trainer:
             resolve_actor_runtime(cfg.train.actor_runtime)
         except ValueError as e:
             raise TrainingError(str(e)) from None
-        check_precision(cfg.algo.precision)
         set_host_memory(cfg.train.host_memory)  # before the first large tensor
         if cfg.backend.one_robot():
             cfg = _one_robot(cfg)
