@@ -31,10 +31,14 @@ test: setup
 	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile
 
 # the README's results table and docs/results/index.md, from the archived studies that
-# docs/results/current.yaml names (a test fails when the committed ones differ)
+# docs/results/current.yaml names, and its speed table from the newest docs/benchmarks/
+# file (a test fails when the committed ones differ)
 results: setup
 	$(BIN)/vasctk report docs/results summary=true
+	$(BIN)/python -m vasctk.bench table
 
+# outputs/bench.json with the machine and commit; `python -m vasctk.bench publish` then
+# copies it under docs/benchmarks/ and rebuilds the speed tables
 bench: setup
 	$(BIN)/python -m vasctk.bench
 

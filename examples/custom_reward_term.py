@@ -57,8 +57,15 @@ def main(out: Path, steps: int) -> Path:
 
 if __name__ == "__main__":
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("outputs/examples/reward"))
-    parser.add_argument("--steps", type=int, default=3000)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/examples/reward"),
+        help="the folder it writes into (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--steps", type=int, default=3000, help="environment steps to run (default: %(default)s)"
+    )
     args = parser.parse_args()
     log.info("trained -> %s", main(args.out, args.steps))

@@ -4,7 +4,7 @@ insertion point and a target, and check that the scripted expert reaches it befo
     python examples/phantom_from_mask.py --out outputs/examples/mask
 
 The mask is a white-on-black PNG of the lumen (here drawn with OpenCV: a trunk with a Y fork
-whose right daughter leads to the target). `vasctk` finds the centre lines, the radii and the
+whose left daughter leads to the target). `vasctk` finds the centre lines, the radii and the
 forks from it; `vasctk phantom show` draws what it found, with the correct path.
 """
 
@@ -27,8 +27,8 @@ def draw_plate(path: Path, size: int = 600) -> Path:
     mask = np.zeros((size, size), np.uint8)
     width = 18  # px: a 4.5 mm lumen
     cv2.line(mask, (300, 599), (300, 380), 255, width)
-    cv2.line(mask, (300, 380), (200, 150), 255, width)  # left daughter
-    cv2.line(mask, (300, 380), (420, 140), 255, width)  # right daughter: the target's
+    cv2.line(mask, (300, 380), (200, 150), 255, width)  # left daughter: the target's
+    cv2.line(mask, (300, 380), (420, 140), 255, width)  # right daughter
     path.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(path), mask)
     return path
@@ -36,8 +36,11 @@ def draw_plate(path: Path, size: int = 600) -> Path:
 
 def main(out: Path, episodes: int) -> dict[str, float]:
     mask = draw_plate(out / "plate.png")
+    # backend=mujoco: its expert reaches the target in 10 of 10 episodes and always-forward,
+    # which drifts into the right daughter, in 1 of 10 (PyBullet's default wire: the expert
+    # 6 of 10 into the right daughter; docs/guide/simulators.md)
     phantom = ["phantom=mask", f"phantom.mask_path={mask}", "phantom.outset_px=[300,599]",
-               "phantom.targets_px=[[415,150]]", "env.max_steps=300"]  # fmt: skip
+               "phantom.targets_px=[[205,160]]", "env.max_steps=300", "backend=mujoco"]  # fmt: skip
     success = {}
     for policy in ("expert", "forward", "random"):
         ep = api.evaluate_policy(policy, [*phantom, f"eval.episodes={episodes}"], out / policy)
@@ -49,8 +52,15 @@ def main(out: Path, episodes: int) -> dict[str, float]:
 
 if __name__ == "__main__":
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("outputs/examples/mask"))
-    parser.add_argument("--episodes", type=int, default=10)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/examples/mask"),
+        help="the folder it writes into (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=10, help="episodes to run (default: %(default)s)"
+    )
     args = parser.parse_args()
     main(args.out, args.episodes)

@@ -42,8 +42,15 @@ def main(out: Path, episodes: int) -> dict[str, float]:
 
 if __name__ == "__main__":
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("outputs/examples/replay"))
-    parser.add_argument("--episodes", type=int, default=3)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/examples/replay"),
+        help="the folder it writes into (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=3, help="episodes to run (default: %(default)s)"
+    )
     args = parser.parse_args()
     main(args.out, args.episodes)

@@ -76,8 +76,15 @@ def main(out: Path, steps: int) -> dict[str, float | None]:
 
 if __name__ == "__main__":
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("outputs/examples/stock"))
-    parser.add_argument("--steps", type=int, default=2048)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/examples/stock"),
+        help="the folder it writes into (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--steps", type=int, default=2048, help="environment steps to run (default: %(default)s)"
+    )
     args = parser.parse_args()
     main(args.out, args.steps)

@@ -36,8 +36,13 @@ def main(out: Path, quick: bool) -> Path:
 
 if __name__ == "__main__":
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("outputs/examples/tutorial"))
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("outputs/examples/tutorial"),
+        help="the folder it writes into (default: %(default)s)",
+    )
     parser.add_argument("--quick", action="store_true", help="a 200-step smoke run")
     args = parser.parse_args()
     log.info("report: %s", main(args.out, args.quick))

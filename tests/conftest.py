@@ -74,11 +74,11 @@ def ctrl_c_delivered() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def vasctk(*args, timeout=300):
-    """Run the `vasctk` CLI in a subprocess, as a user would."""
+def vasctk(*args, timeout=300, cwd=None):
+    """Run the `vasctk` CLI in a subprocess, as a user would (in ``cwd``, if given)."""
     return subprocess.run(
         [sys.executable, "-m", "vasctk.cli", *args],
-        capture_output=True, text=True, timeout=slow(timeout),
+        capture_output=True, text=True, timeout=slow(timeout), cwd=cwd,
     )  # fmt: skip
 
 

@@ -127,3 +127,23 @@ def test_the_results_table_is_what_make_results_generates():
     assert index == index_page(found), "docs/results/index.md is stale: run `make results`"
     readme = (ROOT / "README.md").read_text()
     assert readme == readme_with_table(readme, found), "README's table is stale: `make results`"
+
+
+def test_the_speed_tables_are_what_the_newest_bench_file_gives():
+    """The README's and the benchmarks guide's speed tables are generated from the newest
+    file under docs/benchmarks/ (`make results`); a hand edit or a newer file fails here.
+    That file names the machine and the commit its numbers were measured on."""
+    from vasctk.bench.record import latest, read
+    from vasctk.bench.table import table, with_table
+
+    bench = latest(ROOT / "docs" / "benchmarks")
+    sections = read(bench)
+    assert {"env", "learning"} <= set(sections)
+    for section in sections.values():
+        assert section["machine"]["cpu"] and section["machine"]["logical_cores"]
+        assert len(section["commit"]) == 40 and not section["dirty"]
+    rows = [row for row in table(bench).splitlines() if row.startswith("| ") and "---" not in row]
+    assert len(rows) >= 12  # the header and a row per measure
+    for page in (ROOT / "README.md", ROOT / "docs" / "guide" / "benchmarks.md"):
+        text = page.read_text()
+        assert text == with_table(text, bench, str(page)), f"{page.name}: `make results`"

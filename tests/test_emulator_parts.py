@@ -176,3 +176,17 @@ def test_the_firmware_answers_each_verb_and_a_retry_without_running_twice(motors
     assert P.decode(fw.handle(b"6 PING*0000")).args[0] == "E01"  # a wrong checksum
     assert P.decode(fw.handle(P.encode(7, P.STOP))).verb == P.OK and not motors.moving
     assert fw.commands == 6  # every executed line but the retry and the garbled one
+
+
+def test_routine_events_log_at_debug_and_every_event_reaches_the_event_file(tmp_path, caplog):
+    import logging
+
+    events = EventLog(tmp_path / "events.jsonl")
+    with caplog.at_level(logging.INFO, logger="vasctk.robot.emulator"):
+        events("motion_end", until=1.0)
+        events("stop", by="host")
+        events("watchdog_stop", silent_s=0.6)
+    assert "watchdog_stop" in caplog.text
+    assert "motion_end" not in caplog.text and "host" not in caplog.text
+    written = [json.loads(line)["event"] for line in (tmp_path / "events.jsonl").open()]
+    assert written == ["motion_end", "stop", "watchdog_stop"]

@@ -48,12 +48,14 @@ def test_gymnasium_id_is_registered():
 
 
 def test_import_vasctk_registers_the_id_and_config_choices_pass_as_keywords():
-    """In a fresh interpreter, ``import vasctk`` alone registers the id; config groups pass
-    as keyword arguments, any other key as ``overrides``; the episode limit is on the spec."""
+    """In a fresh interpreter, ``import vasctk`` alone registers the id; config groups and
+    the env's own keys pass as keyword arguments, any other key as ``overrides``; the env's
+    ``max_steps`` is the one episode limit (the spec sets none)."""
     code = (
         "import gymnasium as gym, vasctk\n"
-        "env = gym.make('vasctk/GuidewireNav-v0', obs='state', phantom='fig8',\n"
-        "               overrides=['env.max_steps=5'], max_episode_steps=7)\n"
+        "env = gym.make('vasctk/GuidewireNav-v0', obs='state', phantom='fig8', max_steps=5,\n"
+        "               end_on_unsafe=True, overrides=['env.start_min_px=11'])\n"
+        "assert env.unwrapped.core.termination.end_on_unsafe\n"
         "obs, _ = env.reset(seed=0)\n"
         "steps = 0\n"
         "while True:\n"
@@ -68,8 +70,13 @@ def test_import_vasctk_registers_the_id_and_config_choices_pass_as_keywords():
     assert res.returncode == 0, res.stderr[-2000:]
     fields = res.stdout.strip().splitlines()[-1].split()
     assert fields[0] == "fig8" and fields[1] == "(12,)", res.stdout
-    # pushing on: the env's own limit (the override, 5) ends it, under the spec's 7
-    assert int(fields[2]) == 5 and int(fields[3]) == compose([]).env.max_steps
+    # pushing on: the env's own limit ends it, and the spec adds no second one
+    assert int(fields[2]) == 5 and fields[3] == "None"
+    long = gym.make(ENV_ID, obs="state", max_steps=320)
+    long.reset(seed=0)
+    ends = [long.step(5 * (i % 2))[2:4] for i in range(320)]  # in and out, near the start
+    long.close()
+    assert not any(any(e) for e in ends[:-1]) and ends[-1] == (False, True)
     with pytest.raises(Exception, match="obz"):
         gym.make(ENV_ID, obz="state")
     with pytest.raises(ValueError, match="not both"):
@@ -286,3 +293,16 @@ def test_each_command_has_its_own_node_and_the_experiment_holds_none_of_them():
         and "archive=False" in res.stdout
         and "usage: vasctk report" in res.stdout
     )
+
+
+@pytest.mark.parametrize("obs", ["state", "image"])
+def test_render_draws_the_plate_wire_and_target_whatever_the_observation(obs):
+    env = gym.make(ENV_ID, obs=obs, phantom="fork", render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(0)
+    img = env.render()
+    env.close()
+    assert img.shape == (256, 256, 3) and img.dtype == np.uint8
+    colours = {tuple(c) for c in img.reshape(-1, 3)}
+    assert {(90, 90, 90), (255, 60, 60), (60, 220, 60)} <= colours

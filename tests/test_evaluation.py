@@ -303,3 +303,44 @@ def test_a_missing_best_checkpoint_is_explained_by_what_the_run_did(tmp_path, ds
     with caplog.at_level("WARNING"):
         assert resolve_checkpoint(run, "best") == "last"
     assert "train.eval_every=0: it never evaluated" in caplog.text
+
+
+def test_only_keys_a_run_really_lacks_are_said_to_postdate_it(tmp_path, dsac_run, caplog):
+    """Evaluating a fresh run on another backend brings that backend's own keys: they are
+    not keys added to vasctk after the run. A key the saved config lacks is named."""
+    import shutil
+
+    from omegaconf import OmegaConf
+
+    from vasctk.runs.artifacts import load_run_config
+
+    with caplog.at_level("INFO"):
+        assert load_run_config(dsac_run, ["backend=mujoco"]).backend.name == "mujoco"
+    assert "predates" not in caplog.text
+    run = tmp_path / "run"
+    shutil.copytree(dsac_run, run, ignore=shutil.ignore_patterns("replay", "eval"))
+    saved = OmegaConf.load(run / "config.yaml")
+    del saved.train["keep_buffer"]
+    (run / "config.yaml").write_text(OmegaConf.to_yaml(saved))
+    caplog.clear()
+    with caplog.at_level("INFO"):
+        assert load_run_config(run).train.keep_buffer is True
+    assert "config.yaml predates train.keep_buffer: today's defaults used" in caplog.text
+
+
+def test_commands_whose_results_go_elsewhere_leave_no_run_folder_behind(tmp_path, dsac_run):
+    """`phantom list`, `phantom show out=`, `eval run=` write nothing into the working
+    directory; a command whose results are its run directory still makes one."""
+    here = tmp_path / "here"
+    here.mkdir()
+    for args in (("phantom", "list"),
+                 ("phantom", "show", "phantom=fork", f"out={tmp_path / 'fork.png'}"),
+                 ("eval", f"run={dsac_run}", "eval.episodes=1")):  # fmt: skip
+        res = vasctk(*args, cwd=here)
+        assert res.returncode == 0, res.stderr[-3000:]
+        assert list(here.iterdir()) == [], (args, list(here.rglob("*")))
+    assert (tmp_path / "fork.png").is_file()
+    res = vasctk("phantom", "show", "phantom=fork", cwd=here)
+    assert res.returncode == 0, res.stderr[-3000:]
+    (png,) = here.glob("outputs/*/*/phantom_fork.png")
+    assert (png.parent / "cli.log").is_file()

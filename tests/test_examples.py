@@ -41,15 +41,15 @@ def test_train_evaluate_report(tmp_path):
 
 
 def test_phantom_from_mask(tmp_path):
-    # 5 episodes: always-forward took the target's daughter in the first 3 on the graded shaft
-    # (4 of 10 over 10; the uniform shaft 2 of 10): a near-symmetric Y is a coin toss for it
+    # on MuJoCo the expert reached the left daughter's target in 10 of 10 episodes,
+    # always-forward in 1 of 10 and random in none
     run_example("phantom_from_mask.py", "--episodes", "5", "--out", str(tmp_path))
     success = {
         p: pd.read_csv(tmp_path / p / "episodes.csv").success.mean()
         for p in ("expert", "forward", "random")
     }
     assert success["expert"] == 1.0
-    assert success["forward"] < 1.0 and success["random"] < 1.0
+    assert success["forward"] <= 0.4 and success["random"] < 1.0
 
 
 def test_custom_reward_term(tmp_path):
@@ -86,3 +86,15 @@ def test_stock_library_loops(tmp_path):
     assert "'frames': 100.0" in out  # 2 envs x 50 steps through TorchRL's SerialEnv
     assert (tmp_path / "ppo_cnn.zip").is_file()  # PPO trained and saved
     assert "SB3 PPO (CnnPolicy, 128 steps): mean return" in out
+
+
+def test_every_examples_help_gives_its_whole_first_paragraph_and_its_options():
+    for script in sorted(EXAMPLES.glob("*.py")):
+        if script.name == "my_reward_terms.py":
+            continue
+        text = run_example(script.name, "--help", timeout=60)
+        description = " ".join(text.split("\n\n")[1].split())
+        assert description.endswith("."), (script.name, description)
+        for line in text.splitlines():
+            if line.strip().startswith("--") and "--help" not in line:
+                assert len(line.split()) > 2, (script.name, line)  # the option has a help text

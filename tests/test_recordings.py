@@ -401,3 +401,21 @@ def test_an_object_array_under_a_valid_checksum_is_refused_not_unpickled(recordi
     res = vasctk("record", "check", str(evil))
     out = res.stdout + res.stderr
     assert res.returncode != 0 and "not plain data" in out and "Traceback" not in out
+
+
+def test_a_run_on_a_recording_of_another_plate_replays_each_episode_once(recording, dsac_run):
+    """A run trained on `straight`, evaluated on a replay recorded on `fig1`: the recording
+    is the plate, so each of its episodes is evaluated once, as a named transfer (no plate
+    evaluation with scripted baselines that would only follow the recording again)."""
+    import pandas as pd
+
+    res = vasctk("eval", f"run={dsac_run}", "backend=replay", f"backend.path={recording}",
+                 "phantom=fig1", "eval.episodes=5")  # fmt: skip
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-3000:]
+    assert "holds 3 episodes that verify, so eval.episodes=5 evaluates those 3" in out
+    (folder,) = [
+        f for f in (dsac_run / "eval").glob("transfer-pybullet-to-replay-*") if "fig1" in f.name
+    ]
+    assert len(pd.read_parquet(folder / "episodes.parquet")) == 3
+    assert not (folder / "baselines").exists()

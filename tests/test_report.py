@@ -33,6 +33,8 @@ def test_report_on_a_sweep_writes_md_html_csv_and_plots(sweep, tmp_path):
     ]  # fmt: skip
     assert (runs.status == "complete").all() and (runs.last_step == 150).all()
     assert runs.wall_time_s.gt(0).all() and runs.steps_per_s.gt(0).all()
+    # a run's rate is its steps over its wall time, not the mean of its interval rates
+    assert runs.steps_per_s.tolist() == (runs.last_step / runs.wall_time_s).tolist()
     curves = pd.read_csv(out / "curves.csv")
     reward = curves[curves.metric == "episode_reward"]
     assert set(reward.seeds) == {2} and reward.group.nunique() == 2

@@ -256,6 +256,45 @@ def test_train_says_what_it_trains_and_where_at_start_without_dependency_chatter
     assert "Initialized" not in res.stdout + res.stderr  # TorchRL's storage INFO lines
 
 
+def test_a_bare_train_says_it_runs_the_papers_table_i_settings_and_names_the_short_run(
+    tmp_path,
+):
+    """No experiment= or budget=: the paper's settings, days on a CPU; the warning comes
+    before training starts (the run here is made small by hand, which keeps it bare)."""
+    bare = vasctk(
+        "train", "phantom=straight", "obs.image_size=48", "algo.batch_size=8",
+        "train.total_steps=50", "algo.random_steps=50", "algo.learning_starts=40",
+        "train.eval_every=0", "device=cpu", f"hydra.run.dir={tmp_path / 'bare'}",
+    )  # fmt: skip
+    assert bare.returncode == 0, bare.stderr[-3000:]
+    said = bare.stdout + bare.stderr
+    assert "the paper's Table I settings" in said and "experiment=quickstart" in said
+    preset = vasctk(
+        "train", *SMOKE, "train.mode=sync", "train.total_steps=50", "algo.random_steps=50",
+        "algo.learning_starts=40", "train.eval_every=0", f"hydra.run.dir={tmp_path / 'set'}",
+    )  # fmt: skip
+    assert preset.returncode == 0 and "Table I" not in preset.stdout + preset.stderr
+
+
+def test_the_replay_buffer_is_kept_with_its_size_said_or_dropped_at_the_end(tmp_path):
+    short = [*SMOKE, "train.mode=sync", "train.total_steps=50", "algo.random_steps=50",
+             "algo.learning_starts=40", "train.eval_every=0"]  # fmt: skip
+    kept = vasctk("train", *short, f"hydra.run.dir={tmp_path / 'kept'}")
+    assert kept.returncode == 0, kept.stderr[-3000:]
+    assert (tmp_path / "kept" / "checkpoints" / "replay").is_dir()
+    said = kept.stdout + kept.stderr
+    assert "replay buffer kept for resume=" in said and " MB " in said
+    run = tmp_path / "dropped"
+    dropped = vasctk("train", *short, "train.keep_buffer=false", f"hydra.run.dir={run}")
+    assert dropped.returncode == 0, dropped.stderr[-3000:]
+    assert not (run / "checkpoints" / "replay").exists()
+    assert (run / "checkpoints" / "last.pt").is_file()
+    resumed = vasctk("train", f"resume={run}", "train.total_steps=100")
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    said = resumed.stdout + resumed.stderr
+    assert "has no replay buffer" in said and "resuming with an empty one" in said
+
+
 def test_the_algo_option_list_offers_algorithms_not_schemas(tmp_path):
     res = vasctk("train", "algo=foo", f"hydra.run.dir={tmp_path / 'run'}")
     out = res.stdout + res.stderr

@@ -1,8 +1,9 @@
 """vasctk: RL for robot-assisted guidewire delivery, in simulation, on replays and on robots.
 
 ``import vasctk`` registers the Gymnasium id ``vasctk/GuidewireNav-v0``:
-``gym.make("vasctk/GuidewireNav-v0", obs="state", phantom="fig8")`` builds the env from the
-config tree with those groups chosen (``overrides=["env.max_steps=200"]`` for any other key).
+``gym.make("vasctk/GuidewireNav-v0", obs="state", phantom="fig8", max_steps=200)`` builds
+the env from the config tree with those groups chosen and the env's own keys set
+(``overrides=[...]`` for any other key).
 """
 
 from pathlib import Path
@@ -15,9 +16,9 @@ __version__ = "0.1.0"
 CONF_DIR = Path(__file__).resolve().parent / "conf"
 
 ENV_ID = "vasctk/GuidewireNav-v0"
-# env.max_steps's default (config/schema.py reads it from here), and the limit on the
-# Gymnasium spec: gym.make(ENV_ID, overrides=["env.max_steps=N"], max_episode_steps=N)
-# changes both
+# env.max_steps's default (config/schema.py reads it from here). The env truncates its own
+# episodes at env.max_steps, so the Gymnasium spec sets no second limit:
+# gym.make(ENV_ID, max_steps=N) is the one episode limit.
 DEFAULT_MAX_STEPS = 300
 
 
@@ -30,7 +31,6 @@ def _register_gym_env() -> None:
         gym.register(
             id=ENV_ID,
             entry_point="vasctk.env.gym_env:GuidewireGymEnv",
-            max_episode_steps=DEFAULT_MAX_STEPS,
         )
 
 

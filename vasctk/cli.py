@@ -122,6 +122,7 @@ def _train(c: C.TrainCommand) -> None:
         else:
             run_dir = _run_dir()
             log.info("%s -> %s", _summary(c), run_dir)
+            _warn_if_the_papers_full_budget(c)
         experiment = C.experiment_of(c)  # what the run saves: before the cores are shared
         _share_cores_among_parallel_jobs(c)
         trainer = Trainer(c, run_dir, resume=resume)  # refuses a directory holding a run
@@ -143,6 +144,31 @@ def _summary(c) -> str:
         f"reward={c.reward.name}, {c.train.total_steps} env steps, seed {c.seed}"
         + (f" ({preset})" if preset else "")
     )
+
+
+def _warn_if_the_papers_full_budget(c) -> None:
+    """A bare ``vasctk train`` runs the paper's Table I settings: on a CPU that is days, so
+    say so before it starts, and name the few-minute run."""
+    import torch
+
+    choices = HydraConfig.get().runtime.choices
+    bare = choices.get("experiment") in (None, "null") and choices.get("budget") == "paper"
+    on_cpu = c.device == "cpu" or (c.device == "auto" and not torch.cuda.is_available())
+    if bare and on_cpu and c.obs.kind == "image":
+        updates = int((c.train.total_steps - c.algo.learning_starts) * c.algo.updates_per_step)
+        hours = updates / 3600
+        takes = f"{hours:.0f} hours" if hours >= 1 else f"{60 * hours:.0f} minutes"
+        log.warning(
+            "no experiment= or budget= given: these are the paper's Table I settings "
+            "(%d px images, batch %d, %d env steps, %d updates); a CPU runs under one such "
+            "update a second (`make bench`), so this takes %s or more. `vasctk train "
+            "experiment=quickstart` learns in minutes, and budget=cpu scales any preset down",
+            c.obs.image_size,
+            c.algo.batch_size,
+            c.train.total_steps,
+            updates,
+            takes,
+        )
 
 
 def _share_cores_among_parallel_jobs(c) -> None:
@@ -342,7 +368,9 @@ class Command:
     with ``-m``); otherwise it reads results and composes its node alone. ``one_job``: an
     experiment preset's seed sweep does not apply (it would repeat the same episodes).
     ``positional``: the key that words without ``=`` fill (report's paths). ``needs``: the
-    key that must be given, and what to give (the commands that read results)."""
+    key that must be given, and what to give (the commands that read results).
+    ``writes_elsewhere``: its results go to a place of their own, so no run directory is
+    made just for its log: always (True), or when this key is given (``out``, ``run``)."""
 
     words: tuple[str, ...]
     run: Callable[[Any], int | None]
@@ -352,6 +380,7 @@ class Command:
     one_job: bool = False
     positional: str | None = None
     needs: tuple[str, str] | None = None
+    writes_elsewhere: bool | str = False
 
     @property
     def name(self) -> str:
@@ -366,15 +395,16 @@ class Command:
 
 COMMANDS: list[Command] = [
     Command(("phantom", "show"), _phantom_show, C.PhantomShowCommand,
-            "draw a phantom with its correct path (PNG) [out=FILE]"),
-    Command(("phantom", "list"), _phantom_list, C.PhantomListCommand, "list the phantoms"),
+            "draw a phantom with its correct path (PNG) [out=FILE]", writes_elsewhere="out"),
+    Command(("phantom", "list"), _phantom_list, C.PhantomListCommand, "list the phantoms",
+            writes_elsewhere=True),
     Command(("rollout",), _rollout, C.RolloutCommand,
             "run the env with a scripted policy=random|forward|... episodes=N (PNG + CSV)"),
     Command(("train",), _train, C.TrainCommand,
             "train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues"),
     Command(("eval",), _eval, C.EvalCommand,
             "evaluate run=<dir> or a scripted policy=expert|forward|... (eval=paper|split)",
-            one_job=True),
+            one_job=True, writes_elsewhere="run"),
     Command(("report",), _report, C.ReportCommand,
             "report on run / multirun dirs [out=DIR] [note=TEXT] [archive=true]",
             run_dir=False, positional="paths",
@@ -384,7 +414,7 @@ COMMANDS: list[Command] = [
             needs=("run", "run=<run dir>")),
     Command(("record",), _record, C.RecordCommand,
             "record episodes: policy=random|...|checkpoint:<run> episodes=N out=DIR",
-            one_job=True),
+            one_job=True, writes_elsewhere=True),
     Command(("record", "info"), _record_info, C.RecordInspectCommand,
             "summarise a recording folder", run_dir=False, positional="path",
             needs=("path", "the recording folder")),
@@ -395,11 +425,14 @@ COMMANDS: list[Command] = [
             "rebuild a recording's index from the episodes that verify", run_dir=False,
             positional="path", needs=("path", "the recording folder")),
     Command(("robot", "emulate"), _robot_emulate, C.RobotEmulateCommand,
-            "a robot emulator on a pseudo-terminal, with a camera stream"),
+            "a robot emulator on a pseudo-terminal, with a camera stream",
+            writes_elsewhere=True),
     Command(("robot", "calibrate"), _robot_calibrate, C.RobotCalibrateCommand,
-            "camera calibration from a reference frame (+ overlay PNG)"),
+            "camera calibration from a reference frame (+ overlay PNG)",
+            writes_elsewhere="out"),
     Command(("robot", "check"), _robot_check, C.RobotCheckCommand,
-            "connect, report firmware and telemetry, bounded motion test"),
+            "connect, report firmware and telemetry, bounded motion test",
+            writes_elsewhere=True),
 ]  # fmt: skip
 
 USAGE = (
@@ -558,6 +591,20 @@ def _one_job(args: list[str]) -> list[str]:
     return [*args, "hydra.mode=RUN"]
 
 
+def _without_a_run_dir(cmd: Command, args: list[str]) -> list[str]:
+    """A command whose results go elsewhere logs to the console only and leaves no
+    ``outputs/<date>/<time>/`` folder behind; a sweep, or a ``hydra.run.dir=`` given on the
+    command line, keeps Hydra's directories."""
+    given = {a.split("=", 1)[0] for a in args if "=" in a}
+    elsewhere = cmd.writes_elsewhere is True or (
+        isinstance(cmd.writes_elsewhere, str) and cmd.writes_elsewhere in given
+    )
+    sweep = any(a in ("-m", "--multirun") for a in args) or "hydra.mode" in given
+    if not elsewhere or sweep or "hydra.run.dir" in given:
+        return args
+    return [*args, "hydra.run.dir=.", "hydra.output_subdir=null", "hydra/job_logging=stdout"]
+
+
 def _find(argv: list[str]) -> tuple[Command | None, list[str], str | None]:
     """The command the first words name (the longest match), the rest, and what is wrong."""
     for n in (2, 1):
@@ -603,6 +650,7 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
             # log into the resumed run's directory, keeping its own .hydra/ untouched
             rest = [*rest, f"hydra.run.dir={resume[0]}", "hydra.output_subdir=.hydra_resume"]
+    rest = _without_a_run_dir(cmd, rest)
     return _hydra(cmd, _one_job(rest) if cmd.one_job else rest)
 
 

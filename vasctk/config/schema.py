@@ -336,6 +336,10 @@ class TrainConfig:
     # resume= reads checkpoints/replay back only if it verifies against the digests in
     # last.pt; false resumes with an empty buffer instead (the way out of a damaged one)
     resume_buffer: bool = True
+    # the replay buffer stays in checkpoints/replay when the run ends, so resume= can go on
+    # with it (a 5k-step image run's is ~170 MB); false deletes it once the run completes
+    # (not after Ctrl-C), and a later resume= starts with an empty buffer
+    keep_buffer: bool = True
     tensorboard: bool = False  # the older switch: same as adding tensorboard to `logger`
     progress: bool = True
     ray_address: str = ""  # "" = start a local Ray instance

@@ -96,7 +96,9 @@ def evaluate_run(
         agent, _ = load_agent(run_dir, name, device=cfg.device if cfg.device != "auto" else "cpu")
         return agent_policy(agent, discrete, stochastic=ev.stochastic)
 
-    if plate:
+    # on backend=replay the recording is the plate: its own episodes, each once (the plate
+    # path's scripted baselines would only follow the recording again)
+    if plate and cfg.backend.episodes_held() is None:
         return _evaluate_on_a_plate(
             run_dir, cfg, own.phantom.name, chosen, [o for o in given if o not in plate],
             policy_for, progress, video,

@@ -185,9 +185,10 @@ def run_table(runs: list[Run]) -> pd.DataFrame:
         row["last_step"] = r.last_step
         if r.metrics is not None and not r.metrics.empty:
             m = r.metrics
-            row["wall_time_s"] = float(m.wall_time.max())
-            sps = m[(m.phase == "train") & (m.metric == "steps_per_s")].value
-            row["steps_per_s"] = float(sps.mean()) if len(sps) else np.nan
+            row["wall_time_s"] = wall = float(m.wall_time.max())
+            # the run's own rate: its steps over its wall time (evaluations included), not
+            # the mean of the interval rates, which fast early intervals inflate
+            row["steps_per_s"] = r.last_step / wall if r.last_step and wall > 0 else np.nan
             ev = m[(m.phase == "eval") & (m.metric == "success_rate")]
             row["final_eval_success"] = float(ev.value.iloc[-1]) if len(ev) else np.nan
         rows.append(row)

@@ -61,7 +61,17 @@ def load_run_config(run_dir: Path, extra: list[str] | None = None):
         )
         return validate(OmegaConf.to_object(node))
     saved = migrate_saved(OmegaConf.load(saved_path))
-    missing = sorted(set(_leaves(node)) - set(_leaves(saved)))
+    # a group this command switches (backend=mujoco, phantom=mask) brings keys the run's
+    # own choice did not have: those take the new group's defaults, not because the run
+    # predates them
+    switched = tuple(
+        o.split("=", 1)[0].lstrip("+~").replace("/", ".") + "."
+        for o in extra
+        if "=" in o and "." not in o.split("=", 1)[0]
+    )
+    missing = sorted(
+        k for k in set(_leaves(node)) - set(_leaves(saved)) if not k.startswith(switched)
+    )
     if missing:
         log.info("%s/config.yaml predates %s: today's defaults used", run_dir, ", ".join(missing))
     for override in extra:  # what this command changes wins over the saved value

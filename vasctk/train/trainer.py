@@ -346,6 +346,12 @@ class Trainer:
             log.warning("train.resume_buffer=false: resuming with an empty replay buffer")
         elif replay.is_dir():
             self._load_buffer(replay, blob["meta"].get("replay_digests"), last)
+        elif blob["meta"].get("replay_digests"):
+            log.warning(
+                "%s has no replay buffer (dropped at the run's end, train.keep_buffer=false, "
+                "or deleted): resuming with an empty one",
+                self.ckpt_dir,
+            )
         log.info(
             "resuming %s at %d env steps, %d updates (%d transitions in the buffer)",
             self.run_dir,
@@ -746,4 +752,20 @@ class Trainer:
             "trained %d env steps, %d updates, %d episodes in %.0f s -> %s",
             p.env_steps, p.updates, p.episodes, self.metrics.wall_time(), self.run_dir,
         )  # fmt: skip
+        self._keep_or_drop_buffer()
         return p
+
+    def _keep_or_drop_buffer(self) -> None:
+        """Say what the kept replay buffer costs on disk, or drop it (train.keep_buffer)."""
+        replay = self.ckpt_dir / "replay"
+        if not replay.is_dir():
+            return
+        if not self.cfg.train.keep_buffer:
+            shutil.rmtree(replay)
+            log.info("train.keep_buffer=false: replay buffer deleted (resume= starts empty)")
+            return
+        size = sum(f.stat().st_size for f in replay.rglob("*") if f.is_file())
+        log.info(
+            "replay buffer kept for resume= in %s: %.0f MB (train.keep_buffer=false drops "
+            "it when a run ends; deleting the folder loses nothing else)", replay, size / 1e6,
+        )  # fmt: skip
