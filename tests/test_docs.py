@@ -1,6 +1,7 @@
 """The documentation site builds with warnings as errors, and its gallery is complete."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +22,11 @@ def test_the_docs_site_builds_without_a_warning(tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     api_page = (tmp_path / "site" / "api" / "api" / "index.html").read_text()
     assert "vasctk.api.train" in api_page  # pages generated from the docstrings
+    for page in (tmp_path / "site" / "api").rglob("*.html"):  # cross-references, not roles
+        raw = re.findall(r":(?:class|func|mod|meth|attr):`", page.read_text())
+        assert not raw, f"{page}: {len(raw)} Sphinx roles shown as text"
+    physics_page = (tmp_path / "site" / "api" / "physics" / "index.html").read_text()
+    assert 'href="../config/#vasctk.config.backends.WireParams"' in physics_page
     assert (tmp_path / "site" / "gallery" / "phantom_fig1.png").is_file()
 
 

@@ -1,5 +1,6 @@
-"""`vasctk <command> [key=value ...]`: one entry point, a table of commands (:data:`COMMANDS`),
-each with its own config node (:mod:`vasctk.config.commands`) composed by Hydra."""
+"""`vasctk <command> [key=value ...]`: one entry point, a table of commands
+([`COMMANDS`][vasctk.cli.COMMANDS]), each with its own config node
+([`vasctk.config.commands`][vasctk.config.commands]) composed by Hydra."""
 
 from __future__ import annotations
 
@@ -473,9 +474,9 @@ class _Terminated(KeyboardInterrupt):
 
 
 def _labelled_by_calibration(c):
-    """A robot's runs and recordings are labelled with the plate its calibration was made
-    on, not with the ``phantom`` default (a ``phantom=`` that contradicts it is refused
-    while composing: :func:`vasctk.config.validate.plate_problem`)."""
+    """A robot's runs and recordings are labelled with the plate its calibration was made on, not
+    with the ``phantom`` default (a ``phantom=`` that contradicts it is refused while composing:
+    [`vasctk.config.validate.plate_problem`][vasctk.config.validate.plate_problem])."""
     backend = getattr(c, "backend", None)
     plate = backend.calibrated_plate() if backend is not None else None
     if plate is not None:

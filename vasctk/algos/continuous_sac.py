@@ -27,7 +27,7 @@ def td_target(
 ) -> torch.Tensor:
     """Eq. 2.10: y = r + γ (1 − d) (min_j Q̄_j(s', ã') − α log π(ã'|s')), ã' ~ π(·|s').
 
-    ``gamma`` is γ, or γ^k per transition for k-step returns (:mod:`.returns`)."""
+    ``gamma`` is γ, or γ^k per transition for k-step returns ([`returns`][vasctk.algos.returns])."""
     return reward + gamma * not_terminal * (q_next_min - alpha * log_pi_next)
 
 

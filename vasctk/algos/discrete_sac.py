@@ -41,7 +41,7 @@ def critic_loss(
 ) -> torch.Tensor:
     """Eq. 1 for each twin: E[(Q(o_t, a_t) − r_t − γ V(o_{t+1}))²], summed over the twins.
 
-    ``gamma`` is γ, or γ^k per transition for k-step returns (:mod:`.returns`).
+    ``gamma`` is γ, or γ^k per transition for k-step returns ([`returns`][vasctk.algos.returns]).
     ``kind="huber"`` replaces the square by the Huber loss (quadratic within 1 of the target,
     linear beyond), so the rare ±400 rewards do not dominate the critic's gradient.
     """
@@ -93,7 +93,7 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, tau: float) -> torch.
     so its scale matches the paper's Fig. 6a and does not change with the image size.
     τ = 0 gives binary cross-entropy. ``target`` may be the uint8 observation itself.
 
-    Its gradient is written out (:class:`_FocalLoss`): autograd's version kept eleven
+    Its gradient is written out (``_FocalLoss``): autograd's version kept eleven
     tensors of the image's size and took a quarter of an update at Table I.
     """
     return _FocalLoss.apply(logits, target, float(tau))

@@ -148,7 +148,7 @@ def bf16_runs_natively(device: torch.device) -> bool:
 
 
 def conv_relu(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
-    """relu(conv(x)); on CPU with oneDNN in one pass (:class:`_ConvReLU`), elsewhere the two
+    """relu(conv(x)); on CPU with oneDNN in one pass (``_ConvReLU``), elsewhere the two
     ops. Casts as autocast would: the weights to the compute dtype, fp32 masters kept."""
     dtype = _compute_dtype(x)
     fusable = (
@@ -243,7 +243,7 @@ class _TransposedConv(torch.autograd.Function):
 
 
 class UpConv(nn.ConvTranspose2d):
-    """ConvTranspose2d (no padding, no dilation, one group) with :class:`_TransposedConv`'s
+    """ConvTranspose2d (no padding, no dilation, one group) with ``_TransposedConv``'s
     backward; the same parameters, so checkpoints load either way."""
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -297,7 +297,7 @@ class RunningNorm(nn.Module):
     The path-following features span stds from 0.02 (curvature, 1/mm) to 28 (bend energy);
     unscaled, the MLP sees mostly the large ones. The statistics are buffers, so they travel
     with the weights to the actor process and into checkpoints; they change only through
-    :meth:`update` (the learner calls it with each collected batch), never by gradients.
+    ``update`` (the learner calls it with each collected batch), never by gradients.
     """
 
     def __init__(self, n_features: int, clip: float = 10.0, eps: float = 1e-8) -> None:
@@ -331,7 +331,7 @@ class RunningNorm(nn.Module):
 
 class FlatEncoder(nn.Module):
     """Feature-vector observations (``obs=state``): no encoder to learn; with ``normalize``
-    a :class:`RunningNorm` scales each feature."""
+    a [`RunningNorm`][vasctk.algos.networks.RunningNorm] scales each feature."""
 
     def __init__(self, n_features: int, normalize: bool = False) -> None:
         super().__init__()
@@ -344,7 +344,7 @@ class FlatEncoder(nn.Module):
 
 
 def prepare(encoder: nn.Module, obs: torch.Tensor) -> torch.Tensor:
-    """``obs`` as ``encoder`` reads it (:meth:`PixelEncoder.prepare`); feature vectors as
+    """``obs`` as ``encoder`` reads it (``PixelEncoder.prepare``); feature vectors as
     they are."""
     return encoder.prepare(obs) if isinstance(encoder, PixelEncoder) else obs
 

@@ -84,8 +84,8 @@ def phantoms(
 
 
 def drawn_plates(seeds: int = 8, overrides: tuple[str, ...] = ()) -> dict[str, str]:
-    """The expert on plates drawn as masks (:mod:`vasctk.phantoms.drawn`: siphons, S-bends,
-    a hairpin, a tortuous vessel, side branches, an arch), 500-step episodes."""
+    """The expert on plates drawn as masks ([`vasctk.phantoms.drawn`][vasctk.phantoms.drawn]:
+    siphons, S-bends, a hairpin, a tortuous vessel, side branches, an arch), 500-step episodes."""
     out = {}
     for name, draw in DRAWN_PLATES.items():
         img, outset, target = draw()

@@ -22,7 +22,7 @@ class BackendOptions:
 
     def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
         """The backend, moving the wire in ``phantom`` (None for a backend that brings its
-        own, see :meth:`calibrated_phantom`)."""
+        own, see ``calibrated_phantom``)."""
         raise NotImplementedError
 
     def one_robot(self) -> bool:

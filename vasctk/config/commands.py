@@ -1,7 +1,7 @@
 """Each command's own config node: its arguments, typed, beside (not inside) the experiment.
 
 A command that runs an experiment (train, eval, record, rollout, phantom, robot) composes
-``conf/config.yaml`` under a schema that extends :class:`~vasctk.config.schema.Config` with
+``conf/config.yaml`` under a schema that extends [`Config`][vasctk.config.schema.Config] with
 its arguments, so ``vasctk eval run=<dir> video=true`` is checked like any key and the
 experiment's own config (what a run saves and reloads) holds none of them. The tools that
 read results (report, export, record info|check) compose their node alone.
@@ -145,7 +145,7 @@ def experiment_of(c: Config) -> Config:
 
 
 def own_keys(schema: type) -> set[str]:
-    """The keys a command schema adds to the experiment's :class:`Config` (all of them for
-    a command that composes no experiment)."""
+    """The keys a command schema adds to the experiment's [`Config`][vasctk.config.schema.Config]
+    (all of them for a command that composes no experiment)."""
     experiment = {f.name for f in fields(Config)} if issubclass(schema, Config) else set()
     return {f.name for f in fields(schema)} - experiment

@@ -13,10 +13,10 @@ from .validate import validate
 
 
 def compose_node(overrides: list[str] | None = None, schema: type = Config) -> DictConfig:
-    """The config tree `vasctk` would build from these overrides, before typing; ``schema``:
-    the experiment's :class:`Config` or a command's node that extends it
-    (:mod:`vasctk.config.commands`). The schema registered before is restored after: a
-    running command's own (``vasctk eval -m run=a,b`` composes its next job under it)."""
+    """The config tree `vasctk` would build from these overrides, before typing; ``schema``: the
+    experiment's [`Config`][vasctk.config.schema.Config] or a command's node that extends it
+    ([`vasctk.config.commands`][vasctk.config.commands]). The schema registered before is restored
+    after: a running command's own (``vasctk eval -m run=a,b`` composes its next job under it)."""
     previous = registered_root()
     register_configs(schema)
     try:

@@ -64,7 +64,8 @@ def migrate_saved(node: DictConfig) -> DictConfig:
 
 def migrate_overrides(overrides: list[str]) -> tuple[list[str], dict[str, bool]]:
     """Saved command-line overrides in today's keys, and the old reward switches among them
-    (``reward.safe=True``), which :func:`apply_switches` turns into ``reward.terms``."""
+    (``reward.safe=True``), which [`apply_switches`][vasctk.config.migrate.apply_switches] turns
+    into ``reward.terms``."""
     out, switches = [], {}
     for o in overrides:
         key, eq, value = o.partition("=")

@@ -5,9 +5,9 @@ the command itself leaves an empty run folder behind and, for training, comes af
 learner's imports (seconds). This callback runs on Hydra's ``on_run_start`` and
 ``on_multirun_start``, between composition and the first directory: it checks every job of
 a sweep (each one's overrides composed as the sweeper will compose them) with
-:func:`~vasctk.config.validate.validate` and, for ``vasctk train``,
-:func:`~vasctk.config.validate.training_problems`, and ends the command with status 2 and
-the reasons.
+[`validate`][vasctk.config.validate.validate] and, for ``vasctk train``,
+[`training_problems`][vasctk.config.validate.training_problems], and ends the command with status 2
+and the reasons.
 """
 
 from __future__ import annotations

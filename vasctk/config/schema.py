@@ -380,7 +380,7 @@ class EvalConfig:
 class Config:
     """The experiment: what a run is (and saves in ``config.yaml``). Each command's own
     arguments (``run=``, ``video=``, ``out=``, ...) extend it in
-    :mod:`vasctk.config.commands`, so none of them is saved with a run."""
+    [`vasctk.config.commands`][vasctk.config.commands], so none of them is saved with a run."""
 
     phantom: PhantomConfig = MISSING
     backend: Any = MISSING
@@ -404,7 +404,8 @@ _root: list[type] = [Config]  # the schema conf/config.yaml composes under now
 
 
 def registered_root() -> type:
-    """The schema :func:`register_configs` last gave ``conf/config.yaml``."""
+    """The schema [`register_configs`][vasctk.config.schema.register_configs] last gave
+    ``conf/config.yaml``."""
     return _root[0]
 
 

@@ -221,11 +221,11 @@ def plate_problem(cfg: object, overrides: list[str]) -> str | None:
 
 def training_problems(cfg: object, resume: bool = False) -> list[str]:
     """What stops ``cfg`` from training, each naming its keys and the fix (beyond
-    :func:`validate`'s ranges and choices): an algorithm that does not fit the observation
-    or action, options that act on demonstrations never given, and (for a fresh run; a
-    resumed one goes on as it was) a setup that would never learn. Checked while composing,
-    before a run directory is written (:mod:`vasctk.config.refuse`), and again by the
-    trainer for configs built in Python."""
+    [`validate`][vasctk.config.validate.validate]'s ranges and choices): an algorithm that does not
+    fit the observation or action, options that act on demonstrations never given, and (for a fresh
+    run; a resumed one goes on as it was) a setup that would never learn. Checked while composing,
+    before a run directory is written (``vasctk.config.refuse``), and again by the trainer for
+    configs built in Python."""
     problems = []
     t, a = cfg.train, cfg.algo
     misfit = a.fit_problem(cfg.obs.kind, cfg.action.kind)
@@ -248,7 +248,8 @@ def training_problems(cfg: object, resume: bool = False) -> list[str]:
 
 
 def validate(cfg: object) -> object:
-    """Raise :class:`ConfigError` naming every key outside its range; return ``cfg``."""
+    """Raise [`ConfigError`][vasctk.config.validate.ConfigError] naming every key outside its range;
+    return ``cfg``."""
     bad = []
     for key, rule in RULES.items():
         value = _lookup(cfg, key)

@@ -1,5 +1,6 @@
-"""The guidewire-navigation environment, independent of any RL framework (numpy in, out),
-put together from the parts it is given (:mod:`vasctk.env.make` builds them from a config)."""
+"""The guidewire-navigation environment, independent of any RL framework (numpy in, out), put
+together from the parts it is given ([`vasctk.env.make`][vasctk.env.make] builds them from a
+config)."""
 
 from __future__ import annotations
 
@@ -49,12 +50,13 @@ class Termination:
 
 
 class GuidewireEnv:
-    """Phantom + backend + tracker + observation + actions + reward + termination, each a
-    part it is given (:func:`vasctk.env.make.make_env` builds them from a config).
+    """Phantom + backend + tracker + observation + actions + reward + termination, each a part it is
+    given ([`vasctk.env.make.make_env`][vasctk.env.make.make_env] builds them from a config).
 
-    Episodes start with the tip 10-15 px past the outset and a random rotation (paper Sec.
-    2.1); ``termination`` says when they end. ``tracker_for`` and ``observation_for`` build
-    the target-dependent parts, so :meth:`set_target` can aim at another target.
+    Episodes start with the tip 10-15 px past the outset and a random rotation (paper Sec. 2.1);
+    ``termination`` says when they end. ``tracker_for`` and ``observation_for`` build the
+    target-dependent parts, so [`set_target`][vasctk.env.core.GuidewireEnv.set_target] can aim at
+    another target.
     """
 
     def __init__(

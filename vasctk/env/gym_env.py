@@ -1,4 +1,4 @@
-"""Gymnasium face of :class:`~vasctk.env.core.GuidewireEnv`, registered as
+"""Gymnasium face of [`GuidewireEnv`][vasctk.env.core.GuidewireEnv], registered as
 ``vasctk/GuidewireNav-v0`` by ``import vasctk`` (passes
 ``gymnasium.utils.env_checker.check_env``)."""
 

@@ -23,8 +23,8 @@ from .spaces import make_actions, make_observation
 
 def make_env(cfg: Config) -> GuidewireEnv | AnatomySetEnv:
     """The env ``cfg`` describes: ``phantom.name=set:<train|val|test>`` gives an
-    :class:`~vasctk.env.multi.AnatomySetEnv` over that anatomy set, anything else one
-    :class:`~vasctk.env.core.GuidewireEnv`."""
+    ``AnatomySetEnv`` over that anatomy set, anything else one
+    [`GuidewireEnv`][vasctk.env.core.GuidewireEnv]."""
     if cfg.phantom.name.startswith("set:"):
         return _anatomy_set_env(cfg)
     if cfg.backend.calibrated_phantom():
@@ -49,7 +49,7 @@ def force_threshold(cfg: Config) -> float:
 def assemble(
     tree: VesselTree, backend: Backend, cfg: Config, target_index: int = 0
 ) -> GuidewireEnv:
-    """A :class:`~vasctk.env.core.GuidewireEnv` on ``tree`` and ``backend`` with the parts
+    """A [`GuidewireEnv`][vasctk.env.core.GuidewireEnv] on ``tree`` and ``backend`` with the parts
     ``cfg`` names: actions, reward terms, termination, path tracker and observation."""
     unsafe = force_threshold(cfg)
     return GuidewireEnv(

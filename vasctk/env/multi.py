@@ -11,9 +11,10 @@ if TYPE_CHECKING:
 
 
 class AnatomySetEnv:
-    """One :class:`GuidewireEnv` per anatomy of a set, built once (each has its own physics
-    world); every reset moves to the next (anatomy, target) pair, in order (``cycle``) or
-    drawn at random from the episode seed (``random``). Same interface as GuidewireEnv."""
+    """One [`GuidewireEnv`][vasctk.env.multi.GuidewireEnv] per anatomy of a set, built once (each
+    has its own physics world); every reset moves to the next (anatomy, target) pair, in order
+    (``cycle``) or drawn at random from the episode seed (``random``). Same interface as
+    GuidewireEnv."""
 
     def __init__(self, envs: list[GuidewireEnv], pairs: list[tuple[int, int]], order: str):
         if order not in ("cycle", "random"):

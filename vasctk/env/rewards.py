@@ -1,8 +1,8 @@
 """Reward terms of the DSAC-AE paper (Sec. 2.1) and the thesis's path-following reward.
 
-Each term maps (previous step, current step) to a number; a :class:`Reward` sums the terms a
-preset names and reports each term, so an ablation can be read off the logs. Each term
-extends its config (``config/rewards.py``), where its constants and their defaults are.
+Each term maps (previous step, current step) to a number; a [`Reward`][vasctk.env.rewards.Reward]
+sums the terms a preset names and reports each term, so an ablation can be read off the logs. Each
+term extends its config (``config/rewards.py``), where its constants and their defaults are.
 Distances in the paper's terms are in its pixels (140 px across the 15 cm plate).
 """
 

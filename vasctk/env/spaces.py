@@ -61,7 +61,7 @@ class ContinuousActions:
 
     def action_for(self, command: RobotCommand) -> np.ndarray:
         """The action in [-1, 1]² that gives ``command`` (clipped to the bounds): the inverse
-        of :meth:`command`, so a discrete command can be replayed through this space."""
+        of ``command``, so a discrete command can be replayed through this space."""
         a = np.array(
             [
                 command.translation_speed * self.interval / self.max_t,
@@ -87,7 +87,7 @@ class ImageObservation:
     guidewire channel of this step and of the ``frames − 1`` steps before it.
 
     ``frames=1, tip_marker_px=0`` is the paper's 2 × S × S observation. Two options make the
-    fork decision visible where a one-pixel wire hides it (see :mod:`.visibility`):
+    fork decision visible where a one-pixel wire hides it (see ``visibility``):
     ``tip_marker_px`` draws a line that long from the tip along its heading, as a camera sees
     a radiopaque tip that is longer than one pixel is wide; ``frames=2`` shows the last
     action's effect, which tells a roll that turns the heading one way from its mirror image

@@ -1,4 +1,4 @@
-"""TorchRL face of :class:`~vasctk.env.core.GuidewireEnv` (passes ``check_env_specs``)."""
+"""TorchRL face of [`GuidewireEnv`][vasctk.env.core.GuidewireEnv] (passes ``check_env_specs``)."""
 
 from __future__ import annotations
 

@@ -1,10 +1,10 @@
 """How much of the tip's heading an image observation shows.
 
-A bent tip steers by its roll: rolled, its heading in the plate's plane changes, and that
-heading decides which daughter of a fork it enters. A learner on images can only choose the
-rotation if the heading changes the picture. :func:`heading_visibility` puts the wire at one
-insertion, rolls it through a full turn, and measures how many wire-channel pixels differ
-between rolls whose in-plane headings differ. A rendering in which headings tens of degrees
+A bent tip steers by its roll: rolled, its heading in the plate's plane changes, and that heading
+decides which daughter of a fork it enters. A learner on images can only choose the rotation if the
+heading changes the picture. [`heading_visibility`][vasctk.env.visibility.heading_visibility] puts
+the wire at one insertion, rolls it through a full turn, and measures how many wire-channel pixels
+differ between rolls whose in-plane headings differ. A rendering in which headings tens of degrees
 apart give the same image hides the decision from the learner.
 """
 

@@ -52,8 +52,8 @@ def run_episode(
     seed: int,
     video=None,
 ) -> EpisodeRecord:
-    """One episode; ``video`` (an :class:`~vasctk.evaluation.video.EpisodeVideo`) records it.
-    Safety violations are the steps over the force threshold the env's termination reads
+    """One episode; ``video`` (an [`EpisodeVideo`][vasctk.evaluation.video.EpisodeVideo]) records
+    it. Safety violations are the steps over the force threshold the env's termination reads
     (``env.force_threshold``)."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)

@@ -23,7 +23,7 @@ from ..env.spaces import (
 
 
 class ExpertPolicy:
-    """Call :meth:`bind` with the env at the start of each episode, then call with the
+    """Call ``bind`` with the env at the start of each episode, then call with the
     observation (unused) for each action. Works with discrete and continuous actions."""
 
     def __init__(

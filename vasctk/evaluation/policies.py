@@ -20,7 +20,7 @@ def scripted(name: str, discrete: bool, seed: int = 0) -> Policy:
     """``forward``: insert straight; ``backward``: retract; ``random``: uniform actions;
     ``forward_turning``: insert while turning slowly (sweeps the tip's heading); ``expert``:
     steers along the correct path with privileged knowledge of it
-    (:class:`~vasctk.evaluation.expert.ExpertPolicy`)."""
+    ([`ExpertPolicy`][vasctk.evaluation.expert.ExpertPolicy])."""
     rng = np.random.default_rng(seed)
     if name == "expert":
         return ExpertPolicy()

@@ -3,7 +3,7 @@
 Each target of each anatomy of the mixed sets gets ``EPISODES`` expert episodes (seeds
 50000+, never used for training or evaluation) on the backend and wire of ``OVERRIDES``;
 a target is kept when the expert reached it in every one. The record goes to
-:data:`~vasctk.phantoms.anatomy_sets.MANIFEST`, which loading an anatomy then follows.
+[`MANIFEST`][vasctk.phantoms.anatomy_sets.MANIFEST], which loading an anatomy then follows.
 Run it with ``make anatomy-sets`` after changing the generator, the wire or the expert.
 """
 

@@ -30,7 +30,7 @@ def available() -> list[str]:
 
 
 def load(cfg) -> VesselTree:
-    """Build the phantom a :class:`~vasctk.config.schema.PhantomConfig` describes."""
+    """Build the phantom a [`PhantomConfig`][vasctk.config.schema.PhantomConfig] describes."""
     name = cfg.name
     if name in BUILTIN:
         tree = BUILTIN[name]()

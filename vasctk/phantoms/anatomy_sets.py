@@ -1,5 +1,5 @@
 """Named anatomy sets: the thesis's Y-fork sets and the larger mixed sets of
-:mod:`~vasctk.phantoms.anatomies`, whose (anatomy, target) pairs are certified reachable.
+[`anatomies`][vasctk.phantoms.anatomies], whose (anatomy, target) pairs are certified reachable.
 
 ``anatomy_sets.json`` (beside this file, written by ``make anatomy-sets``) records, for each
 generated anatomy of a mixed set, which of its targets the scripted expert reached in every

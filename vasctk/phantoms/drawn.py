@@ -1,6 +1,6 @@
 """Plates drawn as vessel masks the way a user draws them (600 px = 150 mm, 4 px a mm):
 tight bends, hairpins, side branches and an arch, each a (mask, outset, target) in pixels for
-:func:`~vasctk.phantoms.mask.from_mask`. ``make bench`` (section ``reach``) and the tests
+[`from_mask`][vasctk.phantoms.mask.from_mask]. ``make bench`` (section ``reach``) and the tests
 measure which of them the scripted expert gets through (docs/physics.md)."""
 
 from __future__ import annotations

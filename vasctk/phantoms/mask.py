@@ -87,7 +87,8 @@ def from_mask(
     depth: float = 3.0,
     smoothing_iterations: int = 20,
 ) -> VesselTree:
-    """Build a :class:`VesselTree` from a vessel mask; the image spans ``plate_width_mm``."""
+    """Build a [`VesselTree`][vasctk.phantoms.tree.VesselTree] from a vessel mask; the image spans
+    ``plate_width_mm``."""
     label = str(mask) if not isinstance(mask, np.ndarray) else (name or "mask")
     if not isinstance(mask, np.ndarray):
         mask = read_mask(mask)

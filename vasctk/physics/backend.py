@@ -1,8 +1,8 @@
 """The one interface the environment talks to, whatever moves the wire.
 
-The env sends a :class:`RobotCommand` each action interval and gets :class:`Telemetry` back;
-rewards, observations and terminations read only telemetry, so PyBullet, a replayed recording
-and a serial robot are interchangeable behind it.
+The env sends a [`RobotCommand`][vasctk.physics.backend.RobotCommand] each action interval and gets
+[`Telemetry`][vasctk.physics.backend.Telemetry] back; rewards, observations and terminations read
+only telemetry, so PyBullet, a replayed recording and a serial robot are interchangeable behind it.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ cos(roll), so one roll points it left, right or straight ahead. The chain never 
 plate's mid-plane (its joints are all about the normal), so the plate's floor and ceiling
 carry no load and are not modelled.
 
-Walls are the convex pieces of :func:`~vasctk.physics.walls.wall_slabs` behind the lumen's
+Walls are the convex pieces of [`wall_slabs`][vasctk.physics.walls.wall_slabs] behind the lumen's
 outline (as boxes or as their convex hulls), the same geometry PyBullet collides with.
 
 Units inside the simulation: mm, g, s. The force reported (N) is what resists the robot

@@ -13,8 +13,9 @@ if TYPE_CHECKING:
 
 
 def make_simulator(tree: VesselTree, wire: WireParams | MujocoWireParams) -> Backend:
-    """PyBullet for :class:`WireParams`, MuJoCo for :class:`MujocoWireParams`; each
-    simulator is imported only when asked for."""
+    """PyBullet for [`WireParams`][vasctk.config.backends.WireParams], MuJoCo for
+    [`MujocoWireParams`][vasctk.config.backends.MujocoWireParams]; each simulator is imported only
+    when asked for."""
     if isinstance(wire, MujocoWireParams):
         from .mujoco_backend import MujocoBackend
 

@@ -5,7 +5,7 @@ embedded), the PNGs, and CSV tables: ``runs.csv`` (one row per run: status, step
 steps/s), ``curves.csv`` (the plotted means, standard deviations and 95 % CIs over
 seeds), ``eval.csv`` (every evaluation summary found), ``held_out_stats.csv`` (per group
 and evaluation: the mean and IQM of the seeds' held-out success with 95 % stratified
-bootstrap CIs, :mod:`vasctk.report.stats`),
+bootstrap CIs, ``vasctk.report.stats``),
 ``improvement.csv`` (the probability of improvement between groups evaluated alike),
 ``performance_profile.png`` and ``missing.csv``. With ``archive=true`` it also copies each
 run's tidy data (configs, metrics, evaluation summaries and episodes; no buffers or

@@ -4,7 +4,7 @@ and the interquartile mean (IQM) of the seeds' success rates with 95 % stratifie
 confidence intervals, the probability of improvement between two groups, and performance
 profiles.
 
-The resampling is scipy's (:func:`scipy.stats.bootstrap`). The stratified bootstrap keeps
+The resampling is scipy's (``scipy.stats.bootstrap``). The stratified bootstrap keeps
 each seed as a stratum and resamples the episodes within it; the seeds' rates, averaged (or
 their IQM), are the statistic. The probability of improvement P(X > Y) is the Mann-Whitney
 U of the two groups' seed rates over the number of pairs, bootstrapped over the seeds.

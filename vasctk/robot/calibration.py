@@ -51,7 +51,7 @@ class Calibration:
         return np.stack([px[..., 0] * s, (self.roi[3] - px[..., 1]) * s], axis=-1)
 
     def to_px(self, mm: np.ndarray) -> np.ndarray:
-        """Plate mm → ROI pixel (column, row): the inverse of :meth:`to_mm`."""
+        """Plate mm → ROI pixel (column, row): the inverse of ``to_mm``."""
         mm = np.asarray(mm, np.float64)
         s = self.mm_per_px
         return np.stack([mm[..., 0] / s, self.roi[3] - mm[..., 1] / s], axis=-1)

@@ -128,8 +128,8 @@ class OnnxRuntimeForward:
 
 
 class GaussianParams(nn.Module):
-    """``obs ↦ (μ, log σ)`` of a :class:`GaussianActor`: the part worth exporting; the
-    sample is drawn in torch, with torch's random numbers."""
+    """``obs ↦ (μ, log σ)`` of a [`GaussianActor`][vasctk.train.actor_runtime.GaussianActor]: the
+    part worth exporting; the sample is drawn in torch, with torch's random numbers."""
 
     def __init__(self, actor: nn.Module) -> None:
         super().__init__()

@@ -8,9 +8,11 @@ moving twice. Fault injection (garbled bytes, dropped or delayed replies, discon
 over-current) exercises the driver's error handling. Events (stops, watchdog trips, faults)
 are appended as JSON lines to ``events.jsonl`` next to the endpoint file.
 
-Its parts, each tested on its own: the serial line (:mod:`.link`), the firmware's protocol
-(:mod:`.firmware`), the physics loop with watchdog and current sensor (:mod:`.motors`), the
-fault injector (:mod:`.faults`) and the camera server (:mod:`.camera_server`).
+Its parts, each tested on its own: the serial line ([`link`][vasctk.robot.emulator.link]), the
+firmware's protocol ([`firmware`][vasctk.robot.emulator.firmware]), the physics loop with watchdog
+and current sensor ([`motors`][vasctk.robot.emulator.motors]), the fault injector
+([`faults`][vasctk.robot.emulator.faults]) and the camera server
+([`camera_server`][vasctk.robot.emulator.camera_server]).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ class Motion:
 
 class Motors:
     """Motion commands in, simulated wire out. Every method expects ``lock`` held, except
-    :meth:`run` (the physics thread), which takes it each tick."""
+    ``run`` (the physics thread), which takes it each tick."""
 
     def __init__(
         self,
@@ -83,7 +83,7 @@ class Motors:
         self.current_ma = self.current_reading(force, self.moving)
 
     def run(self, stop: threading.Event) -> None:
-        """The physics thread: :meth:`tick` every ``tick_s`` until ``stop``."""
+        """The physics thread: ``tick`` every ``tick_s`` until ``stop``."""
         while not stop.is_set():
             time.sleep(self.cfg.tick_s)
             with self.lock:
