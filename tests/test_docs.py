@@ -40,8 +40,6 @@ def test_the_gallery_draws_every_built_in_phantom():
 def _documented_commands() -> list[tuple[str, tuple[str, ...], list[str]]]:
     """Every ``vasctk <command> key=value ...`` line in the README, docs/ and examples/ that
     names concrete values (lines with placeholders like ``<run dir>`` or ``...`` are left)."""
-    import re
-
     commands = "train|eval|rollout|record|phantom show|robot emulate|robot calibrate|robot check"
     pattern = re.compile(rf"\s*(?:\$\s*)?(vasctk (?:{commands})\b[^#`]*)")
     found = []
@@ -99,8 +97,6 @@ SESSION_MEANINGS = ("ONNX Runtime session", 'scope="session"')
 
 
 def test_the_product_speaks_of_the_project_not_of_how_it_was_built():
-    import re
-
     word = re.compile(r"\b" + "ses" + r"sions?\b", re.IGNORECASE)
     files = [ROOT / "README.md", ROOT / "mkdocs.yml"]
     for folder, patterns in (("docs", ("*.md", "*.html")), ("conf", ("*.yaml",)),
