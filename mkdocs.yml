@@ -5,6 +5,9 @@ repo_url: https://github.com/vasctk/vasctk
 docs_dir: docs
 site_dir: outputs/site
 strict: true
+# the published policy's plate evaluations are data beside it, read from the study page
+not_in_nav: |
+  results/zero_shot/policy/eval/**
 theme:
   name: material
   features: [navigation.sections, content.code.copy]
@@ -45,10 +48,13 @@ nav:
   - Results:
       - Current results: results/index.md
       - Study log: results/history.md
+      - Wire physics log: results/physics_log.md
       - Learning that works: results/learning.md
       - Current:
           - zero_shot: results/zero_shot/study.md
           - zero_shot report: results/zero_shot/report.md
+          - zero_shot_continuous: results/zero_shot_continuous/report.md
+          - thesis_split: results/thesis_split/report.md
           - quickstart_backends: results/quickstart_backends/report.md
           - fig1_state_backends: results/fig1_state_backends/report.md
           - arch_state_mujoco: results/arch_state_mujoco/report.md
