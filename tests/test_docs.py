@@ -20,7 +20,7 @@ def test_the_docs_site_builds_without_a_warning(tmp_path):
         cwd=ROOT, capture_output=True, text=True, timeout=slow(300), env=env,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
-    assert "not included in the \"nav\"" not in res.stderr, res.stderr  # every page reachable
+    assert 'not included in the "nav"' not in res.stderr, res.stderr  # every page reachable
     assert "unrecognized relative link" not in res.stderr, res.stderr
     api_page = (tmp_path / "site" / "api" / "api" / "index.html").read_text()
     assert "vasctk.api.train" in api_page  # pages generated from the docstrings

@@ -1,5 +1,7 @@
 """The report's statistics on synthetic groups whose answer is known."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -49,6 +51,25 @@ def test_probability_of_improvement_of_a_dominating_and_of_an_equal_group():
     x, y = np.array([0.7, 0.9, 0.8, 1.0]), np.array([0.75, 0.85, 0.6])
     total = probability_of_improvement(x, y).value + probability_of_improvement(y, x).value
     assert np.isclose(total, 1.0)
+
+
+def test_a_group_of_one_seed_has_no_interval_for_its_improvement():
+    """One seed cannot be resampled: the point stands, with no interval (not a certain one)."""
+    p = probability_of_improvement(np.array([1.0]), np.array([0.5, 0.6, 0.4]))
+    assert p.value == 1.0 and np.isnan(p.low) and np.isnan(p.high)
+    one_episode = success_estimates([np.ones(1)])["mean"]
+    assert one_episode.value == 1.0 and np.isnan(one_episode.low)
+
+
+def test_runs_that_differ_only_in_how_they_compute_are_one_condition():
+    from vasctk.report.runs import Run, _mark_swept
+
+    runs = [
+        Run(Path(f"r{i}"), [f"seed={i}", *extra], None, "complete", tags={"algo": "sac"})
+        for i, extra in enumerate([[], [], ["train.learner_threads=1"], ["reward=dense"]])
+    ]
+    _mark_swept(runs)
+    assert [r.swept for r in runs] == [{}, {}, {}, {"reward": "dense"}]
 
 
 def test_rates_over_episodes_are_expanded_to_the_episodes_they_count():

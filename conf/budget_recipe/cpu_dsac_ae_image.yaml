@@ -1,6 +1,6 @@
 # @package _global_
 # How budget=cpu trains DSAC-AE (and SAC-Discrete) from images: experiment=fig1_image's
-# recipe (docs/results/fig1_image/).
+# recipe (docs/results/fig1_image_proximal6/).
 # Picked by config.yaml's `budget_recipe: ${budget}_${algo}_${obs}`. NOT the paper's:
 # - 20 expert episodes recorded into the run first, kept in their own buffer as a quarter
 #   of each batch, with behaviour cloning (weight 1) on them that also trains the encoder;

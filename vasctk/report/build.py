@@ -330,12 +330,17 @@ def archive_runs(runs: list[Run], out_dir: Path) -> Path:
 
 
 def _ci(df: pd.DataFrame, col: str, percent: bool) -> pd.Series:
-    """``col`` with its interval (``col``_low, ``col``_high) as text: "95 % [90, 100]"."""
-    if percent:
-        return df.apply(lambda r: f"{100 * r[col]:.0f} % [{100 * r[col + '_low']:.0f}, "
-                                  f"{100 * r[col + '_high']:.0f}]", axis=1)  # fmt: skip
-    return df.apply(lambda r: f"{r[col]:.2f} [{r[col + '_low']:.2f}, {r[col + '_high']:.2f}]",
-                    axis=1)  # fmt: skip
+    """``col`` with its interval (``col``_low, ``col``_high) as text: "95 % [90, 100]"; an
+    interval that cannot be resampled (a group of one seed) reads "[no interval: one seed]"."""
+
+    def text(r: pd.Series) -> str:
+        scale, fmt, unit = (100, ".0f", " %") if percent else (1, ".2f", "")
+        point = f"{scale * r[col]:{fmt}}{unit}"
+        if np.isnan(r[col + "_low"]):
+            return f"{point} [no interval: one seed]"
+        return f"{point} [{scale * r[col + '_low']:{fmt}}, {scale * r[col + '_high']:{fmt}}]"
+
+    return df.apply(text, axis=1)
 
 
 def _md_table(df: pd.DataFrame) -> str:

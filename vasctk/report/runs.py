@@ -164,7 +164,13 @@ def find_runs(paths: list[Path]) -> tuple[list[Run], list[Missing]]:
     return runs, missing
 
 
-NOT_A_CONDITION = ("seed", "train.progress", "resume", "device")
+# keys that set how a run computes, logs or is kept, not what it learns: runs that differ
+# only in them are one condition
+NOT_A_CONDITION = (
+    "seed", "train.progress", "resume", "device", "train.learner_threads", "train.host_memory",
+    "train.log_every", "train.checkpoint_every", "train.keep_buffer", "train.resume_buffer",
+    "train.tensorboard", "train.logger", "train.ray_address",
+)  # fmt: skip
 
 
 def _mark_swept(runs: list[Run]) -> None:

@@ -55,7 +55,11 @@ def _seed_statistic(aggregate: Callable) -> Callable:
 
 
 def _interval(data: tuple, statistic: Callable, seed: int) -> tuple:
+    """The statistic and its 95 % percentile-bootstrap interval, resampling within each of
+    ``data``'s samples; a sample of one value cannot be resampled, so no interval (NaN)."""
     point = float(statistic(*data))
+    if any(len(d) < 2 for d in data):
+        return point, float("nan"), float("nan")
     if all(np.ptp(d) == 0 for d in data):  # nothing varies: no resample can differ
         return point, point, point
     res = stats.bootstrap(
