@@ -54,6 +54,7 @@ nav:
           - zero_shot: results/zero_shot/study.md
           - zero_shot report: results/zero_shot/report.md
           - zero_shot_continuous: results/zero_shot_continuous/report.md
+          - zero_shot_image: results/zero_shot_image/report.md
           - thesis_split: results/thesis_split/report.md
           - quickstart_backends: results/quickstart_backends/report.md
           - fig1_state_backends: results/fig1_state_backends/report.md

@@ -40,6 +40,13 @@
   split: test
   also: [train]
   baselines: runs/baselines
+- preset: "`zero_shot_image train.total_steps=10000`: the same split from 64 px images"
+  study: zero_shot_image
+  runs: dsac_ae-focal-shaped-set_mixed_train-image-seed*
+  evaluation: split-selected_on_val-episodes1
+  split: test
+  also: [train]
+  baselines: runs/baselines
 - preset: "`thesis_split budget=cpu backend=mujoco` (30k steps): 5 unseen Y-fork trees"
   study: thesis_split
   runs: sac-none-path_following-set_train-state-seed*

@@ -1,0 +1,4 @@
+- seed=1
+- experiment=zero_shot_image
+- train.total_steps=10000
+- train.learner_threads=1
