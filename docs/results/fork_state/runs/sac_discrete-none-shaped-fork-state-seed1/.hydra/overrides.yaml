@@ -1,0 +1,2 @@
+- experiment=fork_state
+- seed=1
