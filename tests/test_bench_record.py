@@ -112,3 +112,13 @@ def test_the_speed_table_names_the_machine_and_shows_a_row_per_measure_held(tmp_
     assert with_table(rebuilt, bench, "page.md") == rebuilt
     with pytest.raises(BenchFileError, match=r"page\.md has no .*markers"):
         with_table("# no table here\n", bench, "page.md")
+
+
+def test_make_bench_without_a_section_measures_every_one_and_refuses_unknown_words():
+    from vasctk.bench.__main__ import SECTIONS, parse
+
+    assert parse([]) == list(SECTIONS) and parse(["env", "robot"]) == ["env", "robot"]
+    assert parse(["publish"]) == ["publish"]
+    for bad in (["envv"], ["publish", "env"]):
+        with pytest.raises(SystemExit):
+            parse(bad)

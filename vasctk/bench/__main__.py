@@ -23,29 +23,37 @@ OUT = Path("outputs/bench.json")
 PAGES = (Path("README.md"), Path("docs/guide/benchmarks.md"))
 
 
+def parse(argv: list[str] | None) -> list[str]:
+    """The sections to measure (all of them when none is named), or ``["publish"]`` or
+    ``["table"]``; an unknown word ends the program with argparse's usage message."""
+    parser = argparse.ArgumentParser(
+        prog="python -m vasctk.bench",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    words = (*SECTIONS, "publish", "table")
+    # no `choices=`: argparse checks an empty nargs="*" list against them and refuses it
+    parser.add_argument("what", nargs="*", help=f"any of {', '.join(words)}")
+    what = parser.parse_args(argv).what
+    unknown = [w for w in what if w not in words]
+    if unknown:
+        parser.error(f"unknown {' '.join(unknown)}: use {', '.join(words)}")
+    if {"publish", "table"} & set(what) and len(what) > 1:
+        parser.error("publish and table take no sections")
+    return what or list(SECTIONS)
+
+
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    parser = argparse.ArgumentParser(prog="python -m vasctk.bench", description=__doc__)
-    parser.add_argument(
-        "what",
-        nargs="*",
-        choices=[*SECTIONS, "publish", "table"],
-        help="sections to measure (all by default), or publish / table",
-    )
-    args = parser.parse_args(argv)
+    what = parse(argv)
     try:
-        if "publish" in args.what or "table" in args.what:
-            if len(args.what) > 1:
-                parser.error("publish and table take no sections")
-            if "publish" in args.what:
+        if what in (["publish"], ["table"]):
+            if what == ["publish"]:
                 log.info("published %s", publish(OUT))
             log.info("speed tables of %s from %s", ", ".join(map(str, PAGES)),
                      write_tables(list(PAGES)))  # fmt: skip
             return 0
-        results = {
-            name: importlib.import_module(f".{name}", __package__).run()
-            for name in (args.what or SECTIONS)
-        }
+        results = {name: importlib.import_module(f".{name}", __package__).run() for name in what}
         write(results, OUT)
     except BenchFileError as e:
         log.error("%s", e)
