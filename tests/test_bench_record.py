@@ -102,7 +102,7 @@ def test_the_speed_table_names_the_machine_and_shows_a_row_per_measure_held(tmp_
     assert "Test CPU 9000, 4 logical cores (2 physical), torch's AVX2 kernels, 16 GB" in text
     assert "2026-12-24, commit aaaaaaa" in text and "2026-12-23, commit ccccccc" in text
     assert "| env steps/s, PyBullet, 64 px image / path features | 210 / 180 | ≥ 200 |" in text
-    assert "| 9 / 10 (90 %) | ≥ 95 % |" in text
+    assert "| 9 / 10 (90 %) | ≥ 95 % |" in text  # the anatomy sets, MuJoCo alone
     assert "7 / 8 (88 %) · 1 / 4 (25 %)" in text
     assert "MuJoCo, 64 px" not in text  # a measure the file does not hold is left out
     assert "updates/s" not in text  # nor a section it does not hold

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -414,8 +415,9 @@ def test_a_run_on_a_recording_of_another_plate_replays_each_episode_once(recordi
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
     assert "holds 3 episodes that verify, so eval.episodes=5 evaluates those 3" in out
-    (folder,) = [
-        f for f in (dsac_run / "eval").glob("transfer-pybullet-to-replay-*") if "fig1" in f.name
-    ]
+    written = [line.rsplit("-> ", 1)[1].strip() for line in out.splitlines() if "-> " in line]
+    folder = Path(written[-1])
+    assert folder.parent == dsac_run / "eval"
+    assert folder.name.startswith("transfer-pybullet-to-replay-")
     assert len(pd.read_parquet(folder / "episodes.parquet")) == 3
     assert not (folder / "baselines").exists()

@@ -92,14 +92,22 @@ MEASURES: tuple[Measure, ...] = (
             _pair("camera pipeline: mask ms (p50)", "camera pipeline: tip ms (p50)", 1)),
     Measure("robot", "camera: first frame after a request, p50, ms",
             _number("first frame after a request ms (p50)", 0)),
-    Measure("reach", "the expert reaches the anatomy sets' pairs, MuJoCo",
-            _reached("mujoco: anatomy sets:"), "≥ 95 %"),
+    Measure("reach", "the expert reaches the anatomy sets' first 24 (anatomy, target) pairs, "
+            "MuJoCo / PyBullet angled / default",
+            lambda v: " · ".join(
+                r for r in (_reached(p)(v) for p in ("mujoco: anatomy sets:",
+                                                      "angled wire: anatomy sets:",
+                                                      "anatomy sets:")) if r is not None
+            ) or None, "≥ 95 %"),
     Measure("reach", "the expert reaches the drawn plates, MuJoCo / PyBullet angled / default",
             lambda v: " · ".join(
                 r for r in (_reached(p)(v) for p in ("mujoco: drawn:", "angled wire: drawn:",
                                                       "drawn:")) if r is not None
             ) or None),
-    Measure("reach", "sharp-corner masks: mm beyond the lumen, random actions / expert",
+    Measure("reach", "sharp-corner masks: mm beyond the lumen, random actions / expert, MuJoCo",
+            _pair("mujoco: sharp-corner masks: mm beyond the lumen, random actions",
+                  "mujoco: sharp-corner masks: mm beyond the lumen, expert", 2), "≤ 0.2"),
+    Measure("reach", "the same, PyBullet's default wire",
             _pair("sharp-corner masks: mm beyond the lumen, random actions",
                   "sharp-corner masks: mm beyond the lumen, expert", 2), "≤ 0.2"),
 )  # fmt: skip
