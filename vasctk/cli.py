@@ -25,6 +25,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from . import CONF_DIR
 from .config import commands as C
+from .config.compose import override_key as _key
 from .config.schema import register_configs
 
 log = logging.getLogger("vasctk")
@@ -38,10 +39,6 @@ def _experiment_overrides(schema: type) -> list[str]:
     """This command line's overrides of the experiment: the command's own keys aside."""
     own = C.own_keys(schema)
     return [o for o in HydraConfig.get().overrides.task if _key(o).split(".")[0] not in own]
-
-
-def _key(override: str) -> str:
-    return override.split("=", 1)[0].lstrip("+~")
 
 
 @contextmanager
@@ -583,11 +580,16 @@ def _usage_error(cmd: Command, problem: str) -> int:
     return 2
 
 
+def _sweeps(args: list[str]) -> bool:
+    """The command line asks for a sweep (``-m``) or sets Hydra's mode itself."""
+    return any(a in ("-m", "--multirun") or a.startswith("hydra.mode=") for a in args)
+
+
 def _one_job(args: list[str]) -> list[str]:
     """One job unless the command line asks for a sweep: an experiment preset's seed sweep
     (hydra.mode=MULTIRUN) is for training; under `vasctk eval policy=expert` or `record` it
     ran the same episodes once per seed."""
-    if any(a in ("-m", "--multirun") or a.startswith("hydra.mode=") for a in args):
+    if _sweeps(args):
         return args
     return [*args, "hydra.mode=RUN"]
 
@@ -596,12 +598,11 @@ def _without_a_run_dir(cmd: Command, args: list[str]) -> list[str]:
     """A command whose results go elsewhere logs to the console only and leaves no
     ``outputs/<date>/<time>/`` folder behind; a sweep, or a ``hydra.run.dir=`` given on the
     command line, keeps Hydra's directories."""
-    given = {a.split("=", 1)[0] for a in args if "=" in a}
+    given = {_key(a) for a in args if "=" in a}
     elsewhere = cmd.writes_elsewhere is True or (
         isinstance(cmd.writes_elsewhere, str) and cmd.writes_elsewhere in given
     )
-    sweep = any(a in ("-m", "--multirun") for a in args) or "hydra.mode" in given
-    if not elsewhere or sweep or "hydra.run.dir" in given:
+    if not elsewhere or _sweeps(args) or "hydra.run.dir" in given:
         return args
     return [*args, "hydra.run.dir=.", "hydra.output_subdir=null", "hydra/job_logging=stdout"]
 

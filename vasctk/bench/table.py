@@ -34,16 +34,21 @@ def _pair(first: str, second: str, digits: int = 0) -> Callable[[dict[str, Any]]
     return value
 
 
-def _reached(prefix: str) -> Callable[[dict[str, Any]], str | None]:
-    """The sum of the ``"k/n"`` counts of every key starting with ``prefix``."""
+def _reached(*prefixes: str) -> Callable[[dict[str, Any]], str | None]:
+    """Per prefix, the sum of the ``"k/n"`` counts of every key starting with it, joined
+    by " · " (a prefix without keys is left out)."""
 
-    def value(values: dict[str, Any]) -> str | None:
+    def one(values: dict[str, Any], prefix: str) -> str | None:
         counts = [v for k, v in values.items() if k.startswith(prefix) and isinstance(v, str)]
         if not counts:
             return None
         got = sum(int(c.split("/")[0]) for c in counts)
         of = sum(int(c.split("/")[1]) for c in counts)
         return f"{got} / {of} ({100 * got / of:.0f} %)"
+
+    def value(values: dict[str, Any]) -> str | None:
+        found = [r for r in (one(values, p) for p in prefixes) if r is not None]
+        return " · ".join(found) or None
 
     return value
 
@@ -94,16 +99,10 @@ MEASURES: tuple[Measure, ...] = (
             _number("first frame after a request ms (p50)", 0)),
     Measure("reach", "the expert reaches the anatomy sets' first 24 (anatomy, target) pairs, "
             "MuJoCo / PyBullet angled / default",
-            lambda v: " · ".join(
-                r for r in (_reached(p)(v) for p in ("mujoco: anatomy sets:",
-                                                      "angled wire: anatomy sets:",
-                                                      "anatomy sets:")) if r is not None
-            ) or None, "≥ 95 %"),
+            _reached("mujoco: anatomy sets:", "angled wire: anatomy sets:", "anatomy sets:"),
+            "≥ 95 %"),
     Measure("reach", "the expert reaches the drawn plates, MuJoCo / PyBullet angled / default",
-            lambda v: " · ".join(
-                r for r in (_reached(p)(v) for p in ("mujoco: drawn:", "angled wire: drawn:",
-                                                      "drawn:")) if r is not None
-            ) or None),
+            _reached("mujoco: drawn:", "angled wire: drawn:", "drawn:")),
     Measure("reach", "sharp-corner masks: mm beyond the lumen, random actions / expert, MuJoCo",
             _pair("mujoco: sharp-corner masks: mm beyond the lumen, random actions",
                   "mujoco: sharp-corner masks: mm beyond the lumen, expert", 2), "≤ 0.2"),

@@ -12,6 +12,12 @@ from .schema import Config, register_configs, registered_root
 from .validate import validate
 
 
+def override_key(override: str) -> str:
+    """The key a command-line override sets: ``+a.b=1``, ``~a.b`` and ``a.b=1`` all set
+    ``a.b``; a group choice (``backend=mujoco``, ``backend/wire=angled``) its group."""
+    return override.split("=", 1)[0].lstrip("+~")
+
+
 def compose_node(overrides: list[str] | None = None, schema: type = Config) -> DictConfig:
     """The config tree `vasctk` would build from these overrides, before typing; ``schema``: the
     experiment's [`Config`][vasctk.config.schema.Config] or a command's node that extends it

@@ -10,7 +10,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ..algos import Agent, make_agent, resolve_device
-from ..config.compose import compose_node
+from ..config.compose import compose_node, override_key
 from ..config.migrate import apply_switches, migrate_overrides, migrate_saved
 from ..config.schema import Config
 from ..config.validate import validate
@@ -64,18 +64,14 @@ def load_run_config(run_dir: Path, extra: list[str] | None = None):
     # a group this command switches (backend=mujoco, phantom=mask) brings keys the run's
     # own choice did not have: those take the new group's defaults, not because the run
     # predates them
-    switched = tuple(
-        o.split("=", 1)[0].lstrip("+~").replace("/", ".") + "."
-        for o in extra
-        if "=" in o and "." not in o.split("=", 1)[0]
-    )
+    keys = [override_key(o) for o in extra]
+    switched = tuple(k.replace("/", ".") + "." for k in keys if "." not in k)
     missing = sorted(
         k for k in set(_leaves(node)) - set(_leaves(saved)) if not k.startswith(switched)
     )
     if missing:
         log.info("%s/config.yaml predates %s: today's defaults used", run_dir, ", ".join(missing))
-    for override in extra:  # what this command changes wins over the saved value
-        key = override.split("=", 1)[0].lstrip("+~")
+    for key in keys:  # what this command changes wins over the saved value
         parent, _, leaf = key.rpartition(".")
         holder = OmegaConf.select(saved, parent) if parent else saved
         if isinstance(holder, DictConfig) and leaf in holder:

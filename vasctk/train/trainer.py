@@ -346,7 +346,7 @@ class Trainer:
             log.warning("train.resume_buffer=false: resuming with an empty replay buffer")
         elif replay.is_dir():
             self._load_buffer(replay, blob["meta"].get("replay_digests"), last)
-        elif blob["meta"].get("replay_digests"):
+        elif blob["meta"].get("replay_digests") or blob["meta"].get("replay_dropped"):
             log.warning(
                 "%s has no replay buffer (dropped at the run's end, train.keep_buffer=false, "
                 "or deleted): resuming with an empty one",
@@ -389,10 +389,16 @@ class Trainer:
                 f"{str(e).splitlines()[0] if str(e) else ''}); {way_out}"
             ) from None
 
-    def save(self, periodic: bool = False) -> Path:
+    def save(self, periodic: bool = False, buffer: bool = True) -> Path:
+        """``last.pt`` (and with ``periodic`` a step checkpoint); with ``buffer`` the replay
+        buffer beside it, whose digests ``last.pt`` keeps; without, any saved buffer is
+        deleted and ``last.pt`` says it was dropped."""
         self.progress.wall_time = self.metrics.wall_time()
         meta = self.meta
-        if len(self.buffer):
+        if not buffer:
+            shutil.rmtree(self.ckpt_dir / "replay", ignore_errors=True)
+            meta = {**self.meta, "replay_dropped": True}
+        elif len(self.buffer):
             # written beside the old one, then swapped in: a crash leaves a whole buffer
             # (and last.pt's digests say which one)
             tmp, replay = self.ckpt_dir / "replay.tmp", self.ckpt_dir / "replay"
@@ -736,7 +742,8 @@ class Trainer:
         evaluated_at = self._next["eval"] - t.eval_every
         if not interrupted and t.eval_every > 0 and p.env_steps > evaluated_at:
             self.evaluate()
-        saved = self.save()
+        # a run stopped by a signal keeps its buffer for resume=, whatever keep_buffer says
+        saved = self.save(buffer=self.cfg.train.keep_buffer or bool(interrupted))
         self.metrics.close()
         shutil.rmtree(self.run_dir / "buffer", ignore_errors=True)
         if self.eval_env is not None:
@@ -752,17 +759,15 @@ class Trainer:
             "trained %d env steps, %d updates, %d episodes in %.0f s -> %s",
             p.env_steps, p.updates, p.episodes, self.metrics.wall_time(), self.run_dir,
         )  # fmt: skip
-        self._keep_or_drop_buffer()
+        self._say_what_the_buffer_costs()
         return p
 
-    def _keep_or_drop_buffer(self) -> None:
-        """Say what the kept replay buffer costs on disk, or drop it (train.keep_buffer)."""
+    def _say_what_the_buffer_costs(self) -> None:
+        """The kept replay buffer's size on disk, and how not to keep it."""
         replay = self.ckpt_dir / "replay"
         if not replay.is_dir():
-            return
-        if not self.cfg.train.keep_buffer:
-            shutil.rmtree(replay)
-            log.info("train.keep_buffer=false: replay buffer deleted (resume= starts empty)")
+            if not self.cfg.train.keep_buffer:
+                log.info("train.keep_buffer=false: no replay buffer kept (resume= starts empty)")
             return
         size = sum(f.stat().st_size for f in replay.rglob("*") if f.is_file())
         log.info(
