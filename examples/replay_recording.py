@@ -16,8 +16,8 @@ from pathlib import Path
 
 from vasctk import api
 from vasctk.evaluation.policies import scripted
+from vasctk.evaluation.recorder import record
 from vasctk.recordings import Recording
-from vasctk.recordings.recorder import record
 
 log = logging.getLogger("example")
 PHANTOM = ["phantom=fork", "obs.image_size=64", "env.max_steps=200"]

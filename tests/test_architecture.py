@@ -1,5 +1,7 @@
 """The parts' imports, as the architecture guide's table allows them: a new import across
-parts, or a new part, has to be written into the table (and so be seen) first."""
+parts, or a new part, has to be written into the table (and so be seen) first. Imports inside
+functions count as much as those at the top of a file (only ``if TYPE_CHECKING:`` is aside),
+and the table's rows are the layers, lowest first: no part imports one below it in the table."""
 
 import ast
 import re
@@ -7,45 +9,46 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "vasctk"
-TABLE_HEAD = "| part | imports at module level |"
+TABLE_HEAD = "| part (lowest layer first) | imports, at module level or inside functions |"
 GUIDE = ROOT / "docs" / "guide" / "architecture.md"
 
 
-def _allowed() -> dict[str, set[str]]:
-    """The architecture guide's table: each part (first column) and the parts it may import."""
+def _rows() -> list[tuple[list[str], set[str]]]:
+    """The architecture guide's table, lowest layer first: the parts of each row (first
+    column) and the parts they may import."""
     text = GUIDE.read_text()
     assert TABLE_HEAD in text, f"{GUIDE} lost its table of what each part imports"
     rows = text.split(TABLE_HEAD, 1)[1].split("\n\n", 1)[0].splitlines()[2:]
-    allowed = {}
+    out = []
     for row in rows:
         cells = [c.strip() for c in row.strip().strip("|").split("|")]
         imports = set(re.findall(r"`(\w+)`", cells[1].split("(")[0]))
-        for part in re.findall(r"`(\w+)`", cells[0]):
-            allowed[part] = imports
-    return allowed
+        out.append((re.findall(r"`(\w+)`", cells[0]), imports))
+    return out
 
 
-def _module_level_imports(tree: ast.Module) -> list[ast.ImportFrom]:
-    """``from ... import`` statements run at import time: not under ``if TYPE_CHECKING:``,
-    not inside a function."""
-    found = []
+def _allowed() -> dict[str, set[str]]:
+    """Each part and the parts it may import."""
+    return {part: imports for parts, imports in _rows() for part in parts}
 
-    def visit(body: list[ast.stmt]) -> None:
-        for node in body:
-            if isinstance(node, ast.ImportFrom):
-                found.append(node)
-            elif isinstance(node, ast.If):
-                if not (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"):
-                    visit(node.body)
-                    visit(node.orelse)
-            elif isinstance(node, ast.Try):
-                visit(node.body)
-                visit(node.orelse)
-                visit(node.finalbody)
-                for handler in node.handlers:
-                    visit(handler.body)
 
-    visit(tree.body)
+def _runtime_imports(tree: ast.Module) -> list[ast.ImportFrom | ast.Import]:
+    """Every import that can run: at module level or inside a function, a branch, a
+    ``try`` or a ``match``; those under ``if TYPE_CHECKING:`` (annotations only) aside."""
+    found: list[ast.ImportFrom | ast.Import] = []
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.If) and isinstance(node.test, ast.Name):
+            if node.test.id == "TYPE_CHECKING":
+                for child in node.orelse:
+                    visit(child)
+                return
+        if isinstance(node, (ast.ImportFrom, ast.Import)):
+            found.append(node)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(tree)
     return found
 
 
@@ -60,7 +63,12 @@ def _imports() -> dict[str, dict[str, str]]:
         out.setdefault(part, {})
         if part == "__init__":
             continue
-        for node in _module_level_imports(ast.parse(path.read_text())):
+        for node in _runtime_imports(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name.startswith("vasctk.") and alias.name.split(".")[1] != part:
+                        out[part].setdefault(alias.name.split(".")[1], str(rel))
+                continue
             if node.level == 0:
                 if not (node.module or "").startswith("vasctk."):
                     continue
@@ -85,6 +93,29 @@ def test_every_part_imports_only_what_the_readme_table_allows():
         if target not in allowed[part]
     ]
     assert not breaches, f"imports {GUIDE.name}'s table does not allow: " + "; ".join(breaches)
+
+
+def test_no_part_imports_a_part_of_a_lower_row():
+    """The table's rows are the layers, lowest first: each part imports only parts of the
+    rows above its own, so no import runs from a lower layer up to a higher one."""
+    seen: set[str] = set()
+    upward = []
+    for parts, imports in _rows():
+        upward += [f"{part} -> {target}" for part in parts for target in imports - seen]
+        seen.update(parts)
+    assert not upward, f"imports up the layers of {GUIDE.name}'s table: " + "; ".join(upward)
+
+
+def test_the_import_reader_sees_imports_inside_functions_and_not_type_checking_ones():
+    tree = ast.parse(
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    from vasctk.env import core\n"
+        "def build(cfg):\n    match cfg:\n        case 1:\n"
+        "            from ..physics.pybullet_backend import PyBulletBackend\n"
+        "    import vasctk.robot.backend\n"
+    )
+    found = [getattr(n, "module", None) or n.names[0].name for n in _runtime_imports(tree)]
+    assert found == ["typing", "physics.pybullet_backend", "vasctk.robot.backend"]
 
 
 def test_the_allowed_imports_have_no_cycle():

@@ -9,6 +9,7 @@ from torchrl.envs.utils import check_env_specs
 
 from vasctk import ENV_ID
 from vasctk.config.compose import compose
+from vasctk.env.backends import episodes_held
 from vasctk.env.gym_env import GuidewireGymEnv
 from vasctk.env.make import make_env
 from vasctk.env.torchrl_env import GuidewireTorchEnv, make_torchrl_env
@@ -216,7 +217,7 @@ def test_each_backend_config_answers_for_itself_what_the_env_and_trainer_ask():
     """Capabilities, not names: the env, the trainer and the commands ask these."""
     sim = compose([]).backend
     assert sim.simulated_wire() is sim.wire and not sim.one_robot()
-    assert not sim.calibrated_phantom() and sim.episodes_held() is None
+    assert not sim.calibrated_phantom() and episodes_held(sim) is None
     assert sim.calibration_folder() is None
     robot = compose(["backend=serial", "backend.camera=cam.mp4", "backend.calibration=cal"])
     robot = robot.backend
@@ -224,7 +225,7 @@ def test_each_backend_config_answers_for_itself_what_the_env_and_trainer_ask():
     assert robot.simulated_wire() is None and robot.camera_source() == "cam.mp4"
     assert robot.calibration_folder() == "cal"
     replay = compose(["backend=replay"]).backend
-    assert replay.episodes_held() is None and replay.camera_source() == ""
+    assert episodes_held(replay) is None and replay.camera_source() == ""
 
 
 def test_the_env_runs_on_the_parts_it_is_given():

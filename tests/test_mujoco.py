@@ -6,6 +6,7 @@ import pytest
 
 from vasctk.bench.reach import _fork
 from vasctk.config.compose import compose
+from vasctk.env.backends import make_backend
 from vasctk.env.make import assemble, make_env
 from vasctk.evaluation.episodes import run_episode
 from vasctk.evaluation.expert import ExpertPolicy
@@ -121,7 +122,7 @@ def test_the_expert_enters_a_side_branch_off_a_vessel_that_goes_on(angle):
     """Measured: 3 of 3 seeds at every angle (the bench's `reach` section runs more)."""
     tree = _fork(0, angle, +1, trunk_goes_on=True)
     cfg = compose([MUJOCO, "obs=state", "env.max_steps=150"])
-    env = assemble(tree, cfg.backend.build(tree), cfg)
+    env = assemble(tree, make_backend(cfg.backend, tree), cfg)
     assert run_episode(env, ExpertPolicy(max_aim_deg=40.0), seed=0).success
 
 
@@ -129,7 +130,7 @@ def test_the_expert_enters_a_side_branch_off_a_vessel_that_goes_on(angle):
 def test_the_expert_enters_either_daughter_of_a_y_fork(side):
     tree = _fork(30, 30, side, trunk_goes_on=False)
     cfg = compose([MUJOCO, "obs=state", "env.max_steps=150"])
-    env = assemble(tree, cfg.backend.build(tree), cfg)
+    env = assemble(tree, make_backend(cfg.backend, tree), cfg)
     assert run_episode(env, ExpertPolicy(max_aim_deg=40.0), seed=1).success
 
 
@@ -139,7 +140,7 @@ def test_random_pushes_into_sharp_corners_stay_near_the_lumen():
     img, outset, target = sharp_corner_mask(3)
     tree = from_mask(img, outset, [target])
     cfg = compose([MUJOCO, "obs=state", "env.max_steps=300"])
-    env = assemble(tree, cfg.backend.build(tree), cfg)
+    env = assemble(tree, make_backend(cfg.backend, tree), cfg)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     worst, blow_ups = 0.0, 0
@@ -161,7 +162,7 @@ def test_the_expert_gets_through_plates_drawn_as_masks(plate):
     img, outset, target = DRAWN_PLATES[plate]()
     tree = from_mask(img, outset, [target])
     cfg = compose([MUJOCO, "obs=state", "env.max_steps=500"])
-    env = assemble(tree, cfg.backend.build(tree), cfg)
+    env = assemble(tree, make_backend(cfg.backend, tree), cfg)
     assert run_episode(env, ExpertPolicy(), seed=0).success
 
 

@@ -13,8 +13,8 @@ import pytest
 from vasctk.config.compose import compose
 from vasctk.env.make import make_env
 from vasctk.evaluation.policies import scripted
+from vasctk.evaluation.recorder import record
 from vasctk.recordings import Recording, RecordingError
-from vasctk.recordings.recorder import record
 
 from .conftest import slow, vasctk
 
@@ -227,7 +227,7 @@ def test_demonstrations_keep_their_own_buffer_and_share_of_each_batch(recording,
     assert len(trainer.demo_buffer) == n and len(trainer.buffer) == 0
     # new experience goes to the replay buffer only; a batch is 3/4 own, 1/4 demonstrations
     trainer.buffer.extend(trainer.demo_buffer.storage[:n])
-    batch = trainer._sample()
+    batch = trainer.replay.sample()
     assert batch.obs.shape[0] == 16 and int(batch.demo.sum()) == 4
     assert bool(batch.demo[-4:].all())
     # the behaviour-cloning term is −log π(a_demo|o) on the demonstrations alone

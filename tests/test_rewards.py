@@ -9,7 +9,7 @@ from vasctk.config.rewards import (
     SafeTerm,
     SparseTerm,
 )
-from vasctk.env.rewards import make_reward
+from vasctk.env.rewards import make_reward, make_term
 from vasctk.phantoms.tracking import StepInfo
 
 THRESHOLD = BackendOptions().unsafe_force()  # PyBullet's
@@ -48,13 +48,13 @@ def info(
 
 
 def test_sparse():
-    term = SparseTerm().build(THRESHOLD)
+    term = make_term(SparseTerm(), THRESHOLD)
     assert term(info(), info(reached=True)) == 400.0
     assert term(info(), info()) == 0.0
 
 
 def test_dense_cases():
-    r = DenseTerm().build(THRESHOLD)
+    r = make_term(DenseTerm(), THRESHOLD)
     assert r(info(100.0), info(97.5)) == pytest.approx(2.5)  # approach on the path
     assert r(info(97.5), info(100.0)) == pytest.approx(-2.5)  # retreat on the path
     assert r(info(), info(on_path=False)) == -20.0  # enters a wrong branch
@@ -64,7 +64,7 @@ def test_dense_cases():
 
 
 def test_safe():
-    s = SafeTerm().build(0.5)
+    s = make_term(SafeTerm(), 0.5)
     assert s(info(), info(force=0.6)) == -200.0
     assert s(info(), info(force=0.4)) == 0.0
 
@@ -80,7 +80,7 @@ def test_presets_sum_their_terms():
 
 
 def test_path_following_algorithm3():
-    r = PathFollowingTerm().build(THRESHOLD)
+    r = make_term(PathFollowingTerm(), THRESHOLD)
     # 3 mm progress, aligned (alignment 1 -> factor 1.5), small deviation, no bend, no goal
     v = r(info(path_s=0.0), info(path_s=3.0, deviation=1.0, alignment=1.0, radius=2.0))
     assert v == pytest.approx(0.1 * (10 * 0.3 * 1.5 - 0.5))

@@ -15,8 +15,9 @@ from vasctk.config.validate import ConfigError
 from vasctk.env.make import make_env
 from vasctk.evaluation.policies import sample_observations
 from vasctk.runs import checkpoint as ckpt
+from vasctk.train.collectors import make_collector
 from vasctk.train.policy import make_collector_policy
-from vasctk.train.trainer import TrainingError, _make_collector, _spaces
+from vasctk.train.trainer import TrainingError, spaces
 
 from .conftest import slow, vasctk
 
@@ -27,10 +28,10 @@ SMOKE = ["experiment=smoke_train", "train.eval_every=0"]
 def test_async_actor_process_takes_the_learners_weights(runtime):
     # onnxruntime: the actor process rebuilds its ONNX Runtime session from the weights it is sent
     cfg = compose([*SMOKE, "train.mode=async", "train.sync_every=20"])
-    shape, n = _spaces(make_env(cfg), cfg)
+    shape, n = spaces(make_env(cfg), cfg)
     agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
     policy = make_collector_policy(agent, len(shape), random_steps=0, runtime=runtime)
-    collector = _make_collector(cfg, policy, frames=200)
+    collector = make_collector(cfg, policy, frames=200)
     actions = []
     try:
         for i, batch in enumerate(collector):
@@ -57,7 +58,7 @@ ACTORS = {
 
 def _two_policies(overrides: list[str]):
     cfg = compose(overrides)
-    shape, n = _spaces(make_env(cfg), cfg)
+    shape, n = spaces(make_env(cfg), cfg)
     agent = make_agent(cfg.algo, shape, n, torch.device("cpu"))
     obs = torch.as_tensor(sample_observations(cfg, 24, policy="random"))
     pair = [
@@ -134,12 +135,12 @@ def test_a_local_ray_instance_without_token_authentication_is_refused(tmp_path, 
     pytest.importorskip("ray")
     monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
     cfg = compose([*SMOKE, "train.mode=ray"])
-    from vasctk.train.trainer import _local_ray_instance
+    from vasctk.train.collectors import local_ray_instance
 
     with pytest.raises(TrainingError, match=r"RAY_AUTH_MODE=disabled.*every network interface"):
-        _local_ray_instance(cfg.train)
+        local_ray_instance(cfg.train)
     monkeypatch.delenv("RAY_AUTH_MODE")
-    init = _local_ray_instance(cfg.train)
+    init = local_ray_instance(cfg.train)
     assert init["_node_ip_address"] == "127.0.0.1" and init["include_dashboard"] is False
 
 

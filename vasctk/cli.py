@@ -182,7 +182,7 @@ def _share_cores_among_parallel_jobs(c) -> None:
     cores = os.cpu_count() or 1
     jobs = cores if n_jobs < 0 else max(1, int(n_jobs))
     if jobs > 1:
-        from .train.trainer import learner_threads_for
+        from .train.collectors import learner_threads_for
 
         c.train.learner_threads = learner_threads_for(c.train, cores // jobs)
         log.info(
@@ -215,8 +215,8 @@ def _eval(c: C.EvalCommand) -> None:
 
 def _record(c: C.RecordCommand) -> None:
     from .evaluation.policies import agent_policy, scripted
+    from .evaluation.recorder import record
     from .recordings import RecordingError
-    from .recordings.recorder import record
     from .runs.artifacts import load_agent
     from .runs.checkpoint import CheckpointError
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from ..config.schema import ContinuousSACConfig, DiscreteSACConfig, LearnerOptions
 from .base import Agent, Batch, ema_update, resolve_device
 from .continuous_sac import ContinuousSAC
 from .discrete_sac import DiscreteSAC
@@ -21,7 +22,7 @@ __all__ = [
 ]
 
 
-def check_fit(algo, obs_kind: str, action_kind: str) -> None:
+def check_fit(algo: LearnerOptions, obs_kind: str, action_kind: str) -> None:
     """Fail at start, with the fix, when the algorithm cannot run on this obs/action (each
     algorithm config says what it needs) or the precision is unknown."""
     problem = algo.fit_problem(obs_kind, action_kind)
@@ -30,6 +31,15 @@ def check_fit(algo, obs_kind: str, action_kind: str) -> None:
     check_precision(algo.precision)
 
 
-def make_agent(algo, obs_shape: tuple[int, ...], action_size: int, device: torch.device) -> Agent:
+AGENTS: dict[type[LearnerOptions], type[Agent]] = {
+    DiscreteSACConfig: DiscreteSAC,  # algo=dsac_ae, algo=sac_discrete
+    ContinuousSACConfig: ContinuousSAC,  # algo=sac
+}
+"""The learner each ``algo`` config builds, keyed by the config's type."""
+
+
+def make_agent(
+    algo: LearnerOptions, obs_shape: tuple[int, ...], action_size: int, device: torch.device
+) -> Agent:
     """The learner ``algo`` (a config of the ``algo`` group) names, built for these shapes."""
-    return algo.agent_class()(algo, obs_shape, action_size, device)
+    return AGENTS[type(algo)](algo, obs_shape, action_size, device)

@@ -15,8 +15,8 @@ from ..env.make import make_env
 from ..env.visibility import heading_visibility
 from ..evaluation.episodes import run_episode
 from ..evaluation.expert import ExpertPolicy
+from ..evaluation.recorder import RecordingEnv, recording_meta
 from ..recordings.format import RecordingWriter
-from ..recordings.recorder import RecordingEnv, recording_meta
 
 
 def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 3) -> float:

@@ -46,7 +46,7 @@ from ..export import median_ms
 from ..train.actor_runtime import onnxruntime_available, resolve_actor_runtime
 from ..train.host_memory import set_host_memory
 from ..train.policy import make_collector_policy
-from ..train.trainer import Trainer, _spaces
+from ..train.trainer import Trainer, spaces
 
 log = logging.getLogger(__name__)
 CPU = torch.device("cpu")
@@ -220,7 +220,7 @@ def actor_latency(calls: int = 2000) -> dict[str, float]:
     runtimes = ("torch", "onnxruntime") if onnxruntime_available() else ("torch",)
     state_cfg = compose(["experiment=fig1_state"])
     env = make_env(state_cfg)
-    state_shape, n_actions = _spaces(env, state_cfg)
+    state_shape, n_actions = spaces(env, state_cfg)
     env.close()
     state_agent = make_agent(state_cfg.algo, state_shape, n_actions, CPU)
     features = torch.randn(state_shape)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..config.compose import compose
+from ..env.backends import make_backend
 from ..env.core import GuidewireEnv
 from ..env.make import assemble, make_env
 from ..evaluation.episodes import run_episode
@@ -40,7 +41,7 @@ def _successes(env, seeds: range, max_aim_deg: float = 40.0) -> int:
 
 def _on(tree: VesselTree, max_steps: int, overrides: tuple[str, ...] = ()) -> GuidewireEnv:
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
-    return assemble(tree, cfg.backend.build(tree), cfg)
+    return assemble(tree, make_backend(cfg.backend, tree), cfg)
 
 
 def forks(

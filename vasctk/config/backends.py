@@ -8,22 +8,12 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from ..phantoms.tree import VesselTree
-    from ..physics.backend import Backend
 
 
 class BackendOptions:
     """What the env, the trainer and the commands ask of the ``backend`` group's config,
     each backend answering for itself, so none of them tests the backend's name. ``build``
     imports its implementation when called: the config stays a leaf."""
-
-    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-        """The backend, moving the wire in ``phantom`` (None for a backend that brings its
-        own, see ``calibrated_phantom``)."""
-        raise NotImplementedError
 
     def one_robot(self) -> bool:
         """One physical robot: one connection and one wire, so collect in one process and
@@ -54,11 +44,6 @@ class BackendOptions:
     def camera_source(self) -> str:
         """The camera that watches the plate, for a backend that has one."""
         return ""
-
-    def episodes_held(self) -> int | None:
-        """How many episodes the backend can serve before repeating them (a recording's);
-        None: as many as asked."""
-        return None
 
     def calibration_folder(self) -> str | None:
         """The camera calibration the backend sees the plate through (a recording keeps
@@ -267,11 +252,6 @@ class SerialBackendConfig(BackendOptions):
     # a jam: only a step that moves without a stop does)
     # end the run with an error; 0: never
     max_consecutive_safety_stops: int = 5
-
-    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-        from ..robot.backend import SerialBackend
-
-        return SerialBackend(self)  # its phantom comes from the setup's calibration
 
     def one_robot(self) -> bool:
         return True

@@ -3,41 +3,26 @@
 ``reward.terms`` lists the terms summed, in order: ``reward=dense`` is the paper's ``full``
 with ``terms: [dense, safe]``; each term's constants sit in its own node, whether it is
 listed or not (``reward.dense.refund=0`` changes one; ``reward.terms=[path_following]``
-sums the thesis's term alone). Each term config builds its term (``build``), importing the
-implementation only then, so the config stays a leaf. What counts as reaching the target
-and as an unsafe force is the task's, not a reward's: ``env.target_radius_px`` and
+sums the thesis's term alone). The formulas are the env's (``env/rewards.py``: ``make_term``
+builds each term from its config), so the config stays a leaf. What counts as reaching the
+target and as an unsafe force is the task's, not a reward's: ``env.target_radius_px`` and
 ``env.force_threshold``.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from ..env.rewards import RewardTerm
-
-
-class _Term:
-    """A term's constants; ``build`` gives its reward function, the class of that name in
-    ``env/rewards.py``, which extends this config with the formula (so each constant is
-    declared, and defaulted, here only)."""
-
-    def build(self, force_threshold: float) -> RewardTerm:
-        from ..env import rewards
-
-        return getattr(rewards, type(self).__name__.replace("Term", "Reward"))(**asdict(self))
+from dataclasses import dataclass, field
 
 
 @dataclass
-class SparseTerm(_Term):
+class SparseTerm:
     """+bonus when the tip is within the target radius (paper Sec. 2.1: 400 within 5 px)."""
 
     bonus: float = 400.0
 
 
 @dataclass
-class DenseTerm(_Term):
+class DenseTerm:
     """Approach along the correct path; −wrong_branch entering a wrong branch, +refund coming
     back (the paper's 20 makes an excursion free; ``reward=shaped`` refunds 0), −out_of_model
     leaving the vessel (paper Sec. 2.1, sub-reward 2)."""
@@ -48,20 +33,15 @@ class DenseTerm(_Term):
 
 
 @dataclass
-class SafeTerm(_Term):
+class SafeTerm:
     """−penalty on every step whose robot-wire force exceeds ``env.force_threshold``
     (paper: −200)."""
 
     penalty: float = 200.0
 
-    def build(self, force_threshold: float) -> RewardTerm:
-        from ..env.rewards import SafeReward
-
-        return SafeReward(**asdict(self), threshold=force_threshold)
-
 
 @dataclass
-class PathFollowingTerm(_Term):
+class PathFollowingTerm:
     """The thesis's reward for one device (its Algorithm 3), distances in cm as there:
     scale · (goal[within goal_radius_cm] + progress_gain · progress · alignment
     − deviation_gain · deviation[beyond the lumen] − bend_gain · Σψ² − step_penalty)."""

@@ -4,7 +4,7 @@ unknown key or a wrong type fails when the config is composed, naming the key.""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
@@ -12,11 +12,6 @@ from omegaconf import MISSING
 from .. import DEFAULT_MAX_STEPS
 from .backends import BackendOptions, MujocoWireParams, SerialBackendConfig, WireParams
 from .rewards import RewardConfig
-
-if TYPE_CHECKING:
-    from ..algos.base import Agent
-    from ..phantoms.tree import VesselTree
-    from ..physics.backend import Backend
 
 
 @dataclass
@@ -48,11 +43,6 @@ class PyBulletBackendConfig(BackendOptions):
     name: str = "pybullet"
     wire: WireParams = field(default_factory=WireParams)
 
-    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-        from ..physics.pybullet_backend import PyBulletBackend
-
-        return PyBulletBackend(phantom, self.wire)
-
     def simulated_wire(self) -> WireParams:
         return self.wire
 
@@ -63,11 +53,6 @@ class MujocoBackendConfig(BackendOptions):
 
     name: str = "mujoco"
     wire: MujocoWireParams = field(default_factory=MujocoWireParams)
-
-    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-        from ..physics.mujoco_backend import MujocoBackend
-
-        return MujocoBackend(phantom, self.wire)
 
     def simulated_wire(self) -> MujocoWireParams:
         return self.wire
@@ -86,18 +71,6 @@ class ReplayBackendConfig(BackendOptions):
     path: str = ""
     order: str = "sequential"  # sequential | shuffle (seeded by the episode seed)
     on_mismatch: str = "follow"  # follow: ignore the agent, report agreement | strict: end
-
-    def build(self, phantom: VesselTree | None, action_kind: str | None = None) -> Backend:
-        from ..recordings.replay import ReplayBackend
-
-        return ReplayBackend(phantom, self.path, self.order, self.on_mismatch, action_kind)
-
-    def episodes_held(self) -> int | None:
-        if not self.path:
-            return None
-        from ..recordings import Recording
-
-        return len(Recording(self.path).intact())  # a damaged episode is not served
 
 
 @dataclass
@@ -191,10 +164,6 @@ class LearnerOptions(StabilityOptions):
         """P(a random action's translation is forced forward): uniform here."""
         return 0.0
 
-    def agent_class(self) -> type[Agent]:
-        """The learner this config builds (imported only when asked: the config is a leaf)."""
-        raise NotImplementedError
-
     def fit_problem(self, obs_kind: str, action_kind: str) -> str | None:
         """Why this algorithm cannot run on these observations and actions (the fix
         included), or None."""
@@ -241,11 +210,6 @@ class DiscreteSACConfig(LearnerOptions):
 
     def bc_trains_the_encoder(self) -> bool:
         return self.bc_trains_encoder
-
-    def agent_class(self) -> type[Agent]:
-        from ..algos.discrete_sac import DiscreteSAC
-
-        return DiscreteSAC
 
     def fit_problem(self, obs_kind: str, action_kind: str) -> str | None:
         name = self.name
@@ -297,11 +261,6 @@ class ContinuousSACConfig(LearnerOptions):
 
     def random_forward_bias(self) -> float:
         return self.forward_bias
-
-    def agent_class(self) -> type[Agent]:
-        from ..algos.continuous_sac import ContinuousSAC
-
-        return ContinuousSAC
 
     def fit_problem(self, obs_kind: str, action_kind: str) -> str | None:
         if self.name != "sac":

@@ -1,7 +1,7 @@
 """The composition root: a composed config in, an env out, every part built here once.
 
-The backend builds itself from its config (``cfg.backend.build``: PyBullet, a recording or
-the serial robot), so the env, the rewards and the observations never learn which one is
+The backend is built from its config (``make_backend``: PyBullet, MuJoCo, a recording or the
+serial robot), so the env, the rewards and the observations never learn which one is
 behind them.
 """
 
@@ -15,6 +15,7 @@ from ..config.schema import Config
 from ..phantoms.tracking import PathTracker
 from ..phantoms.tree import VesselTree
 from ..physics.backend import Backend
+from .backends import make_backend
 from .core import GuidewireEnv, Termination
 from .multi import AnatomySetEnv
 from .rewards import make_reward
@@ -29,12 +30,12 @@ def make_env(cfg: Config) -> GuidewireEnv | AnatomySetEnv:
         return _anatomy_set_env(cfg)
     if cfg.backend.calibrated_phantom():
         # the real plate is the calibrated one, whatever `phantom` says
-        backend = cfg.backend.build(None, cfg.action.kind)
+        backend = make_backend(cfg.backend, None, cfg.action.kind)
         tree = backend.phantom
         tree.correct_path(cfg.phantom.target)
     else:
         tree = phantoms.load(cfg.phantom)
-        backend = cfg.backend.build(tree, cfg.action.kind)
+        backend = make_backend(cfg.backend, tree, cfg.action.kind)
     return assemble(tree, backend, cfg, target_index=cfg.phantom.target)
 
 

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import pandas as pd
 
+from ..env.backends import episodes_held
 from ..runs import checkpoint as ckpt
 from ..runs.artifacts import load_agent, load_run_config, resolve_checkpoint
 from .interval import rate_with_interval, success_interval
@@ -98,7 +99,7 @@ def evaluate_run(
 
     # on backend=replay the recording is the plate: its own episodes, each once (the plate
     # path's scripted baselines would only follow the recording again)
-    if plate and cfg.backend.episodes_held() is None:
+    if plate and episodes_held(cfg.backend) is None:
         return _evaluate_on_a_plate(
             run_dir, cfg, own.phantom.name, chosen, [o for o in given if o not in plate],
             policy_for, progress, video,

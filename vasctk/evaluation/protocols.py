@@ -18,6 +18,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from .. import phantoms
+from ..env.backends import episodes_held
 from ..env.make import make_env
 from .episodes import METRICS, run_episode
 from .interval import rate_with_interval
@@ -64,7 +65,7 @@ def split_set(anatomies: str, split: str) -> str:
 def _replayable(cfg, episodes: int) -> int:
     """On ``backend=replay``, no more episodes than the recording holds: the replay would
     serve the same ones again, and count repeats as new evidence."""
-    held = cfg.backend.episodes_held()
+    held = episodes_held(cfg.backend)
     if held is None:
         return episodes
     if episodes > held:

@@ -18,6 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 from tqdm import tqdm
 
 from ..config.compose import compose
+from ..env.backends import make_backend
 from ..env.make import assemble
 from ..phantoms.anatomies import generate_anatomy, kind_of
 from ..phantoms.anatomy_sets import MANIFEST, MIXED_SETS, geometry_digest, members
@@ -42,7 +43,7 @@ def certify_anatomy(
     seed = int(re.fullmatch(r"anat(\d+)", name).group(1))
     tree = generate_anatomy(seed)
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
-    env = assemble(tree, cfg.backend.build(tree, cfg.action.kind), cfg)
+    env = assemble(tree, make_backend(cfg.backend, tree, cfg.action.kind), cfg)
     successes = []
     try:
         for t in range(len(tree.targets)):

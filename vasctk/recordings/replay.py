@@ -11,13 +11,10 @@ disagreement. A damaged episode is skipped with a warning and counted.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 
 import numpy as np
 
-from ..config.schema import ReplayBackendConfig
-from ..env.make import make_env
 from ..phantoms.tree import VesselTree
 from ..physics.backend import Backend, RobotCommand, StartState, Telemetry
 from .format import Episode, Recording, RecordingError, episode_problems
@@ -138,47 +135,3 @@ class ReplayBackend(Backend):
         self._t = min(self._t + 1, self.episode.steps)
         end = self._t >= self.episode.steps or (self.on_mismatch == "strict" and not agree)
         return self._telemetry(self._t, end, {"replay_agree": float(agree)})
-
-
-class RecordedTransitions:
-    """Every recorded episode replayed through the env under ``cfg``'s obs and reward
-    presets (so a recording made at another image size or reward still fits); iterating
-    yields one dict of stacked transitions per episode: obs, action, reward, next_obs,
-    terminated, done. Episodes that cannot be read are skipped with a warning and counted
-    in ``skipped``."""
-
-    def __init__(self, cfg, path: str) -> None:
-        self.cfg, self.path = cfg, str(path)
-        self.skipped = 0
-
-    def __iter__(self):
-        cfg = self.cfg
-        env = make_env(dataclasses.replace(cfg, backend=ReplayBackendConfig(path=self.path)))
-        backend: ReplayBackend = env.backend
-        keys = ("obs", "action", "reward", "next_obs", "terminated", "done")
-        try:
-            for k in range(len(backend.recording)):
-                backend.pin(k)
-                try:
-                    obs, _ = env.reset()
-                except RecordingError as e:
-                    self.skipped += 1
-                    log.warning("prefill: skipping %s (%d skipped so far)", e, self.skipped)
-                    continue
-                rows: dict[str, list] = {key: [] for key in keys}
-                for a in backend.episode.arrays["action"]:
-                    action = int(a) if cfg.action.kind == "discrete" else np.asarray(a, np.float32)
-                    res = env.step(action)
-                    for key, v in zip(
-                        keys,
-                        (obs, action, res.reward, res.observation, res.terminated,
-                         res.terminated or res.truncated),
-                        strict=True,
-                    ):  # fmt: skip
-                        rows[key].append(v)
-                    obs = res.observation
-                    if res.terminated or res.truncated:
-                        break
-                yield {key: np.asarray(v) for key, v in rows.items()}
-        finally:
-            env.close()

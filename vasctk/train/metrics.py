@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import deque
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+import numpy as np
 import pandas as pd
 
 from .loggers import Trackers
+
+if TYPE_CHECKING:
+    from tensordict import TensorDictBase
 
 log = logging.getLogger(__name__)
 
@@ -109,3 +115,39 @@ class MetricsWriter:
         self.flush()
         if self.trackers is not None:
             self.trackers.close()
+
+
+class EpisodeStats:
+    """The collected episodes' returns and successes: each a metrics row, the last 10 (the
+    paper's "last 10 trajectories") averaged in the train rows."""
+
+    def __init__(self, metrics: MetricsWriter) -> None:
+        self.metrics = metrics
+        self.returns: deque[float] = deque(maxlen=10)
+        self.successes: deque[float] = deque(maxlen=10)
+
+    def record(self, batch: TensorDictBase, env_steps: int) -> int:
+        """Log the episodes that ended in ``batch``; returns how many did."""
+        done = batch["next", "done"].reshape(-1)
+        if not done.any():
+            return 0
+        returns = batch["next", "episode_reward"].reshape(-1)[done]
+        success = batch["next", "success"].reshape(-1)[done]
+        lengths = batch["next", "step_count"].reshape(-1)[done]
+        for r, s, n in zip(returns.tolist(), success.tolist(), lengths.tolist(), strict=True):
+            self.returns.append(r)
+            self.successes.append(float(s))
+            self.metrics.log(
+                env_steps,
+                "episode",
+                {"episode_reward": r, "success": float(s), "episode_steps": n},
+            )
+        return len(returns)
+
+    def last10(self) -> dict[str, float]:
+        if not self.returns:
+            return {}
+        return {
+            "mean_reward_last10": float(np.mean(self.returns)),
+            "success_rate_last10": float(np.mean(self.successes)),
+        }

@@ -13,9 +13,9 @@ from tqdm import tqdm
 
 from ..env.core import GuidewireEnv, StepResult
 from ..env.make import make_env
-from ..evaluation.policies import start_episode
 from ..physics.backend import Telemetry
-from .format import RecordingWriter
+from ..recordings.format import RecordingWriter
+from .policies import start_episode
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,6 @@
+"""What training raises for a user's mistake (a config, a run directory, a recording): the
+command line ends with its message and status 2."""
+
+
+class TrainingError(RuntimeError):
+    pass
