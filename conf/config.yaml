@@ -1,7 +1,7 @@
 # Composed by every vasctk command; pick one option per group on the command line,
 # e.g. `vasctk train algo=dsac_ae reward=dense phantom=fig8 seed=3`.
 defaults:
-  - config_schema
+  - schema/command: experiment  # the root schema (vasctk/config/store.py)
   - phantom: fig1
   - backend: pybullet
   - obs: image
@@ -16,8 +16,8 @@ defaults:
   - _self_
 
 hydra:
-  run:
-    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  # a single job's run directory is set by each command (vasctk/cli/entry.py: RUN_DIR,
+  # outputs/<date>/<time> unless its results go elsewhere); a sweep's jobs go here
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
     subdir: ${hydra.job.num}

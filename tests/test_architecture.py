@@ -38,11 +38,11 @@ def _runtime_imports(tree: ast.Module) -> list[ast.ImportFrom | ast.Import]:
     found: list[ast.ImportFrom | ast.Import] = []
 
     def visit(node: ast.AST) -> None:
-        if isinstance(node, ast.If) and isinstance(node.test, ast.Name):
-            if node.test.id == "TYPE_CHECKING":
-                for child in node.orelse:
-                    visit(child)
-                return
+        test = node.test if isinstance(node, ast.If) else None
+        if isinstance(test, ast.Name) and test.id == "TYPE_CHECKING":
+            for child in node.orelse:  # type: ignore[attr-defined]
+                visit(child)
+            return
         if isinstance(node, (ast.ImportFrom, ast.Import)):
             found.append(node)
         for child in ast.iter_child_nodes(node):

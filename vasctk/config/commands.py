@@ -4,7 +4,8 @@ A command that runs an experiment (train, eval, record, rollout, phantom, robot)
 ``conf/config.yaml`` under a schema that extends [`Config`][vasctk.config.schema.Config] with
 its arguments, so ``vasctk eval run=<dir> video=true`` is checked like any key and the
 experiment's own config (what a run saves and reloads) holds none of them. The tools that
-read results (report, export, record info|check) compose their node alone.
+read results (report, export, record info|check) read their node from the command line alone
+(``vasctk.cli``'s key=value reader).
 """
 
 from __future__ import annotations
@@ -137,6 +138,20 @@ class RecordInspectCommand:
     verify): the bare path is ``path``."""
 
     path: str = ""
+
+
+EXPERIMENT_COMMANDS: dict[str, type[Config]] = {
+    "train": TrainCommand,
+    "eval": EvalCommand,
+    "record": RecordCommand,
+    "rollout": RolloutCommand,
+    "phantom_show": PhantomShowCommand,
+    "phantom_list": PhantomListCommand,
+    "robot_emulate": RobotEmulateCommand,
+    "robot_calibrate": RobotCalibrateCommand,
+    "robot_check": RobotCheckCommand,
+}
+"""The nodes of the commands that run an experiment, by their ``schema/command`` option."""
 
 
 def experiment_of(c: Config) -> Config:

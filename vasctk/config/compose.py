@@ -8,7 +8,8 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
 from .. import CONF_DIR
-from .schema import Config, register_configs, registered_root
+from .schema import Config
+from .store import ROOT_GROUP, register_configs, root_option
 from .validate import validate
 
 
@@ -21,17 +22,14 @@ def override_key(override: str) -> str:
 def compose_node(overrides: list[str] | None = None, schema: type = Config) -> DictConfig:
     """The config tree `vasctk` would build from these overrides, before typing; ``schema``: the
     experiment's [`Config`][vasctk.config.schema.Config] or a command's node that extends it
-    ([`vasctk.config.commands`][vasctk.config.commands]). The schema registered before is restored
-    after: a running command's own (``vasctk eval -m run=a,b`` composes its next job under it)."""
-    previous = registered_root()
-    register_configs(schema)
-    try:
-        if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
-            return hydra_compose(config_name="config", overrides=list(overrides or []))
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-            return hydra_compose(config_name="config", overrides=list(overrides or []))
-    finally:
-        register_configs(previous)
+    ([`vasctk.config.commands`][vasctk.config.commands]), chosen as the root's option."""
+    register_configs()
+    chosen = [f"{ROOT_GROUP}={root_option(schema)}"] if schema is not Config else []
+    overrides = chosen + list(overrides or [])
+    if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
+        return hydra_compose(config_name="config", overrides=overrides)
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return hydra_compose(config_name="config", overrides=overrides)
 
 
 def compose(overrides: list[str] | None = None, **groups: str | None) -> Config:

@@ -13,7 +13,10 @@ and the reasons.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import sys
+import typing
+from pathlib import Path
 from typing import Any
 
 from hydra import compose
@@ -22,7 +25,8 @@ from hydra.errors import HydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from .commands import TrainCommand
+from .commands import TrainCommand, own_keys
+from .compose import override_key
 from .validate import ConfigError, plate_problem, training_problems, validate
 
 
@@ -37,10 +41,35 @@ def problems_of(node: DictConfig, overrides: list[str]) -> list[str]:
         cfg = validate(OmegaConf.to_object(node))
     except ConfigError as e:
         return [str(e)]
-    problems = [p for p in [plate_problem(cfg, overrides)] if p]
-    if isinstance(cfg, TrainCommand):
+    problems = [p for p in [plate_problem(cfg, overrides), _loose_switch(cfg, overrides)] if p]
+    if isinstance(cfg, TrainCommand) and cfg.resume and not _is_a_run(cfg.resume):
+        problems.append(
+            f"resume={cfg.resume}: no checkpoints/last.pt there; give the directory of a run "
+            "that was started with `vasctk train`"
+        )
+    elif isinstance(cfg, TrainCommand):
         problems += training_problems(cfg, resume=bool(cfg.resume))
     return problems
+
+
+def _is_a_run(path: str) -> bool:
+    return (Path(path) / "checkpoints" / "last.pt").is_file()
+
+
+def _loose_switch(cfg: object, overrides: list[str]) -> str | None:
+    """A command's own switches take true or false (OmegaConf would read ``yes`` too)."""
+    schema = type(cfg)
+    hints = typing.get_type_hints(schema)
+    switches = {
+        f.name
+        for f in dataclasses.fields(schema)  # type: ignore[arg-type]
+        if hints[f.name] is bool and f.name in own_keys(schema)
+    }
+    for o in overrides:
+        key, eq, value = o.partition("=")
+        if eq and override_key(o) in switches and value.lower() not in ("true", "false"):
+            return f"{key}={value}: use true or false"
+    return None
 
 
 def sweep_jobs(config: DictConfig) -> list[list[str]]:
@@ -58,7 +87,7 @@ class RefuseBeforeWriting(Callback):
     """``hydra.callbacks.refuse`` in ``conf/config.yaml``."""
 
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
-        _refuse(problems_of(config, list(config.hydra.overrides.task)))
+        _refuse(problems_of(config, list(config.hydra.overrides.task)), None, config)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         seen: set[tuple[str, ...]] = set()
@@ -67,18 +96,20 @@ class RefuseBeforeWriting(Callback):
                 continue
             seen.add(tuple(job))
             try:
-                node = compose(config_name="config", overrides=job)
+                node = compose(config_name=config.hydra.job.config_name, overrides=job)
             except HydraException as e:  # the sweeper would fail on this job later
-                _refuse([str(e).replace("\n", " ")], job)
+                _refuse([str(e).replace("\n", " ")], job, config)
             problems = problems_of(node, job)
             if problems:
-                _refuse(problems, job)
+                _refuse(problems, job, config)
 
 
-def _refuse(problems: list[str], job: list[str] | None = None) -> None:
+def _refuse(problems: list[str], job: list[str] | None, config: DictConfig) -> None:
     if not problems:
         return
     where = f" (the sweep's job {' '.join(job)})" if job else ""
-    command = sys.argv[0].replace("-", " ") if sys.argv[0].startswith("vasctk") else "vasctk"
+    # the command's primary config is vasctk_<its words> (vasctk/cli/entry.py)
+    name = str(config.hydra.job.config_name or "")
+    command = name.replace("_", " ") if name.startswith("vasctk_") else "vasctk"
     sys.stderr.write(f"{command}: {'; '.join(problems)}{where}\nnothing was written\n")
     raise SystemExit(2)  # not an Exception: Hydra would print it as a crash

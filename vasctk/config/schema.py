@@ -6,11 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from .. import DEFAULT_MAX_STEPS
-from .backends import BackendOptions, MujocoWireParams, SerialBackendConfig, WireParams
+from .backends import BackendOptions, MujocoWireParams, WireParams
 from .rewards import RewardConfig
 
 
@@ -357,36 +356,3 @@ class Config:
     logger_project: str = "vasctk"
     seed: int = 0
     device: str = "auto"
-
-
-_root: list[type] = [Config]  # the schema conf/config.yaml composes under now
-
-
-def registered_root() -> type:
-    """The schema [`register_configs`][vasctk.config.schema.register_configs] last gave
-    ``conf/config.yaml``."""
-    return _root[0]
-
-
-def register_configs(root: type = Config) -> None:
-    """Store every group's schema, and ``root`` (the experiment, or a command's node that
-    extends it) as the schema of ``conf/config.yaml``."""
-    cs = ConfigStore.instance()
-    cs.store(name="config_schema", node=root)
-    _root[0] = root
-    # under schema/<group>/, not <group>/: a group's option list (`algo=` in an error,
-    # `--help`) offers what a user chooses, not the schemas its options extend
-    for group, name, node in (
-        ("phantom", "phantom", PhantomConfig),
-        ("backend", "pybullet", PyBulletBackendConfig),
-        ("backend", "mujoco", MujocoBackendConfig),
-        ("backend", "replay", ReplayBackendConfig),
-        ("backend", "serial", SerialBackendConfig),
-        ("obs", "obs", ObsConfig),
-        ("action", "action", ActionConfig),
-        ("reward", "reward", RewardConfig),
-        ("algo", "discrete_sac", DiscreteSACConfig),
-        ("algo", "continuous_sac", ContinuousSACConfig),
-        ("eval", "eval", EvalConfig),
-    ):
-        cs.store(group=f"schema/{group}", name=name, node=node)

@@ -1,0 +1,5 @@
+"""``python -m vasctk.cli``: the ``vasctk`` command."""
+
+from . import main
+
+raise SystemExit(main())
