@@ -90,7 +90,9 @@ nav:
       - Learners: api/algos.md
       - Physics: api/physics.md
       - Phantoms: api/phantoms.md
+      - Training: api/train.md
       - Runs: api/runs.md
       - Evaluation and reports: api/evaluation.md
       - Recordings and the robot: api/robot.md
       - Config: api/config.md
+      - Command line: api/cli.md

@@ -34,8 +34,12 @@ def test_the_mujoco_backend_is_composed_by_its_config_group():
     cfg = compose([MUJOCO])
     assert cfg.backend.name == "mujoco"
     assert cfg.backend.simulated_wire() is cfg.backend.wire
-    with pytest.raises(ValueError, match=r"backend.wire.tip_shape='hook'.*angled, arc"):
-        MujocoBackend(_dead_end(), compose([MUJOCO, "backend.wire.tip_shape=hook"]).backend.wire)
+    with pytest.raises(ValueError, match=r"backend.wire.tip_shape='hook'.*angled or arc"):
+        compose([MUJOCO, "backend.wire.tip_shape=hook"])  # refused while composing
+    wire = cfg.backend.wire
+    wire.tip_shape = "hook"  # a wire built in code: the backend checks it
+    with pytest.raises(ValueError, match=r"backend.wire.tip_shape='hook'.*angled or arc"):
+        MujocoBackend(_dead_end(), wire)
 
 
 def test_telemetry_has_the_shapes_and_units_of_the_backend_contract():

@@ -519,7 +519,10 @@ def test_the_wire_presets_compose_and_a_bad_tip_shape_names_the_fix():
     assert angled.robot_max_force == 2000.0
     standard = compose([]).backend.wire
     assert (standard.tip_shape, standard.tip_model, standard.substeps) == ("arc", "rolled", 12)
-    bad = compose(["backend.wire.tip_shape=hooked"]).backend.wire
+    with pytest.raises(ValueError, match=r"tip_shape='hooked'.*arc.*angled"):
+        compose(["backend.wire.tip_shape=hooked"])  # refused while composing
+    bad = compose([]).backend.wire
+    bad.tip_shape = "hooked"  # a wire built in code: the backend checks it
     with pytest.raises(ValueError, match=r"tip_shape='hooked'.*arc.*angled"):
         PyBulletBackend(straight_vessel(), bad)
 

@@ -13,8 +13,8 @@ train:
 algo:
   buffer_size: 50000
   hidden_units: 256
-  encoder_channels: [2, 16, 32, 32]
-  decoder_channels: [32, 32, 16, 2]
+  conv_channels: [16, 32, 32]
+  deconv_channels: [32, 32, 16]
   reward_scale: 0.1
   init_alpha: 0.1
   lr_alpha: 3.0e-4

@@ -29,8 +29,8 @@ algo:
   batch_size: 64
   buffer_size: 10000
   hidden_units: 256
-  encoder_channels: [2, 16, 32, 32]
-  decoder_channels: [32, 32, 16, 2]
+  conv_channels: [16, 32, 32]
+  deconv_channels: [32, 32, 16]
   updates_per_step: 1.0
   target_ema: 0.005
   random_steps: 500

@@ -14,8 +14,8 @@ algo:
   target_ema: 0.005
   random_steps: 200
   learning_starts: 200
-  encoder_channels: [2, 16, 32, 32]
-  decoder_channels: [32, 32, 16, 2]
+  conv_channels: [16, 32, 32]
+  deconv_channels: [32, 32, 16]
 env:
   max_steps: 60
 train:

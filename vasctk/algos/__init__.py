@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import torch
 
+from ..config.fields import ConfigError
 from ..config.schema import ContinuousSACConfig, DiscreteSACConfig, LearnerOptions
+from ..config.validate import algorithm_misfit, field_problems
 from .base import Agent, Batch, ema_update, resolve_device
 from .continuous_sac import ContinuousSAC
 from .discrete_sac import DiscreteSAC
-from .networks import check_precision
 
 __all__ = [
     "Agent",
@@ -23,12 +24,13 @@ __all__ = [
 
 
 def check_fit(algo: LearnerOptions, obs_kind: str, action_kind: str) -> None:
-    """Fail at start, with the fix, when the algorithm cannot run on this obs/action (each
-    algorithm config says what it needs) or the precision is unknown."""
-    problem = algo.fit_problem(obs_kind, action_kind)
-    if problem:
-        raise ValueError(problem)
-    check_precision(algo.precision)
+    """Fail at start, with the fix, when the algorithm's config holds a value its fields do
+    not allow or cannot run on this obs/action (``vasctk.config.validate``'s checks, for an
+    algorithm config built in code)."""
+    problems = field_problems(algo, "algo.")
+    misfit = algorithm_misfit(algo, obs_kind, action_kind)
+    if problems or misfit:
+        raise ConfigError("; ".join([*problems, *([misfit] if misfit else [])]))
 
 
 AGENTS: dict[type[LearnerOptions], type[Agent]] = {

@@ -72,7 +72,7 @@ class ContinuousSAC(Agent):
         self.action_dim = action_dim
         self.encoder = encoder = make_encoder(
             obs_shape,
-            cfg.encoder_channels,
+            cfg.conv_channels,
             cfg.feature_dim,
             cfg.normalize_obs,
             resolve_precision(cfg.precision, device),

@@ -14,6 +14,7 @@ being shared.
 from __future__ import annotations
 
 import math
+import typing
 
 import torch
 import torch.nn.functional as F
@@ -51,11 +52,12 @@ def critic_loss(
 
 def td_error_loss(q: torch.Tensor, y: torch.Tensor, kind: str) -> torch.Tensor:
     """Mean squared (``mse``, the paper's) or Huber (``huber``) TD error."""
-    if kind == "mse":
-        return F.mse_loss(q, y)
-    if kind == "huber":
-        return F.smooth_l1_loss(q, y, beta=1.0)
-    raise ValueError(f"algo.critic_loss='{kind}' is unknown: use mse or huber")
+    match kind:
+        case "mse":
+            return F.mse_loss(q, y)
+        case "huber":
+            return F.smooth_l1_loss(q, y, beta=1.0)
+    typing.assert_never(kind)
 
 
 def policy_loss(
@@ -165,7 +167,7 @@ class DiscreteSAC(Agent):
         self.n_actions = n_actions
         self.encoder = encoder = make_encoder(
             obs_shape,
-            cfg.encoder_channels,
+            cfg.conv_channels,
             cfg.feature_dim,
             cfg.normalize_obs,
             resolve_precision(cfg.precision, device),
@@ -174,10 +176,8 @@ class DiscreteSAC(Agent):
         self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.decoder = None
         if cfg.aux_loss != "none":
-            if len(obs_shape) != 3:
-                raise ValueError(f"algo={cfg.name} reconstructs images: it needs obs=image")
             # it reconstructs every channel the observation has (obs.frames)
-            channels = [*list(cfg.decoder_channels)[:-1], obs_shape[0]]
+            channels = [*cfg.deconv_channels, obs_shape[0]]
             self.decoder = PixelDecoder(encoder, channels)
         decoder = {"decoder": self.decoder} if self.decoder is not None else {}
         self._add_targets_and_alpha(cfg.init_alpha, decoder)

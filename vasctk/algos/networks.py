@@ -19,23 +19,12 @@ from torch import nn
 
 log = logging.getLogger(__name__)
 
-PRECISIONS = ("fp32", "bf16", "auto")
-
-
-def check_precision(precision: str) -> str:
-    if precision not in PRECISIONS:
-        raise ValueError(
-            f"algo.precision='{precision}' is unknown: use fp32, bf16, or auto (bf16 where "
-            "the device has bfloat16 matrix units, else fp32)"
-        )
-    return precision
-
 
 def resolve_precision(precision: str, device: torch.device) -> str:
     """``auto``: bf16 on a GPU that supports it and on a CPU with AMX tiles (measured there:
     2.1x the fp32 update at Table I, `make bench`), fp32 elsewhere. On CPUs with AVX-512 BF16
     but no AMX bf16 was not measured, so ``auto`` keeps fp32 there."""
-    if check_precision(precision) != "auto":
+    if precision != "auto":
         if precision == "bf16" and device.type == "cpu" and not bf16_runs_natively(device):
             log.warning(
                 "algo.precision=bf16 on a CPU without oneDNN's bf16 kernels (no AVX-512): "
@@ -85,19 +74,12 @@ class PixelEncoder(nn.Module):
         self, image_size: int, channels: list[int], feature_dim: int, precision: str = "fp32"
     ) -> None:
         super().__init__()
-        self.precision = check_precision(precision)
-        if len(channels) < 2:
-            raise ValueError("algo.encoder_channels needs at least [in, out]")
+        self.precision = precision
         convs: list[nn.Module] = []
         self.sizes = [image_size]
         for c_in, c_out in pairwise(channels):
             convs += [nn.Conv2d(c_in, c_out, 3, stride=2), nn.ReLU()]
             self.sizes.append(_conv_out(self.sizes[-1], 2))
-        if self.sizes[-1] < 1:
-            raise ValueError(
-                f"obs.image_size={image_size} is too small for {len(channels) - 1} stride-2 "
-                "convolutions: use at least 32 px"
-            )
         self.convs = nn.Sequential(*convs)
         self.out_channels = channels[-1]
         n_flat = channels[-1] * self.sizes[-1] ** 2
@@ -259,16 +241,6 @@ class PixelDecoder(nn.Module):
 
     def __init__(self, encoder: PixelEncoder, channels: list[int]) -> None:
         super().__init__()
-        if len(channels) != len(encoder.sizes):
-            raise ValueError(
-                f"algo.decoder_channels needs {len(encoder.sizes)} entries, one per encoder "
-                f"layer boundary (the mirror of encoder_channels), got {len(channels)}"
-            )
-        if channels[0] != encoder.out_channels:
-            raise ValueError(
-                f"algo.decoder_channels must start with the encoder's last channel count "
-                f"({encoder.out_channels}), got {channels[0]}"
-            )
         self.start = (channels[0], encoder.sizes[-1], encoder.sizes[-1])
         self.fc = nn.Linear(encoder.feature_dim, math.prod(self.start))
         sizes = encoder.sizes[::-1]  # the spatial sizes to climb back through
@@ -361,9 +333,7 @@ def make_encoder(
     the pixel encoder only: the MLP heads are small and stay fp32."""
     if len(obs_shape) == 3:
         # the first layer takes as many channels as the observation has (obs.frames)
-        return PixelEncoder(
-            obs_shape[-1], [obs_shape[0], *list(channels)[1:]], feature_dim, precision
-        )
+        return PixelEncoder(obs_shape[-1], [obs_shape[0], *channels], feature_dim, precision)
     return FlatEncoder(obs_shape[0], normalize)
 
 

@@ -99,6 +99,7 @@ COMMANDS: list[Command] = [
             "connect, report firmware and telemetry, bounded motion test",
             writes_elsewhere=True),
 ]  # fmt: skip
+"""Every command: its words, what it runs, its node, its help and how it uses Hydra."""
 
 USAGE = (
     "usage: vasctk <command> [key=value ...] [-m] [--cfg job]\n\ncommands:\n"

@@ -8,6 +8,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
+
+from .fields import (
+    AT_LEAST_1,
+    NON_NEGATIVE,
+    OPEN_FRACTION,
+    POSITIVE,
+    choices,
+    ranged,
+)
 
 
 class BackendOptions:
@@ -51,11 +61,12 @@ class BackendOptions:
         return None
 
 
+@choices
 @dataclass
 class WireParams:
     """Guidewire and solver parameters (mm, g, s; torques in g·mm²/s²)."""
 
-    link_length: float = 4.0  # shaft links
+    link_length: float = ranged(4.0, POSITIVE)  # shaft links
     # Shaft links further than distal_length behind the tip: this long (0: link_length, the
     # uniform shaft of 2026-12-12 to 2026-12-18, `backend/wire=uniform`). Bullet's joint motors cost
     # O(n²) in the links, so fewer, longer links behind the floppy distal segment step
@@ -63,32 +74,33 @@ class WireParams:
     # kept; 8 mm and more lost fig8 and the Y forks (docs/physics.md, "Longer links behind
     # the distal segment").
     proximal_link_length: float = 6.0
-    tip_link_length: float = 1.5  # the rolling segment and the pre-bent links
-    wire_radius: float = 0.45  # 0.035 inch wire
+    tip_link_length: float = ranged(1.5, POSITIVE)  # the rolling segment and the pre-bent links
+    wire_radius: float = ranged(0.45, POSITIVE)  # 0.035 inch wire
     n_links: int = 0  # 0: long enough for every target of the phantom
     tip_angle_deg: float = 45.0
-    tip_links: int = 2  # pre-bent joints at the distal end
-    link_mass: float = 0.5
+    tip_links: int = ranged(2, AT_LEAST_1)  # pre-bent joints at the distal end
+    link_mass: float = ranged(0.5, POSITIVE)
     bend_max_torque: float = 1.0e5
-    bend_position_gain: float = 0.5
+    bend_position_gain: float = ranged(0.5, OPEN_FRACTION)
     bend_velocity_gain: float = 1.0
     tip_max_torque: float = 1.0e4
     # Real wires are graded: a floppy distal segment (a few cm) ahead of the stiff body. The
     # shaft joints within this many mm of the tip straighten with distal_position_gain; with
     # a uniformly stiff shaft the tip steered but the shaft went straight on (docs/physics.md).
-    distal_length: float = 30.0
-    distal_position_gain: float = 0.015
-    friction: float = 0.1
+    distal_length: float = ranged(30.0, NON_NEGATIVE)
+    distal_position_gain: float = ranged(0.015, OPEN_FRACTION)
+    friction: float = ranged(0.1, NON_NEGATIVE)
     robot_max_force: float = (
         5.0e5  # 0.5 N: the robot stalls rather than push the tip through a wall
     )
-    substeps: int = 12  # 8 (62 ms steps) made a jammed wire explode in tortuous vessels
-    solver_iterations: int = 10
+    # 8 (62 ms steps) made a jammed wire explode in tortuous vessels
+    substeps: int = ranged(12, AT_LEAST_1)
+    solver_iterations: int = ranged(10, AT_LEAST_1)
     # Bullet's contact error reduction per step (its contactERP); None keeps Bullet's own.
     # 0.5 cut the standard wire's wall penetration under random actions 3x on sharp-cornered
     # masks but cost fig8 expert episodes and the angled wire's side branches, so it is not
     # the default (docs/physics.md, "Contact softness").
-    contact_erp: float | None = None
+    contact_erp: float | None = ranged(None, OPEN_FRACTION)
     # The plate lies flat and the wire floats in the fluid-filled channel; gravity on the
     # light tip links, against the planar shaft, made the tip whip when rolled.
     gravity: float = 0.0
@@ -100,7 +112,7 @@ class WireParams:
     # times (0: the episode ends at the first blow-up). The solver flings a wire pressed
     # hard into a wall when its time step is too coarse for that moment; finer steps only
     # there cost nothing while the wire moves freely (docs/physics.md, "Steps rerun finer").
-    max_refinements: int = 2
+    max_refinements: int = ranged(2, NON_NEGATIVE)
     # The robot is held at a wall (docs/physics.md, "Walls that hold"): a step that takes a
     # wire point further beyond the lumen than this (mm, and further than it was) is rerun
     # with the robot's push held, then with the robot still, and the attempt that crosses
@@ -108,32 +120,39 @@ class WireParams:
     # jammed wire pushed on went 27 mm through a wall on sharp-cornered masks (1.26 with
     # 0.2). None (the default): Bullet's contacts alone. Not the default yet: at 0.2 the
     # short fork_state learner reached 33-80 % against 70-97 % without it.
-    wall_limit_mm: float | None = None
+    wall_limit_mm: float | None = ranged(None, NON_NEGATIVE)
     # How the robot's rotation reaches the tip. rigid: 1:1, the distal roll joint follows the
     # robot's angle (a perfectly torque-responsive wire). elastic: through the shaft, link by
     # link, held back by the walls' friction (physics/torsion.py): the tip lags in a curved
     # vessel and whips when a pinned link breaks free (docs/physics.md, "Torque").
-    torsion: str = "rigid"
-    torsional_rigidity: float = 1.0e4  # GJ (g·mm³/s²): a link of length L has stiffness GJ/L
-    torsion_friction: float = 0.3  # μ of a link rolling against a wall: T = μ N (r + reach)
-    torsion_kinetic_ratio: float = 0.6  # sliding friction / sticking friction (whip)
+    torsion: Literal["rigid", "elastic"] = "rigid"
+    # GJ (g·mm³/s²): a link of length L has stiffness GJ/L
+    torsional_rigidity: float = ranged(1.0e4, POSITIVE)
+    # μ of a link rolling against a wall: T = μ N (r + reach)
+    torsion_friction: float = ranged(0.3, NON_NEGATIVE)
+    # sliding friction / sticking friction (whip)
+    torsion_kinetic_ratio: float = ranged(0.6, OPEN_FRACTION)
     # How a rolled pre-bent tip bends. rolled: a 3-D tip on a roll joint, flattened by the
     # floor and ceiling (its heading jumps where the flattening flips sides). planar: the
     # tip's bend joints lie in the plate and rest at (tip_angle / tip_links) cos(roll), the
     # plate's projection of the rolled tip, so its heading follows the roll smoothly.
-    tip_model: str = "rolled"
+    tip_model: Literal["rolled", "planar"] = "rolled"
     # Where the pre-bend sits. arc: spread evenly over the tip_links joints (a curved tip).
     # angled: all of it at the first bent joint and straight links beyond (an angled tip,
     # "hockey stick"), whose reach across the lumen grows with the length of the straight part.
-    tip_shape: str = "arc"
+    tip_shape: Literal["arc", "angled"] = "arc"
     # angled: the gain that keeps the straight links straight. At 0.1-0.2 (below the bend's
     # 0.5) they give under the wall's load and the tip no longer springs into an ostium
     # (docs/physics.md); softer only for experiments.
     tip_straight_gain: float = 0.5
-    walls: str = "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
-    wall_thickness: float = 2.5  # mm, of each slab at most (less where another lumen is near)
+    walls: Literal["slab", "mesh"] = (
+        "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
+    )
+    # mm, of each slab at most (less where another lumen is near)
+    wall_thickness: float = ranged(2.5, POSITIVE)
 
 
+@choices
 @dataclass
 class MujocoWireParams:
     """The wire in MuJoCo (``backend=mujoco``; mm, g, s; torques in g·mm²/s²).
@@ -143,22 +162,22 @@ class MujocoWireParams:
     MuJoCo's ``discrete`` integrator, so a stiff shaft costs no finer time step, where
     PyBullet's joint motors each add a constraint row per substep."""
 
-    link_length: float = 4.0  # shaft links within distal_length of the tip
+    link_length: float = ranged(4.0, POSITIVE)  # shaft links within distal_length of the tip
     proximal_link_length: float = 6.0  # shaft links behind them (0: link_length)
     # the roll segment and the pre-bent links: 2 mm (a 4 mm straight part beyond the bend,
     # reaching 3.3 mm across the lumen); 3 mm wedged the tip across fig8's narrowing trunk
     # (0 of 8 expert episodes, 2 at 2 mm) and reached 17 of 24 anatomy pairs (21 at 2 mm)
-    tip_link_length: float = 2.0
-    wire_radius: float = 0.45  # 0.035 inch wire
+    tip_link_length: float = ranged(2.0, POSITIVE)
+    wire_radius: float = ranged(0.45, POSITIVE)  # 0.035 inch wire
     # The tip: tip_links joints at the distal end, pre-bent by tip_angle_deg in all. angled:
     # the whole bend at the first of them and straight links beyond (a "hockey stick", whose
     # reach across the lumen holds it pressed to the wall, so it springs into an ostium it
     # passes); arc: the bend spread evenly over them (a curved tip). The robot's roll sets
     # the bend in the plate to tip_angle × cos(roll): one roll points it left, right or
     # straight ahead.
-    tip_shape: str = "angled"
+    tip_shape: Literal["angled", "arc"] = "angled"
     tip_angle_deg: float = 55.0
-    tip_links: int = 3
+    tip_links: int = ranged(3, AT_LEAST_1)
     # Bending stiffness EI (g·mm³/s²) of the shaft, of its floppy distal segment (the
     # distal_length mm behind the tip) and of the tip's joints; a joint between links of
     # length L gets k = EI / L. Graded like a real wire: the distal segment follows the
@@ -170,18 +189,18 @@ class MujocoWireParams:
     shaft_ei: float = 5.0e4
     distal_ei: float = 1.0e4
     tip_ei: float = 1.0e4
-    distal_length: float = 30.0
+    distal_length: float = ranged(30.0, NON_NEGATIVE)
     # Damping of each hinge (g·mm²/s per rad): the wire moves quasi-statically at the
     # robot's speeds.
     joint_damping: float = 200.0
     # g per link of link_length (the same mass a mm). Lighter links sank into the walls: at
     # 0.1 the expert took wire points 2 mm beyond the lumen in side branches (0.04 at 0.5)
-    link_mass: float = 0.5
+    link_mass: float = ranged(0.5, POSITIVE)
     # g per tip link (the roll segment and the bent links; 0: the shaft's mass a mm). The
     # roll swings the tip against a wall with its joints' full torque, and a light tip sank
     # into it: 0.93 mm beyond the lumen on sharp-cornered masks at 0.25 g, 0 at 1 g
     tip_link_mass: float = 1.0
-    friction: float = 0.1  # wire on wall
+    friction: float = ranged(0.1, NON_NEGATIVE)  # wire on wall
     # The robot's insertion: a velocity servo, force = robot_gain × (commanded − actual
     # speed), like a DC motor's torque-speed line: at the discrete actions' 4 mm/s it stalls
     # at 1000 × 4 = 4000 g·mm/s² (4 mN) rather than push a jammed tip through a wall, and a
@@ -192,8 +211,10 @@ class MujocoWireParams:
     # time steps per action (0.5 s / 30 = 17 ms). At 20 the robot's push moved a wire point
     # past a sharp corner's wall within one step before its contact held it (0.31 mm beyond
     # the lumen, the expert on sharp-cornered masks; 0.15 at 30 and 40)
-    substeps: int = 30
-    integrator: str = "discrete"  # discrete | implicitfast (MuJoCo's names)
+    substeps: int = ranged(30, AT_LEAST_1)
+    integrator: Literal["discrete", "implicitfast"] = (
+        "discrete"  # discrete | implicitfast (MuJoCo's names)
+    )
     # Contact softness: MuJoCo's solref (time constant s, damping ratio) and solimp (dmin,
     # dmax, width mm). The time constant is not clamped to twice the time step (refsafe
     # off), so the walls stay stiff at coarse steps.
@@ -208,21 +229,25 @@ class MujocoWireParams:
     # touch (MuJoCo's margin and gap: margin alone made the wire as thick as the margin, and
     # it jammed in the introducer)
     margin: float = 0.1
-    solver_iterations: int = 50
-    walls: str = "box"  # box: a box behind each wall segment | mesh: the slabs' convex hulls
-    wall_thickness: float = 2.5  # mm, of each wall piece at most (less where a lumen is near)
+    solver_iterations: int = ranged(50, AT_LEAST_1)
+    walls: Literal["box", "mesh"] = (
+        "box"  # box: a box behind each wall segment | mesh: the slabs' convex hulls
+    )
+    # mm, of each wall piece at most (less where a lumen is near)
+    wall_thickness: float = ranged(2.5, POSITIVE)
     # The introducer's half-width is the wire's radius + this. At PyBullet's 0.3 the outline's
     # raster left 0.1-0.2 mm each side and the shaft jammed in it on fig1 (stalled at 15 mm)
     channel_clearance: float = 0.6
     n_links: int = 0  # 0: long enough for every target of the phantom
     # How the robot's rotation reaches the tip: rigid (1:1) or elastic (through the shaft,
     # held back by the walls' friction, physics/torsion.py), as in backend=pybullet
-    torsion: str = "rigid"
-    torsional_rigidity: float = 1.0e4
-    torsion_friction: float = 0.3
-    torsion_kinetic_ratio: float = 0.6
+    torsion: Literal["rigid", "elastic"] = "rigid"
+    torsional_rigidity: float = ranged(1.0e4, POSITIVE)
+    torsion_friction: float = ranged(0.3, NON_NEGATIVE)
+    torsion_kinetic_ratio: float = ranged(0.6, OPEN_FRACTION)
     divergence_mm: float = 15.0  # a tip jump beyond the commanded travel + this = blow-up
-    max_refinements: int = 2  # a step that blows up is rerun with twice the substeps
+    # a step that blows up is rerun with twice the substeps
+    max_refinements: int = ranged(2, NON_NEGATIVE)
 
 
 @dataclass

@@ -12,9 +12,14 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, Literal
 
 from .backends import EmulatorConfig
+from .fields import (
+    AT_LEAST_1,
+    choices,
+    ranged,
+)
 from .schema import Config
 
 
@@ -42,7 +47,7 @@ class RecordCommand(Config):
     ``checkpoint:<run dir>``) into the recording folder ``out``."""
 
     policy: str = "random"
-    episodes: int = 10
+    episodes: int = ranged(10, AT_LEAST_1)
     out: str = ""
 
 
@@ -51,7 +56,7 @@ class RolloutCommand(Config):
     """``vasctk rollout``: drive the env with a scripted policy and look at what it did."""
 
     policy: str = "random"
-    episodes: int = 3
+    episodes: int = ranged(3, AT_LEAST_1)
 
 
 @dataclass
@@ -120,13 +125,14 @@ class ReportCommand:
     readme: str = "README.md"  # the README whose results table summary=true rewrites
 
 
+@choices
 @dataclass
 class ExportCommand:
     """``vasctk export run=<run dir> format=torchscript|onnx|run [checkpoint=best] [out=PATH]``
     (``run``: a run directory of the policy alone, to share)."""
 
     run: str = ""
-    format: str = "torchscript"
+    format: Literal["torchscript", "onnx", "run"] = "torchscript"
     checkpoint: str = "best"  # best | last | step_<N>
     out: str = ""  # default: <run>/export/actor_<checkpoint>.<pt|onnx>
 

@@ -5,6 +5,9 @@ Until 2026-12-18 the reward was one flat node: four switches (``reward.sparse: t
 and its terms' constants side by side (``reward.sparse_bonus``, ``reward.pf_goal``), with
 the task's target radius and force threshold in it too; and the root held the commands'
 arguments (``run``, ``video``, ``rollout.*``, ...) beside the experiment, ``prefill`` too.
+Until 2026-12-24 the pixel networks' channels were ``algo.encoder_channels`` and
+``algo.decoder_channels``, each with the observation's channels at one end (replaced by what
+the observation had); ``algo.conv_channels`` and ``algo.deconv_channels`` leave them out.
 """
 
 from __future__ import annotations
@@ -36,6 +39,22 @@ COMMAND_KEYS = (
 )  # fmt: skip
 
 
+# old key → (new key, the entry the new one leaves out: the observation's channels)
+CHANNELS = {
+    "encoder_channels": ("conv_channels", slice(1, None)),
+    "decoder_channels": ("deconv_channels", slice(None, -1)),
+}
+
+
+def _channels(node: DictConfig) -> None:
+    algo = node.get("algo")
+    if not isinstance(algo, DictConfig):
+        return
+    for old, (new, kept) in CHANNELS.items():
+        if old in algo:
+            algo[new] = list(algo.pop(old))[kept]
+
+
 def _old_reward(node: DictConfig) -> bool:
     reward = node.get("reward")
     return isinstance(reward, DictConfig) and any(isinstance(reward.get(k), bool) for k in SWITCHES)
@@ -47,6 +66,7 @@ def migrate_saved(node: DictConfig) -> DictConfig:
         node.pop(key, None)
     if "prefill" in node:
         OmegaConf.update(node, "train.prefill", node.pop("prefill"), merge=True, force_add=True)
+    _channels(node)
     if not _old_reward(node):
         return node
     reward = node.reward
@@ -77,6 +97,11 @@ def migrate_overrides(overrides: list[str]) -> tuple[list[str], dict[str, bool]]
             continue
         if eq and bare in RENAMED:
             o = key[: len(key) - len(bare)] + RENAMED[bare] + "=" + value
+        old = bare.removeprefix("algo.")
+        if eq and bare.startswith("algo.") and old in CHANNELS:
+            new, kept = CHANNELS[old]
+            entries = [e.strip() for e in value.strip().strip("[]").split(",") if e.strip()]
+            o = f"{key[: len(key) - len(bare)]}algo.{new}=[{','.join(entries[kept])}]"
         out.append(o)
     return out, switches
 

@@ -13,12 +13,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .fields import (
+    NON_NEGATIVE,
+    POSITIVE,
+    ranged,
+)
+
 
 @dataclass
 class SparseTerm:
     """+bonus when the tip is within the target radius (paper Sec. 2.1: 400 within 5 px)."""
 
-    bonus: float = 400.0
+    bonus: float = ranged(400.0, NON_NEGATIVE)
 
 
 @dataclass
@@ -27,9 +33,9 @@ class DenseTerm:
     back (the paper's 20 makes an excursion free; ``reward=shaped`` refunds 0), −out_of_model
     leaving the vessel (paper Sec. 2.1, sub-reward 2)."""
 
-    wrong_branch: float = 20.0
-    refund: float = 20.0
-    out_of_model: float = 50.0
+    wrong_branch: float = ranged(20.0, NON_NEGATIVE)
+    refund: float = ranged(20.0, NON_NEGATIVE)
+    out_of_model: float = ranged(50.0, NON_NEGATIVE)
 
 
 @dataclass
@@ -37,7 +43,7 @@ class SafeTerm:
     """−penalty on every step whose robot-wire force exceeds ``env.force_threshold``
     (paper: −200)."""
 
-    penalty: float = 200.0
+    penalty: float = ranged(200.0, NON_NEGATIVE)
 
 
 @dataclass
@@ -47,9 +53,9 @@ class PathFollowingTerm:
     − deviation_gain · deviation[beyond the lumen] − bend_gain · Σψ² − step_penalty)."""
 
     goal: float = 50.0
-    goal_radius_cm: float = 0.5
+    goal_radius_cm: float = ranged(0.5, NON_NEGATIVE)
     progress_gain: float = 10.0
-    progress_clip_cm: float = 4.0
+    progress_clip_cm: float = ranged(4.0, POSITIVE)
     deviation_gain: float = 0.7
     bend_gain: float = 0.005
     step_penalty: float = 0.5

@@ -1,190 +1,169 @@
-"""Ranges of the numeric settings, checked once when a config is built (CLI and ``compose``).
+"""Every check of a config, in one place, run once when it is built (the command line,
+``compose``, the trainer and ``make_env`` for configs built in Python).
 
-The schemas fix each key's name and type; this table fixes what values make sense, so that
-``algo.batch_size=0`` or ``algo.gamma=2`` stops at start with the key and its range, rather
-than training on NaN losses and exiting 0. A key missing from a config group (e.g.
-``algo.focal_tau`` under ``algo=sac``) is skipped.
+What a single value may be is declared on its field ([`vasctk.config.fields`][vasctk.config.fields]:
+``Literal`` choices, ``ranged`` numbers), so that ``algo.batch_size=0``, ``algo.gamma=2`` or
+``obs.kind=rgb`` stops at start naming the key and what it may be, rather than training on
+NaN losses and exiting 0. What depends on several keys is below, each check naming the keys
+and the fix: [`validate`][vasctk.config.validate.validate] (any config),
+[`training_problems`][vasctk.config.validate.training_problems] (what stops a run from
+training) and [`plate_problem`][vasctk.config.validate.plate_problem] (a robot's plate).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+import dataclasses
+from typing import Any
 
+from .fields import ConfigError, Range
 
-class ConfigError(ValueError):
-    """A value outside its allowed range; the message names the key and the range."""
-
-
-@dataclass(frozen=True)
-class Range:
-    low: float = -math.inf
-    high: float = math.inf
-    low_open: bool = False  # True: low itself is not allowed
-    high_open: bool = False
-
-    def allows(self, v: float) -> bool:
-        if not math.isfinite(v):
-            return False
-        above = v > self.low if self.low_open else v >= self.low
-        below = v < self.high if self.high_open else v <= self.high
-        return above and below
-
-    def __str__(self) -> str:
-        lo = "" if self.low == -math.inf else f"{'>' if self.low_open else '>='} {self.low:g}"
-        hi = "" if self.high == math.inf else f"{'<' if self.high_open else '<='} {self.high:g}"
-        return " and ".join(s for s in (lo, hi) if s)
-
+__all__ = ["ConfigError", "plate_problem", "training_problems", "validate"]
 
 # experiment trackers (vasctk/train/loggers.py); metrics.parquet is written in every case
 LOGGERS = ("csv", "tensorboard", "wandb", "mlflow")
-
-# eval=split's anatomy sets (vasctk/phantoms/anatomy_sets.py)
-ANATOMIES = ("thesis", "mixed")
-
-# train.mode (vasctk/train/trainer.py)
-TRAIN_MODES = ("async", "sync", "ray")
-
-# the settings that take one of a few words, checked while composing (each implementation
-# checks its own again for configs built in Python); a key missing from the chosen config
-# group is skipped
-CHOICES: dict[str, tuple[str, ...]] = {
-    "train.mode": TRAIN_MODES,
-    "train.host_memory": ("reuse", "release"),
-    "train.actor_runtime": ("auto", "torch", "onnxruntime"),
-    "train.buffer_storage": ("memmap", "memory"),
-    "algo.aux_loss": ("focal", "ce", "none"),
-    "algo.critic_loss": ("mse", "huber"),
-    "algo.precision": ("fp32", "bf16", "auto"),
-    "obs.kind": ("image", "state"),
-    "action.kind": ("discrete", "continuous"),
-    "phantom.set_order": ("cycle", "random"),
-    "eval.name": ("paper", "split"),
-    "eval.anatomies": ANATOMIES,
-    "backend.order": ("sequential", "shuffle"),
-    "backend.on_mismatch": ("follow", "strict"),
-}
-
-POSITIVE = Range(0.0, low_open=True)
-AT_LEAST_1 = Range(1.0)
-NON_NEGATIVE = Range(0.0)
-FRACTION = Range(0.0, 1.0)
-
-RULES: dict[str, Range] = {
-    # training
-    "train.total_steps": AT_LEAST_1,
-    "train.num_collectors": AT_LEAST_1,
-    "train.sync_every": AT_LEAST_1,
-    "train.learner_threads": NON_NEGATIVE,
-    "train.eval_every": NON_NEGATIVE,
-    "train.eval_episodes": AT_LEAST_1,
-    "train.checkpoint_every": NON_NEGATIVE,
-    "train.log_every": AT_LEAST_1,
-    "episodes": AT_LEAST_1,
-    # the learners (both SAC variants)
-    "algo.batch_size": AT_LEAST_1,
-    "algo.buffer_size": AT_LEAST_1,
-    "algo.gamma": Range(0.0, 1.0, high_open=True),
-    "algo.target_ema": Range(0.0, 1.0, low_open=True),
-    "algo.lr_actor": POSITIVE,
-    "algo.lr_critic": POSITIVE,
-    "algo.lr_encoder": POSITIVE,
-    "algo.lr_decoder": POSITIVE,
-    "algo.lr_alpha": NON_NEGATIVE,
-    "algo.init_alpha": POSITIVE,
-    "algo.target_entropy_ratio": Range(0.0, 1.0, low_open=True),
-    "algo.hidden_units": AT_LEAST_1,
-    "algo.hidden_layers": AT_LEAST_1,
-    "algo.feature_dim": AT_LEAST_1,
-    "algo.random_steps": NON_NEGATIVE,
-    "algo.learning_starts": AT_LEAST_1,
-    "algo.updates_per_step": POSITIVE,
-    "algo.n_step": AT_LEAST_1,
-    "algo.reward_scale": POSITIVE,
-    "algo.demo_fraction": Range(0.0, 1.0, high_open=True),
-    "algo.bc_weight": NON_NEGATIVE,
-    "algo.aux_weight": NON_NEGATIVE,
-    "algo.focal_tau": NON_NEGATIVE,
-    "algo.pretrain_ae_steps": NON_NEGATIVE,
-    "algo.policy_every": AT_LEAST_1,
-    "algo.forward_bias": FRACTION,
-    # the env and its parts
-    "env.action_interval": POSITIVE,
-    "env.max_steps": AT_LEAST_1,
-    "env.start_min_px": NON_NEGATIVE,
-    "env.start_max_px": NON_NEGATIVE,
-    "obs.image_size": Range(16.0),
-    "obs.frames": AT_LEAST_1,
-    "obs.tip_marker_px": NON_NEGATIVE,
-    "obs.future_mm": POSITIVE,
-    "action.translation_speed": POSITIVE,
-    "action.rotation_slow": POSITIVE,
-    "action.rotation_fast": POSITIVE,
-    "action.max_translation": POSITIVE,
-    "action.max_rotation": POSITIVE,
-    "env.force_threshold": POSITIVE,
-    "phantom.plate_width_mm": POSITIVE,
-    "env.target_radius_px": POSITIVE,
-    # the reward terms' constants (checked whether reward.terms lists the term or not)
-    "reward.sparse.bonus": NON_NEGATIVE,
-    "reward.dense.wrong_branch": NON_NEGATIVE,
-    "reward.dense.refund": NON_NEGATIVE,
-    "reward.dense.out_of_model": NON_NEGATIVE,
-    "reward.safe.penalty": NON_NEGATIVE,
-    "reward.path_following.goal_radius_cm": NON_NEGATIVE,
-    "reward.path_following.progress_clip_cm": POSITIVE,
-    # the simulated wire
-    "backend.wire.link_length": POSITIVE,
-    "backend.wire.tip_link_length": POSITIVE,
-    "backend.wire.wire_radius": POSITIVE,
-    "backend.wire.tip_links": AT_LEAST_1,
-    "backend.wire.substeps": AT_LEAST_1,
-    "backend.wire.solver_iterations": AT_LEAST_1,
-    "backend.wire.friction": NON_NEGATIVE,
-    "backend.wire.link_mass": POSITIVE,
-    "backend.wire.distal_length": NON_NEGATIVE,
-    "backend.wire.distal_position_gain": Range(0.0, 1.0, low_open=True),
-    "backend.wire.bend_position_gain": Range(0.0, 1.0, low_open=True),
-    "backend.wire.wall_thickness": POSITIVE,
-    "backend.wire.contact_erp": Range(0.0, 1.0, low_open=True),
-    "backend.wire.max_refinements": NON_NEGATIVE,
-    "backend.wire.wall_limit_mm": NON_NEGATIVE,
-    "eval.video_episodes": NON_NEGATIVE,
-    "backend.wire.torsional_rigidity": POSITIVE,
-    "backend.wire.torsion_friction": NON_NEGATIVE,
-    "backend.wire.torsion_kinetic_ratio": Range(0.0, 1.0, low_open=True),
-    # evaluation
-    "eval.episodes": AT_LEAST_1,
-    "eval.max_steps": NON_NEGATIVE,
-    "eval.targets_per_anatomy": AT_LEAST_1,
-}
-
-
-def unknown_loggers(names: list[str]) -> str | None:
-    """What is wrong with ``logger=names`` (unknown names, with the choices), or None."""
-    unknown = [n for n in names if n not in LOGGERS]
-    if not unknown:
-        return None
-    return (
-        f"logger={list(names)}: unknown logger(s) {', '.join(map(str, unknown))}; choose from "
-        f"{', '.join(LOGGERS)}, e.g. logger=[csv,tensorboard]"
-    )
 
 
 def _one_of(words: tuple[str, ...]) -> str:
     return ", ".join(words[:-1]) + f" or {words[-1]}" if len(words) > 1 else words[0]
 
 
-def _lookup(cfg: object, dotted: str) -> object:
-    node = cfg
-    for part in dotted.split("."):
-        if not hasattr(node, part):
-            return None
-        node = getattr(node, part)
+def field_problems(node: Any, prefix: str = "") -> list[str]:
+    """Each field of ``node`` (a config dataclass, walked into its nodes) whose value its
+    declaration does not allow: a number out of its ``range``, a word not among its
+    ``choices``."""
+    bad = []
+    for f in dataclasses.fields(node):
+        key, value = f"{prefix}{f.name}", getattr(node, f.name)
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            bad += field_problems(value, f"{key}.")
+            continue
+        rule: Range | None = f.metadata.get("range")
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if rule is not None and number and not rule.allows(float(value)):
+            bad.append(f"{key}={value} is out of range: it must be {rule}")
+        words: tuple[str, ...] | None = f.metadata.get("choices")
+        if words is None or value is None:
+            continue
+        if f.name == "logger":
+            unknown = [v for v in value if v not in words]
+            if unknown:
+                bad.append(
+                    f"logger={list(value)}: unknown logger(s) {', '.join(map(str, unknown))}; "
+                    f"choose from {', '.join(words)}, e.g. logger=[csv,tensorboard]"
+                )
+        elif isinstance(value, list):
+            bad += [f"{key}={value!r}: {v!r} is unknown: use {_one_of(words)}"
+                    for v in value if v not in words]  # fmt: skip
+        elif value not in words:
+            bad.append(f"{key}={value!r} is unknown: use {_one_of(words)}")
+    return bad
+
+
+def wire_problems(wire: Any) -> list[str]:
+    """What a simulated wire's keys (``backend.wire``) cannot be together."""
+    if getattr(wire, "proximal_link_length", 0) < 0:
+        return [
+            f"backend.wire.proximal_link_length={wire.proximal_link_length}: use 0 (the same "
+            "as link_length) or a length in mm"
+        ]
+    return []
+
+
+def check_node(node: Any, prefix: str) -> Any:
+    """Raise [`ConfigError`][vasctk.config.fields.ConfigError] for what one node of a config
+    (``prefix``: its key, e.g. ``backend.wire.``) may not hold: for a node built in code and
+    handed straight to its part (a backend's wire), which no composed config checked."""
+    bad = field_problems(node, prefix)
+    if prefix == "backend.wire.":
+        bad += wire_problems(node)
+    if bad:
+        raise ConfigError("; ".join(bad))
     return node
 
 
-def cannot_learn(cfg: object) -> str | None:
+def _across_fields(cfg: Any) -> list[str]:
+    """What depends on several keys of any config (those it has)."""
+    bad = []
+    backend = getattr(cfg, "backend", None)
+    wire = backend.simulated_wire() if backend is not None else None
+    if wire is not None:
+        bad += wire_problems(wire)
+    env = getattr(cfg, "env", None)
+    if env is not None and env.start_min_px > env.start_max_px:
+        bad.append(
+            f"env.start_min_px={env.start_min_px} is above env.start_max_px={env.start_max_px}"
+        )
+    reward = getattr(cfg, "reward", None)
+    if reward is not None:
+        try:
+            reward.chosen()
+        except ValueError as e:
+            bad.append(str(e))
+    algo, obs = getattr(cfg, "algo", None), getattr(cfg, "obs", None)
+    if algo is not None and obs is not None and obs.kind == "image":
+        bad += _pixel_network_problems(algo, obs.image_size)
+    return bad
+
+
+def _pixel_network_problems(algo: Any, image_size: int) -> list[str]:
+    """The pixel encoder's stride-2 convolutions must leave an image, and the decoder mirror
+    them: ``algo.conv_channels`` (each convolution's output) and ``algo.deconv_channels``
+    (each transposed convolution's input; the last one's output is the observation)."""
+    bad = []
+    convs = list(algo.conv_channels)
+    if not convs:
+        bad.append("algo.conv_channels=[]: give each convolution's channels, e.g. [16,32,64,64]")
+        return bad
+    size = image_size
+    for _ in convs:
+        size = (size - 3) // 2 + 1
+    if size < 1:
+        bad.append(
+            f"obs.image_size={image_size} is too small for {len(convs)} stride-2 "
+            "convolutions: use at least 32 px"
+        )
+    deconvs = getattr(algo, "deconv_channels", None)
+    if deconvs is None or algo.reconstruction() == "none":
+        return bad
+    if len(deconvs) != len(convs):
+        bad.append(
+            f"algo.deconv_channels={list(deconvs)} needs {len(convs)} entries, one per "
+            f"convolution of algo.conv_channels={convs} (its mirror)"
+        )
+    elif deconvs[0] != convs[-1]:
+        bad.append(
+            f"algo.deconv_channels must start with the encoder's last channel count "
+            f"(algo.conv_channels[-1]={convs[-1]}), got {deconvs[0]}"
+        )
+    return bad
+
+
+def algorithm_misfit(algo: Any, obs_kind: str, action_kind: str) -> str | None:
+    """Why this algorithm cannot run on these observations and actions (the fix included),
+    or None."""
+    name = algo.name
+    if name == "sac":
+        if action_kind != "continuous":
+            return "algo=sac outputs continuous commands: use action=continuous"
+        return None
+    if action_kind != "discrete":
+        return f"algo={name} chooses among the 10 discrete actions: use action=discrete"
+    if name == "dsac_ae" and algo.aux_loss == "none":
+        return (
+            "algo=dsac_ae needs a reconstruction loss (algo.aux_loss=focal or ce); "
+            "without one it is algo=sac_discrete"
+        )
+    if name == "sac_discrete" and algo.aux_loss != "none":
+        return "algo=sac_discrete has no decoder: leave algo.aux_loss=none"
+    if name == "dsac_ae" and obs_kind != "image":
+        return (
+            "algo=dsac_ae reconstructs the paper's 2-channel images: use obs=image "
+            "(for obs=state use algo=sac_discrete, or algo=sac action=continuous)"
+        )
+    return None
+
+
+def cannot_learn(cfg: Any) -> str | None:
     """What makes a fresh training run go to its end, exit 0 and never learn (checked when
     it starts, not when an old run's config is reloaded), or None."""
     a, t = cfg.algo, cfg.train
@@ -203,7 +182,7 @@ def cannot_learn(cfg: object) -> str | None:
     return None
 
 
-def plate_problem(cfg: object, overrides: list[str]) -> str | None:
+def plate_problem(cfg: Any, overrides: list[str]) -> str | None:
     """A ``phantom=`` (or ``phantom.name=``) given for a backend whose plate is its
     calibration's (a real robot), naming another plate than the calibration's: the run would
     be labelled with a plate it never saw."""
@@ -219,7 +198,7 @@ def plate_problem(cfg: object, overrides: list[str]) -> str | None:
     )
 
 
-def training_problems(cfg: object, resume: bool = False) -> list[str]:
+def training_problems(cfg: Any, resume: bool = False) -> list[str]:
     """What stops ``cfg`` from training, each naming its keys and the fix (beyond
     [`validate`][vasctk.config.validate.validate]'s ranges and choices): an algorithm that does not
     fit the observation or action, options that act on demonstrations never given, and (for a fresh
@@ -228,7 +207,7 @@ def training_problems(cfg: object, resume: bool = False) -> list[str]:
     configs built in Python."""
     problems = []
     t, a = cfg.train, cfg.algo
-    misfit = a.fit_problem(cfg.obs.kind, cfg.action.kind)
+    misfit = algorithm_misfit(a, cfg.obs.kind, cfg.action.kind)
     if misfit:
         problems.append(misfit)
     if (a.demo_fraction > 0 or a.bc_weight > 0) and not t.prefill:
@@ -247,34 +226,10 @@ def training_problems(cfg: object, resume: bool = False) -> list[str]:
     return problems
 
 
-def validate(cfg: object) -> object:
-    """Raise [`ConfigError`][vasctk.config.validate.ConfigError] naming every key outside its range;
-    return ``cfg``."""
-    bad = []
-    for key, rule in RULES.items():
-        value = _lookup(cfg, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            continue
-        if not rule.allows(float(value)):
-            bad.append(f"{key}={value} is out of range: it must be {rule}")
-    for key, allowed in CHOICES.items():
-        value = _lookup(cfg, key)
-        if value is not None and value not in allowed:
-            bad.append(f"{key}={value!r} is unknown: use {_one_of(allowed)}")
-    env = getattr(cfg, "env", None)
-    if env is not None and getattr(env, "start_min_px", 0) > getattr(env, "start_max_px", 0):
-        bad.append(
-            f"env.start_min_px={env.start_min_px} is above env.start_max_px={env.start_max_px}"
-        )
-    reward = getattr(cfg, "reward", None)
-    if reward is not None:
-        try:
-            reward.chosen()
-        except ValueError as e:
-            bad.append(str(e))
-    logger_problem = unknown_loggers(list(getattr(cfg, "logger", None) or []))
-    if logger_problem:
-        bad.append(logger_problem)
+def validate(cfg: Any) -> Any:
+    """Raise [`ConfigError`][vasctk.config.fields.ConfigError] naming every key whose value its
+    field does not allow, and every combination of keys that cannot work; return ``cfg``."""
+    bad = field_problems(cfg) + _across_fields(cfg)
     if bad:
         raise ConfigError("invalid config: " + "; ".join(bad))
     return cfg

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import typing
+
 import cv2
 import numpy as np
 
@@ -75,11 +77,12 @@ class ContinuousActions:
 
 
 def make_actions(cfg: ActionConfig, interval: float) -> DiscreteActions | ContinuousActions:
-    if cfg.kind == "discrete":
-        return DiscreteActions(cfg)
-    if cfg.kind == "continuous":
-        return ContinuousActions(cfg, interval)
-    raise ValueError(f"action.kind='{cfg.kind}' is unknown: use discrete or continuous")
+    match cfg.kind:
+        case "discrete":
+            return DiscreteActions(cfg)
+        case "continuous":
+            return ContinuousActions(cfg, interval)
+    typing.assert_never(cfg.kind)
 
 
 class ImageObservation:
@@ -95,10 +98,6 @@ class ImageObservation:
     """
 
     def __init__(self, tree: VesselTree, size: int, frames: int = 1, tip_marker_px: int = 0):
-        if frames < 1:
-            raise ValueError(f"obs.frames must be at least 1, got {frames}")
-        if tip_marker_px < 0:
-            raise ValueError(f"obs.tip_marker_px must be >= 0, got {tip_marker_px}")
         self.tree, self.size = tree, size
         self.frames, self.tip_marker_px = frames, tip_marker_px
         self.vessel = tree.lumen_mask(size, size)
@@ -194,8 +193,6 @@ class StateObservation:
     def __init__(
         self, tracker: PathTracker, future_mm: float, signed: bool = False, frames: int = 1
     ) -> None:
-        if frames < 1:
-            raise ValueError(f"obs.frames must be at least 1, got {frames}")
         self.tracker, self.signed, self.frames = tracker, signed, frames
         self.ahead = max(1, int(round(future_mm / tracker.spacing)))
         one = STATE_FEATURES + (SIGNED_FEATURES if signed else [])
@@ -253,10 +250,9 @@ Observation = ImageObservation | StateObservation
 
 
 def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker) -> Observation:
-    if cfg.kind == "image":
-        if cfg.image_size < 16:
-            raise ValueError("obs.image_size must be at least 16 px")
-        return ImageObservation(tree, cfg.image_size, cfg.frames, cfg.tip_marker_px)
-    if cfg.kind == "state":
-        return StateObservation(tracker, cfg.future_mm, cfg.signed_features, cfg.frames)
-    raise ValueError(f"obs.kind='{cfg.kind}' is unknown: use image or state")
+    match cfg.kind:
+        case "image":
+            return ImageObservation(tree, cfg.image_size, cfg.frames, cfg.tip_marker_px)
+        case "state":
+            return StateObservation(tracker, cfg.future_mm, cfg.signed_features, cfg.frames)
+    typing.assert_never(cfg.kind)

@@ -23,7 +23,7 @@ from ..env.make import make_env
 from .episodes import METRICS, run_episode
 from .interval import rate_with_interval
 from .policies import Policy
-from .video import VIDEO_FORMAT_HINT, VIDEO_FORMATS, EpisodeVideo
+from .video import EpisodeVideo
 
 log = logging.getLogger(__name__)
 
@@ -43,8 +43,6 @@ def cases(cfg, splits: list[str] | None = None) -> list[Case]:
     if ev.name == "paper":
         seeds = tuple(ev.seed + i for i in range(_replayable(cfg, ev.episodes)))
         return [Case("paper", cfg.phantom.name, cfg.phantom.target, seeds)]
-    if ev.name != "split":
-        raise ValueError(f"eval.name='{ev.name}' is unknown: use eval=paper or eval=split")
     out = []
     for split in splits or ev.splits:
         for name in phantoms.anatomy_set(split_set(ev.anatomies, split)):
@@ -100,8 +98,6 @@ def run_cases(
     total = sum(len(c.seeds) for c in case_list)
     videos_left = 0
     if video_dir is not None:
-        if cfg.eval.video_format not in VIDEO_FORMATS:
-            raise ValueError(f"eval.video_format={cfg.eval.video_format!r}: {VIDEO_FORMAT_HINT}")
         videos_left = cfg.eval.video_episodes or total
     with tqdm(total=total, desc=f"eval {label}".strip(), unit="ep", disable=not progress) as bar:
         for case in case_list:

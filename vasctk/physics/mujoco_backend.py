@@ -33,10 +33,11 @@ import mujoco
 import numpy as np
 
 from ..config.backends import MujocoWireParams
+from ..config.validate import check_node
 from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_outline, wall_slabs
-from .wire import check_layout, roll_schedule, shaft_lengths, tip_rest
+from .wire import roll_schedule, shaft_lengths, tip_rest
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
@@ -50,12 +51,6 @@ mujoco.set_mju_user_warning(lambda message: log.debug("MuJoCo: %s", message))
 N_PER_UNIT = 1e-6  # g·mm/s² in newtons
 SETTLE_STEPS = 10  # steps of SETTLE_DT at reset, for the tip to take its rest shape
 SETTLE_DT = 0.02
-_CHOICES = {
-    "tip_shape": ("angled", "arc"),
-    "integrator": ("discrete", "implicitfast"),
-    "walls": ("box", "mesh"),
-    "torsion": ("rigid", "elastic"),
-}
 
 
 class MujocoBackend(Backend):
@@ -64,7 +59,7 @@ class MujocoBackend(Backend):
     def __init__(self, phantom: VesselTree, params: MujocoWireParams | None = None) -> None:
         self.phantom = phantom
         self.params = prm = params or MujocoWireParams()
-        _check(prm)
+        check_node(prm, "backend.wire.")  # a wire built in code was never composed
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         self._shaft = shaft_lengths(prm, longest + 10.0 - tip_len)
@@ -373,16 +368,6 @@ class MujocoBackend(Backend):
 
 _JOINT = mujoco.mjtObj.mjOBJ_JOINT
 _BODY = mujoco.mjtObj.mjOBJ_BODY
-
-
-def _check(prm: MujocoWireParams) -> None:
-    for key, allowed in _CHOICES.items():
-        value = getattr(prm, key)
-        if value not in allowed:
-            raise ValueError(
-                f"backend.wire.{key}={value!r} is unknown: use one of {', '.join(allowed)}"
-            )
-    check_layout(prm)
 
 
 def _as_box(piece: np.ndarray) -> tuple[tuple[float, float], tuple[float, float], float] | None:

@@ -19,6 +19,7 @@ Units inside the simulation: mm, g, s. Forces are reported in newtons.
 from __future__ import annotations
 
 import copy
+import typing
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,10 +32,11 @@ with c_output_silenced():
     from pybullet_utils.bullet_client import BulletClient
 
 from ..config.backends import WireParams
+from ..config.validate import check_node
 from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
-from .wire import check_layout, roll_schedule, shaft_lengths, tip_rest, wrap_angle
+from .wire import roll_schedule, shaft_lengths, tip_rest, wrap_angle
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
@@ -49,22 +51,7 @@ class PyBulletBackend(Backend):
     def __init__(self, phantom: VesselTree, params: WireParams | None = None) -> None:
         self.phantom = phantom
         self.params = prm = params or WireParams()
-        check_layout(prm)
-        if prm.tip_model not in ("rolled", "planar"):
-            raise ValueError(
-                f"backend.wire.tip_model={prm.tip_model!r}: use rolled (a 3-D bent tip) or "
-                "planar (the tip bends in the plate by its roll's cosine)"
-            )
-        if prm.tip_shape not in ("arc", "angled"):
-            raise ValueError(
-                f"backend.wire.tip_shape={prm.tip_shape!r}: use arc (the bend spread over the "
-                "tip's joints) or angled (all of it at the first, straight links beyond)"
-            )
-        if prm.torsion not in ("rigid", "elastic"):
-            raise ValueError(
-                f"backend.wire.torsion={prm.torsion!r}: use rigid (the robot's angle reaches "
-                "the tip 1:1) or elastic (torque travels along the shaft)"
-            )
+        check_node(prm, "backend.wire.")  # a wire built in code was never composed
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         needed = longest + 10.0 - tip_len
@@ -115,7 +102,7 @@ class PyBulletBackend(Backend):
             )
             self.walls = [c.createMultiBody(0, walls)]
         else:
-            raise ValueError(f"backend.wire.walls='{prm.walls}' is unknown: use slab or mesh")
+            typing.assert_never(prm.walls)
         w, h = tree.plate_size
         extent = max(w, h) + 2 * intro_len
         half = [extent, extent, 1.0]

@@ -20,17 +20,6 @@ class WireLayout(Protocol):
     substeps: int
 
 
-def check_layout(prm: WireLayout) -> None:
-    """Refuse a wire that cannot be built, naming the key."""
-    if prm.tip_links < 1 or prm.link_length <= 0 or prm.substeps < 1:
-        raise ValueError("backend.wire: need tip_links >= 1, link_length > 0 and substeps >= 1")
-    if prm.proximal_link_length < 0:
-        raise ValueError(
-            f"backend.wire.proximal_link_length={prm.proximal_link_length}: use 0 (the same "
-            "as link_length) or a length in mm"
-        )
-
-
 def shaft_lengths(prm: WireLayout, needed: float) -> np.ndarray:
     """Each shaft link's length, proximal first: ``link_length`` within ``distal_length`` of
     the tip, ``proximal_link_length`` (if set) behind that, ``needed`` mm in all (or

@@ -3,4 +3,4 @@ command line ends with its message and status 2."""
 
 
 class TrainingError(RuntimeError):
-    pass
+    """A run that cannot start or go on, the message naming the cause and the fix."""

@@ -26,8 +26,6 @@ from typing import Any
 import yaml
 from torchrl.record import loggers as tl
 
-from ..config.validate import unknown_loggers
-
 log = logging.getLogger(__name__)
 
 ID_FILE = "tracker_ids.yaml"  # W&B run id, so that a resumed run appends to the same W&B run
@@ -68,9 +66,6 @@ class Trackers:
         project: str = "vasctk",
         resume_at: int | None = None,
     ) -> None:
-        problem = unknown_loggers(names)
-        if problem:
-            raise ValueError(problem)
         self.run_dir = Path(run_dir)
         if resume_at is not None:
             self._drop_csv_rows_after(resume_at)

@@ -4,6 +4,7 @@ demonstrations' own buffer beside it, the k-step layout both keep, and the minib
 from __future__ import annotations
 
 import shutil
+import typing
 from pathlib import Path
 
 import torch
@@ -13,7 +14,6 @@ from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayB
 from ..algos import Agent, Batch
 from ..algos.returns import n_step_targets
 from ..config.schema import Config
-from .errors import TrainingError
 
 BUFFER_KEYS = [
     "observation",
@@ -29,17 +29,17 @@ N_STEP_KEYS = [*BUFFER_KEYS, ("next", "discount")]
 def make_buffer(cfg: Config, run_dir: Path) -> TensorDictReplayBuffer:
     """An empty buffer of ``algo.buffer_size`` transitions in ``train.buffer_storage``."""
     size = cfg.algo.buffer_size
-    if cfg.train.buffer_storage == "memmap":
-        # a working copy only: the checkpoint keeps the buffer in checkpoints/replay
-        scratch = run_dir / "buffer"
-        shutil.rmtree(scratch, ignore_errors=True)
-        storage = LazyMemmapStorage(size, scratch_dir=str(scratch), device="cpu")
-    elif cfg.train.buffer_storage == "memory":
-        storage = LazyTensorStorage(size, device="cpu")
-    else:
-        raise TrainingError(
-            f"train.buffer_storage='{cfg.train.buffer_storage}' is unknown: use memmap or memory"
-        )
+    storage: LazyMemmapStorage | LazyTensorStorage
+    match cfg.train.buffer_storage:
+        case "memmap":
+            # a working copy only: the checkpoint keeps the buffer in checkpoints/replay
+            scratch = run_dir / "buffer"
+            shutil.rmtree(scratch, ignore_errors=True)
+            storage = LazyMemmapStorage(size, scratch_dir=str(scratch), device="cpu")
+        case "memory":
+            storage = LazyTensorStorage(size, device="cpu")
+        case _:
+            typing.assert_never(cfg.train.buffer_storage)
     # no batch size here: each sample names its own (a batch may be split with demonstrations)
     return TensorDictReplayBuffer(storage=storage)
 
