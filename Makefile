@@ -61,9 +61,11 @@ gallery: setup
 	    out=docs/gallery/phantom_proc$$s.png || exit 1; done
 	$(BIN)/python -m vasctk.phantoms.gallery docs/gallery
 
+# ruff, then mypy over vasctk/ (pyproject.toml's tool.mypy); CI runs it before the tests
 lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 format: setup
 	$(BIN)/ruff format .

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import torch
 
 from ..config.fields import ConfigError
@@ -33,7 +36,7 @@ def check_fit(algo: LearnerOptions, obs_kind: str, action_kind: str) -> None:
         raise ConfigError("; ".join([*problems, *([misfit] if misfit else [])]))
 
 
-AGENTS: dict[type[LearnerOptions], type[Agent]] = {
+AGENTS: dict[type[LearnerOptions], Callable[[Any, tuple[int, ...], int, torch.device], Agent]] = {
     DiscreteSACConfig: DiscreteSAC,  # algo=dsac_ae, algo=sac_discrete
     ContinuousSACConfig: ContinuousSAC,  # algo=sac
 }

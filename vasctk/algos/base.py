@@ -5,10 +5,15 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import torch
 from tensordict import TensorDictBase
 from torch import nn
+
+if TYPE_CHECKING:
+    from ..config.schema import LearnerOptions
+    from .networks import FlatEncoder, PixelEncoder, TwinQ
 
 
 @dataclass
@@ -53,7 +58,8 @@ def masked_mean(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
 @torch.no_grad()
 def ema_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     """θ̄ ← (1 − τ) θ̄ + τ θ (exponential moving average; thesis Eq. 2.4 with τ ↔ 1 − τ)."""
-    targets, sources = list(target.parameters()), list(source.parameters())
+    targets: list[torch.Tensor] = list(target.parameters())
+    sources: list[torch.Tensor] = list(source.parameters())
     if len(targets) != len(sources):
         raise ValueError("EMA target and source networks differ in their parameters")
     if targets:  # obs=state without a normaliser: the encoder has no parameters
@@ -81,9 +87,13 @@ class Agent:
     """Holds the networks, optimisers and temperature; subclasses define ``update``."""
 
     name: str
-    cfg: object
-    encoder: nn.Module
+    cfg: LearnerOptions
+    device: torch.device
+    encoder: PixelEncoder | FlatEncoder
     actor: nn.Module
+    critic: TwinQ
+    target_encoder: PixelEncoder | FlatEncoder
+    target_critic: TwinQ
     modules: dict[str, nn.Module]
     optimizers: dict[str, torch.optim.Optimizer]
     log_alpha: torch.Tensor
@@ -98,6 +108,10 @@ class Agent:
         would force a device sync per loss per update; the trainer converts when it logs."""
         raise NotImplementedError
 
+    def pretrain_autoencoder(self, obs: torch.Tensor) -> float:
+        """One auto-encoder update on ``obs`` (``algo.pretrain_ae_steps``); its loss."""
+        raise ValueError(f"algo={self.name} has no decoder to pre-train")
+
     @torch.no_grad()
     def observe(self, obs: torch.Tensor) -> None:
         """Newly collected observations: they update the input normaliser, if there is one.
@@ -106,7 +120,7 @@ class Agent:
         normalizer = getattr(self.encoder, "normalizer", None)
         if normalizer is not None:
             normalizer.update(obs.to(self.device))
-            self.target_encoder.normalizer.load_state_dict(normalizer.state_dict())
+            self.target_encoder.get_submodule("normalizer").load_state_dict(normalizer.state_dict())
 
     def _with_behaviour_cloning(
         self, losses: dict[str, torch.Tensor], b: Batch | None, bc_loss

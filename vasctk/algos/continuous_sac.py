@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import torch
 
+from ..config.schema import ContinuousSACConfig
 from .base import Agent, Batch, adam, masked_mean
-from .discrete_sac import td_error_loss
+from .discrete_sac import CriticLoss, td_error_loss
 from .networks import GaussianActor, TwinQ, make_encoder, resolve_precision
 
 # ----------------------------------------------------------------------------- the equations
@@ -32,10 +33,11 @@ def td_target(
 
 
 def critic_loss(
-    q: tuple[torch.Tensor, torch.Tensor], y: torch.Tensor, kind: str = "mse"
+    q: tuple[torch.Tensor, torch.Tensor], y: torch.Tensor, kind: CriticLoss = "mse"
 ) -> torch.Tensor:
     """Eq. 2.9: Σ_i mean_B (Q_θi(s, a) − y)²; ``kind="huber"``: the Huber loss instead."""
-    return sum(td_error_loss(qi, y, kind) for qi in q)
+    first, second = (td_error_loss(qi, y, kind) for qi in q)
+    return first + second
 
 
 def actor_loss(log_pi: torch.Tensor, q_min: torch.Tensor, alpha: torch.Tensor) -> torch.Tensor:
@@ -67,7 +69,16 @@ def temperature_loss(
 class ContinuousSAC(Agent):
     """``algo=sac``: actions in [-1, 1]^d, scaled to robot commands by ``action=continuous``."""
 
-    def __init__(self, cfg, obs_shape: tuple[int, ...], action_dim: int, device: torch.device):
+    cfg: ContinuousSACConfig
+    actor: GaussianActor
+
+    def __init__(
+        self,
+        cfg: ContinuousSACConfig,
+        obs_shape: tuple[int, ...],
+        action_dim: int,
+        device: torch.device,
+    ) -> None:
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.action_dim = action_dim
         self.encoder = encoder = make_encoder(
@@ -119,6 +130,8 @@ class ContinuousSAC(Agent):
             "alpha_loss": temperature_loss(self.log_alpha, log_pi.detach(), self.target_entropy),
             "entropy": -log_pi.detach().mean(),
         }
+        if b is None:
+            return out
         return self._with_behaviour_cloning(
             out, b, lambda demo: behaviour_cloning_loss(mean_action, b.action.float(), demo)
         )

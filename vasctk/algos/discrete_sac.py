@@ -14,13 +14,26 @@ being shared.
 from __future__ import annotations
 
 import math
-import typing
+from typing import Literal
 
 import torch
 import torch.nn.functional as F
+from torch import nn
+from typing_extensions import assert_never  # typing's from Python 3.11
 
+from ..config.schema import DiscreteSACConfig
 from .base import Agent, Batch, adam, masked_mean
-from .networks import DiscreteActor, PixelDecoder, TwinQ, make_encoder, prepare, resolve_precision
+from .networks import (
+    DiscreteActor,
+    PixelDecoder,
+    PixelEncoder,
+    TwinQ,
+    make_encoder,
+    prepare,
+    resolve_precision,
+)
+
+CriticLoss = Literal["mse", "huber"]  # algo.critic_loss
 
 # ----------------------------------------------------------------------------- the equations
 
@@ -38,7 +51,7 @@ def critic_loss(
     not_terminal: torch.Tensor,
     v_next: torch.Tensor,
     gamma: float | torch.Tensor,
-    kind: str = "mse",
+    kind: CriticLoss = "mse",
 ) -> torch.Tensor:
     """Eq. 1 for each twin: E[(Q(o_t, a_t) − r_t − γ V(o_{t+1}))²], summed over the twins.
 
@@ -47,17 +60,18 @@ def critic_loss(
     linear beyond), so the rare ±400 rewards do not dominate the critic's gradient.
     """
     y = reward + gamma * not_terminal * v_next
-    return sum(td_error_loss(q, y, kind) for q in q_taken)
+    first, second = (td_error_loss(q, y, kind) for q in q_taken)
+    return first + second
 
 
-def td_error_loss(q: torch.Tensor, y: torch.Tensor, kind: str) -> torch.Tensor:
+def td_error_loss(q: torch.Tensor, y: torch.Tensor, kind: CriticLoss) -> torch.Tensor:
     """Mean squared (``mse``, the paper's) or Huber (``huber``) TD error."""
     match kind:
         case "mse":
             return F.mse_loss(q, y)
         case "huber":
             return F.smooth_l1_loss(q, y, beta=1.0)
-    typing.assert_never(kind)
+    assert_never(kind)
 
 
 def policy_loss(
@@ -162,7 +176,16 @@ def cross_entropy_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tens
 class DiscreteSAC(Agent):
     """``algo=dsac_ae`` (with decoder and reconstruction loss) or ``algo=sac_discrete``."""
 
-    def __init__(self, cfg, obs_shape: tuple[int, ...], n_actions: int, device: torch.device):
+    cfg: DiscreteSACConfig
+    actor: DiscreteActor
+
+    def __init__(
+        self,
+        cfg: DiscreteSACConfig,
+        obs_shape: tuple[int, ...],
+        n_actions: int,
+        device: torch.device,
+    ) -> None:
         self.name, self.cfg, self.device = cfg.name, cfg, device
         self.n_actions = n_actions
         self.encoder = encoder = make_encoder(
@@ -174,12 +197,15 @@ class DiscreteSAC(Agent):
         )
         self.actor = DiscreteActor(encoder, n_actions, cfg.hidden_units, cfg.hidden_layers)
         self.critic = TwinQ(encoder.feature_dim, n_actions, cfg.hidden_units, cfg.hidden_layers)
-        self.decoder = None
+        self.decoder: PixelDecoder | None = None
         if cfg.aux_loss != "none":
             # it reconstructs every channel the observation has (obs.frames)
             channels = [*cfg.deconv_channels, obs_shape[0]]
+            assert isinstance(encoder, PixelEncoder), f"algo={cfg.name} decodes images"
             self.decoder = PixelDecoder(encoder, channels)
-        decoder = {"decoder": self.decoder} if self.decoder is not None else {}
+        decoder: dict[str, nn.Module] = {}
+        if self.decoder is not None:
+            decoder["decoder"] = self.decoder
         self._add_targets_and_alpha(cfg.init_alpha, decoder)
         self.target_entropy = cfg.target_entropy_ratio * math.log(n_actions)
         # Adam per parameter group = one Adam per network with its own learning rate
@@ -238,12 +264,15 @@ class DiscreteSAC(Agent):
             ),
             "entropy": -(pi * log_pi).sum(-1).mean().detach(),
         }
+        if b is None:
+            return out
         return self._with_behaviour_cloning(
             out, b, lambda demo: behaviour_cloning_loss(log_pi, b.action.float(), demo)
         )
 
     def reconstruction_loss(self, h: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """Eq. 8 (``aux_loss=focal``) or binary cross-entropy of the decoded embedding."""
+        assert self.decoder is not None, f"algo={self.name} has no decoder"
         logits = self.decoder(h)
         if self.cfg.aux_loss == "focal":
             return focal_loss(logits, obs, self.cfg.focal_tau)

@@ -11,6 +11,7 @@ import copy
 import functools
 import logging
 import math
+import typing
 from itertools import pairwise
 
 import torch
@@ -86,9 +87,10 @@ class PixelEncoder(nn.Module):
         self.head = nn.Sequential(
             nn.Linear(n_flat, feature_dim), nn.LayerNorm(feature_dim), nn.Tanh()
         )
-        self.feature_dim = feature_dim
+        self.feature_dim: int = feature_dim
         self.memory_format = torch.channels_last
-        self.to(memory_format=self.memory_format)
+        # Module.to takes a memory format (torch's stubs do not say so)
+        self.to(memory_format=self.memory_format)  # type: ignore[call-overload]
 
         self.fused = True  # conv + ReLU in one oneDNN call where it can (CPU)
 
@@ -101,9 +103,10 @@ class PixelEncoder(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         x = self.prepare(obs)  # a no-op on a prepared batch
-        linear, norm, squash = self.head
+        linear, norm, squash = self.head[0], self.head[1], self.head[2]
         with mixed_precision(x.device.type, self.precision):
-            for conv in self.convs[::2]:  # (conv, ReLU) pairs; the modules keep their names
+            # (conv, ReLU) pairs; the modules keep their names
+            for conv in typing.cast(list[nn.Conv2d], list(self.convs)[::2]):
                 x = conv_relu(conv, x) if self.fused else torch.relu(conv(x))
             h = linear(x.flatten(1))
         return squash(norm(h.float()))
@@ -146,6 +149,7 @@ def conv_relu(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
     )
     if not fusable:
         return torch.relu(conv(x))
+    assert conv.bias is not None  # fusable says so
     return _ConvReLU.apply(
         x.to(dtype), conv.weight.to(dtype), conv.bias.to(dtype), list(conv.stride)
     )
@@ -181,7 +185,7 @@ class _ConvReLU(torch.autograd.Function):
 def for_export(module: nn.Module) -> nn.Module:
     """A copy of ``module`` in fp32 and the standard memory layout: graph exporters
     (torch.export for ONNX) fail on a channels-last conversion with a dynamic batch size."""
-    module = copy.deepcopy(module).to(memory_format=torch.contiguous_format)
+    module = copy.deepcopy(module).to(memory_format=torch.contiguous_format)  # type: ignore[call-overload]
     for m in module.modules():
         if isinstance(m, PixelEncoder):
             m.memory_format, m.precision, m.fused = torch.contiguous_format, "fp32", False
@@ -228,7 +232,7 @@ class UpConv(nn.ConvTranspose2d):
     """ConvTranspose2d (no padding, no dilation, one group) with ``_TransposedConv``'s
     backward; the same parameters, so checkpoints load either way."""
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # type: ignore[override]  # no output_size
         dtype = _compute_dtype(x)
         bias = self.bias.to(dtype) if self.bias is not None else None
         return _TransposedConv.apply(
@@ -254,7 +258,7 @@ class PixelDecoder(nn.Module):
                 layers.append(nn.ReLU())
         self.deconvs = nn.Sequential(*layers)
         self.precision = encoder.precision
-        self.to(memory_format=torch.channels_last)
+        self.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
         with mixed_precision(h.device.type, self.precision):
@@ -275,6 +279,9 @@ class RunningNorm(nn.Module):
     def __init__(self, n_features: int, clip: float = 10.0, eps: float = 1e-8) -> None:
         super().__init__()
         self.clip, self.eps = clip, eps
+        self.mean: torch.Tensor
+        self.var: torch.Tensor
+        self.count: torch.Tensor
         self.register_buffer("mean", torch.zeros(n_features))
         self.register_buffer("var", torch.ones(n_features))
         self.register_buffer("count", torch.zeros(()))
@@ -307,7 +314,7 @@ class FlatEncoder(nn.Module):
 
     def __init__(self, n_features: int, normalize: bool = False) -> None:
         super().__init__()
-        self.feature_dim = n_features
+        self.feature_dim: int = n_features
         self.normalizer = RunningNorm(n_features) if normalize else None
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -327,7 +334,7 @@ def make_encoder(
     feature_dim: int,
     normalize: bool = False,
     precision: str = "fp32",
-) -> nn.Module:
+) -> PixelEncoder | FlatEncoder:
     """A pixel encoder for (C, H, W) images; for feature vectors the identity, or a running
     normaliser with ``normalize`` (images are binary and need none). ``precision`` applies to
     the pixel encoder only: the MLP heads are small and stay fp32."""
@@ -340,7 +347,9 @@ def make_encoder(
 class DiscreteActor(nn.Module):
     """Encoder + policy head: what the actor process holds (paper Sec. 2.3)."""
 
-    def __init__(self, encoder: nn.Module, n_actions: int, hidden: int, layers: int) -> None:
+    def __init__(
+        self, encoder: PixelEncoder | FlatEncoder, n_actions: int, hidden: int, layers: int
+    ) -> None:
         super().__init__()
         self.encoder = encoder
         self.policy = mlp(encoder.feature_dim, n_actions, hidden, layers)
@@ -356,7 +365,9 @@ LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 class GaussianActor(nn.Module):
     """Encoder + tanh-Gaussian policy (CleanRL's SAC actor); actions in [-1, 1]^d."""
 
-    def __init__(self, encoder: nn.Module, action_dim: int, hidden: int, layers: int) -> None:
+    def __init__(
+        self, encoder: PixelEncoder | FlatEncoder, action_dim: int, hidden: int, layers: int
+    ) -> None:
         super().__init__()
         self.encoder = encoder
         self.trunk = mlp(encoder.feature_dim, 2 * action_dim, hidden, layers)

@@ -5,18 +5,24 @@ from __future__ import annotations
 
 import tempfile
 import time
+import typing
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from ..config.compose import compose
+from ..env.core import GuidewireEnv
 from ..env.make import make_env
 from ..env.visibility import heading_visibility
 from ..evaluation.episodes import run_episode
 from ..evaluation.expert import ExpertPolicy
 from ..evaluation.recorder import RecordingEnv, recording_meta
 from ..recordings.format import RecordingWriter
+
+if typing.TYPE_CHECKING:
+    from ..physics.mujoco_backend import MujocoBackend
+    from ..physics.pybullet_backend import PyBulletBackend
 
 
 def env_steps_per_second(overrides: list[str], steps: int = 300, repeats: int = 3) -> float:
@@ -61,6 +67,7 @@ def heading_visibility_px() -> dict[str, float]:
         cfg = compose([f"phantom={phantom}", f"obs.image_size={size}",
                        f"obs.tip_marker_px={marker}"])  # fmt: skip
         env = make_env(cfg)
+        assert isinstance(env, GuidewireEnv)
         change = heading_visibility(env, insertion).pixel_change(20.0)
         env.close()
         key = f"heading_visibility_{phantom}_{size}px_marker{marker}"
@@ -78,7 +85,7 @@ def mujoco_profile(steps: int = 300) -> dict[str, float]:
 
     mujoco.set_mjcb_time(time.perf_counter)  # MuJoCo's timers read this clock
     env = make_env(compose(["obs=image", "backend=mujoco"]))
-    backend = env.backend
+    backend = typing.cast("MujocoBackend", env.backend)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     whole, physics, collision, solve, contacts = [], [], [], [], []
@@ -140,7 +147,8 @@ def vector_env_steps_per_second(workers: int, backend: str = "mujoco", steps: in
 def render_ms(n: int = 2000) -> float:
     env = make_env(compose(["obs=image"]))
     env.reset(seed=0)
-    tel, info = env.telemetry, env._info
+    tel, info = env.telemetry, env.step_info
+    assert info is not None  # after the reset
     times = []
     for _ in range(n):
         t0 = time.perf_counter()
@@ -155,7 +163,8 @@ def rerun_state_cost(steps: int = 200) -> dict[str, float]:
     against a step, and what Bullet's own ``saveState`` would cost instead (medians, image
     env on the default phantom, seeded random actions)."""
     env = make_env(compose(["obs=image"]))
-    backend, client = env.backend, env.backend.client
+    backend = typing.cast("PyBulletBackend", env.backend)
+    client = backend.client
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     save, step, bullet = [], [], []

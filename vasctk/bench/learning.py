@@ -107,8 +107,10 @@ def learner_updates(overrides: list[str], updates: int, buffer_n: int = 2048) ->
                 )
             )
 
-        framework(), bare()  # warm-up
-        t_fw, t_bare = [], []
+        framework()  # warm-up
+        bare()
+        t_fw: list[float] = []
+        t_bare: list[float] = []
         for _ in range(updates):  # interleaved, so machine noise hits both alike
             for fn, acc in ((framework, t_fw), (bare, t_bare)):
                 t0 = time.perf_counter()
@@ -264,7 +266,8 @@ def _train(overrides: list[str]) -> tuple[float, float, float]:
         t0 = time.perf_counter()
         p = trainer.run()
         end = time.perf_counter()
-    return end - t0, (p.env_steps - 50) / (end - trainer.first_batch_at), float(p.updates)
+    first = trainer.first_batch_at if trainer.first_batch_at is not None else t0
+    return end - t0, (p.env_steps - 50) / (end - first), float(p.updates)
 
 
 def async_vs_sync(steps: int = 3000) -> dict[str, float]:

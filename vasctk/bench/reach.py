@@ -162,12 +162,14 @@ def wall_crossing(
                     if "diverged" in res.info:
                         diverged += 1
                     else:
-                        beyond = tree.beyond_the_lumen(env.telemetry.wire_points)
+                        points = env.telemetry.wire_points
+                        assert points is not None  # a simulator's
+                        beyond = tree.beyond_the_lumen(points)
                         worst[kind] = max(worst[kind], beyond)
                     if res.terminated or res.truncated:
                         break
             steps += n
-        held += env.backend.held_steps
+        held += getattr(env.backend, "held_steps", 0)  # the simulators count them
         env.close()
     return {
         "sharp-corner masks: mm beyond the lumen, random actions": round(worst["random"], 2),

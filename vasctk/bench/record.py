@@ -40,7 +40,7 @@ def _cpuinfo() -> dict[str, Any]:
         text = Path("/proc/cpuinfo").read_text()
     except OSError:
         return {}
-    model, flags, cores = "", [], set()
+    model, flags, cores = "", list[str](), set[tuple[str, str]]()
     physical = core = ""
     for line in text.splitlines():
         key, _, value = line.partition(":")

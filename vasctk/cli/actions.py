@@ -117,7 +117,7 @@ def train(c: C.TrainCommand) -> None:
         trainer.run()
 
 
-def _summary(c) -> str:
+def _summary(c: C.TrainCommand) -> str:
     """One line of what is about to train: the choices a reader of the log needs first."""
     choices = HydraConfig.get().runtime.choices
     loss = c.algo.reconstruction()
@@ -132,7 +132,7 @@ def _summary(c) -> str:
     )
 
 
-def _warn_if_the_papers_full_budget(c) -> None:
+def _warn_if_the_papers_full_budget(c: C.TrainCommand) -> None:
     """A bare ``vasctk train`` runs the paper's Table I settings: on a CPU that is days, so
     say so before it starts, and name the few-minute run."""
     import torch
@@ -157,7 +157,7 @@ def _warn_if_the_papers_full_budget(c) -> None:
         )
 
 
-def _share_cores_among_parallel_jobs(c) -> None:
+def _share_cores_among_parallel_jobs(c: C.TrainCommand) -> None:
     """In a local parallel sweep (hydra/launcher=joblib) give each job its share of the
     cores, unless train.learner_threads is set: with every job's torch taking all of them,
     three jobs on 2 cores ran at 7 env steps/s each, at 28 with one thread each (README)."""
@@ -188,8 +188,13 @@ def eval(c: C.EvalCommand) -> None:
     from ..recordings import RecordingError
     from ..runs.checkpoint import CheckpointError
 
-    errors = (CheckpointError, PhantomError, RecordingError, ValueError, *_robot_errors())
-    with exit_2_on(*errors):
+    errors: tuple[type[Exception], ...] = (
+        CheckpointError,
+        PhantomError,
+        RecordingError,
+        ValueError,
+    )
+    with exit_2_on(*errors, *_robot_errors()):
         if c.run:
             evaluate_run(c.run, _experiment_overrides(C.EvalCommand), video=c.video)
         elif c.policy:

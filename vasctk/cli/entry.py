@@ -214,7 +214,7 @@ def read_arguments(cmd: Command, args: list[str]) -> Any:
                     + ", ".join(f"{k}=" for k in types)
                 )
             values[key] = _value(key, text, types[key])
-        if bare:
+        if bare and cmd.positional is not None:
             values[cmd.positional] = bare if cmd.positional == "paths" else bare[0]
         node = validate(schema(**values))
     except (ValueError, ConfigError) as e:

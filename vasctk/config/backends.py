@@ -41,7 +41,7 @@ class BackendOptions:
         found yet: building the backend says so)."""
         return None
 
-    def simulated_wire(self) -> WireParams | None:
+    def simulated_wire(self) -> WireParams | MujocoWireParams | None:
         """The simulated wire's parameters, for a backend that simulates one."""
         return None
 

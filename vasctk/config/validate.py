@@ -189,7 +189,7 @@ def plate_problem(cfg: Any, overrides: list[str]) -> str | None:
     backend = getattr(cfg, "backend", None)
     plate = backend.calibrated_plate() if backend is not None else None
     given = [o for o in overrides if o.lstrip("+~").split("=")[0] in ("phantom", "phantom.name")]
-    if plate is None or not given or cfg.phantom.name == plate:
+    if backend is None or plate is None or not given or cfg.phantom.name == plate:
         return None
     return (
         f"{given[0]} contradicts backend.calibration={backend.calibration}, which was made on "

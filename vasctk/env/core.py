@@ -122,7 +122,7 @@ class GuidewireEnv:
             raise RuntimeError("call reset() before step()")
         command = self.actions.command(action)
         self.last_command = command  # what the robot was sent (recordings keep it)
-        prev_tel, prev = self._tel, self._info
+        prev_tel, prev = self.telemetry, self._info
         tel = self.backend.step(command, self.cfg.action_interval)
         cur = self.tracker.query(tel, self._best_s)
         cur.tip_movement = float(np.linalg.norm(tel.tip - prev_tel.tip))
@@ -153,7 +153,10 @@ class GuidewireEnv:
         return d
 
     @property
-    def telemetry(self) -> Telemetry | None:
+    def telemetry(self) -> Telemetry:
+        """What the backend reported after the last reset or step."""
+        if self._tel is None:
+            raise RuntimeError("call reset() before reading the telemetry")
         return self._tel
 
     @property

@@ -12,8 +12,8 @@ import numpy as np
 from gymnasium import spaces
 
 from ..config.compose import compose
-from .core import GuidewireEnv
 from .make import make_env
+from .multi import Env
 from .spaces import DiscreteActions, ImageObservation
 
 RENDER_PX = 256  # render()'s image side, whatever the observation's size
@@ -24,7 +24,7 @@ class GuidewireGymEnv(gym.Env):
 
     def __init__(
         self,
-        core: GuidewireEnv | None = None,
+        core: Env | None = None,
         cfg: Any = None,
         render_mode: str | None = None,
         pixel_max: int = 1,

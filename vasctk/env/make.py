@@ -12,22 +12,28 @@ from functools import partial
 
 from .. import phantoms
 from ..config.schema import Config
+from ..config.validate import validate
 from ..phantoms.tracking import PathTracker
 from ..phantoms.tree import VesselTree
 from ..physics.backend import Backend
 from .backends import make_backend
 from .core import GuidewireEnv, Termination
-from .multi import AnatomySetEnv
+from .multi import AnatomySetEnv, Env
 from .rewards import make_reward
 from .spaces import make_actions, make_observation
 
 
-def make_env(cfg: Config) -> GuidewireEnv | AnatomySetEnv:
+def make_env(cfg: Config) -> Env:
     """The env ``cfg`` describes: ``phantom.name=set:<train|val|test>`` gives an
     ``AnatomySetEnv`` over that anatomy set, anything else one
     [`GuidewireEnv`][vasctk.env.core.GuidewireEnv]."""
+    validate(cfg)  # a config built or changed in code was never composed
     if cfg.phantom.name.startswith("set:"):
         return _anatomy_set_env(cfg)
+    return _one_env(cfg)
+
+
+def _one_env(cfg: Config) -> GuidewireEnv:
     if cfg.backend.calibrated_phantom():
         # the real plate is the calibrated one, whatever `phantom` says
         backend = make_backend(cfg.backend, None, cfg.action.kind)
@@ -72,7 +78,7 @@ def _anatomy_set_env(cfg: Config) -> AnatomySetEnv:
     set_name = cfg.phantom.name.split(":", 1)[1]
     envs, pairs = [], []
     for i, name in enumerate(phantoms.anatomy_set(set_name)):
-        env = make_env(replace(cfg, phantom=replace(cfg.phantom, name=name, target=0)))
+        env = _one_env(replace(cfg, phantom=replace(cfg.phantom, name=name, target=0)))
         envs.append(env)
         n = min(cfg.phantom.set_targets, len(env.phantom.targets))
         pairs += [(i, t) for t in range(n)]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias, Union
 
 import numpy as np
 
@@ -17,8 +17,6 @@ class AnatomySetEnv:
     GuidewireEnv."""
 
     def __init__(self, envs: list[GuidewireEnv], pairs: list[tuple[int, int]], order: str):
-        if order not in ("cycle", "random"):
-            raise ValueError(f"phantom.set_order='{order}' is unknown: use cycle or random")
         shapes = {e.observation_shape for e in envs}
         if len(shapes) != 1:
             raise ValueError(f"anatomies give different observation shapes {shapes}")
@@ -60,3 +58,7 @@ class AnatomySetEnv:
     def close(self) -> None:
         for e in self.envs:
             e.close()
+
+
+Env: TypeAlias = Union["GuidewireEnv", AnatomySetEnv]
+"""What ``make_env`` gives: one env, or one over an anatomy set (the same interface)."""

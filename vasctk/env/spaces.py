@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import typing
-
 import cv2
 import numpy as np
+from typing_extensions import assert_never  # typing's from Python 3.11
 
 from ..config.schema import ActionConfig, ObsConfig
 from ..phantoms.tracking import PathTracker, StepInfo
@@ -82,7 +81,7 @@ def make_actions(cfg: ActionConfig, interval: float) -> DiscreteActions | Contin
             return DiscreteActions(cfg)
         case "continuous":
             return ContinuousActions(cfg, interval)
-    typing.assert_never(cfg.kind)
+    assert_never(cfg.kind)
 
 
 class ImageObservation:
@@ -255,4 +254,4 @@ def make_observation(cfg: ObsConfig, tree: VesselTree, tracker: PathTracker) -> 
             return ImageObservation(tree, cfg.image_size, cfg.frames, cfg.tip_marker_px)
         case "state":
             return StateObservation(tracker, cfg.future_mm, cfg.signed_features, cfg.frames)
-    typing.assert_never(cfg.kind)
+    assert_never(cfg.kind)

@@ -9,8 +9,8 @@ from torchrl.data import Bounded, Categorical, Composite, OneHot, Unbounded
 from torchrl.envs import EnvBase
 
 from ..config.compose import compose
-from .core import GuidewireEnv
 from .make import make_env
+from .multi import Env
 from .spaces import DiscreteActions
 
 
@@ -19,7 +19,7 @@ class GuidewireTorchEnv(EnvBase):
     for the discrete set, [-1, 1]² for the continuous one; ``terminated`` and ``truncated``
     kept apart."""
 
-    def __init__(self, core: GuidewireEnv, device: str | torch.device = "cpu") -> None:
+    def __init__(self, core: Env, device: str | torch.device = "cpu") -> None:
         super().__init__(device=device, batch_size=torch.Size([]))
         self.core = core
         shape = core.observation_shape
@@ -35,7 +35,7 @@ class GuidewireTorchEnv(EnvBase):
             shape=(),
         )
         self.discrete = isinstance(core.actions, DiscreteActions)
-        if self.discrete:
+        if isinstance(core.actions, DiscreteActions):
             self.action_spec = OneHot(n=core.actions.n, dtype=torch.int64, device=device)
         else:
             self.action_spec = Bounded(

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..physics.backend import StartState
 from .core import GuidewireEnv
-from .spaces import signed_angle
+from .spaces import ImageObservation, signed_angle
 
 
 @dataclass
@@ -51,7 +51,7 @@ def heading_visibility(
     """Roll the wire through ``n_rolls`` angles of a full turn at ``insertion_mm`` and render
     each; the env's observation must be an image one."""
     observe = env.observe
-    if not hasattr(observe, "wire_image"):
+    if not isinstance(observe, ImageObservation):
         raise ValueError("heading_visibility needs obs=image")
     rolls = np.linspace(0.0, 360.0, n_rolls, endpoint=False)
     headings, images = [], []

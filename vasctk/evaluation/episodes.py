@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from ..env.core import GuidewireEnv
+from ..env.multi import Env
 from .policies import start_episode
 
 
@@ -47,7 +47,7 @@ class EpisodeRecord:
 
 
 def run_episode(
-    env: GuidewireEnv,
+    env: Env,
     policy: Callable[[np.ndarray], object],
     seed: int,
     video=None,
@@ -109,7 +109,7 @@ def run_episode(
 
 
 def run_episodes(
-    env: GuidewireEnv,
+    env: Env,
     policy: Callable[[np.ndarray], object],
     seeds: list[int],
 ) -> pd.DataFrame:

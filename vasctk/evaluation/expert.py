@@ -10,6 +10,8 @@ phantom can be reached, and a source of demonstrations (``vasctk record policy=e
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..env.spaces import (
@@ -51,9 +53,10 @@ class ExpertPolicy:
             turn_steps,
             stall_steps,
         )
-        self.env = None
+        self.env: Any = None  # the env it steers in, once bound
+        self._best_err = np.inf
 
-    def bind(self, env) -> None:
+    def bind(self, env: Any) -> None:
         self.env = env
         # With continuous actions the expert still makes the discrete robot's moves (1 mm,
         # 5° or 15° a step at the defaults), sent through the continuous space: its full-scale
@@ -62,13 +65,16 @@ class ExpertPolicy:
             DiscreteActions(env.actions.cfg) if isinstance(env.actions, ContinuousActions) else None
         )
         self._mode, self._count = "advance", 0
-        self._turn_dir, self._last_error = 1, None
+        self._turn_dir = 1
+        self._last_error: float | None = None
         self._wiggle = False
-        self._aim, self._worse, self._searched, self._off_path = None, 0, 0, 0
+        self._aim: float | None = None
+        self._worse, self._searched, self._off_path = 0, 0, 0
         self._best_s, self._since_progress, self._pushed = -1.0, 0, False
         # alignment tolerance: align, or (after a search that found no roll reaching the
         # aim) the closest the tip came, kept while the aims ahead stay alike
-        self._tol, self._best_err, self._relaxed, self._last_aim = self.align, np.inf, False, None
+        self._tol, self._best_err, self._relaxed = self.align, np.inf, False
+        self._last_aim: float | None = None
         tracker = env.tracker
         on_path = (tracker.project(xy) for xy in tracker.tree.nodes[tracker.tree.branch_points()])
         self._fork_s = np.array([tracker.s[i] for d, i in on_path if d <= tracker.radius[i]])
@@ -105,9 +111,11 @@ class ExpertPolicy:
         if self._aim is None and not self._fork_ahead(info, tracker):
             self._pushed = True
             return self._action(1.0, 0)
-        if self._aim is None:
-            self._new_aim(self._aim_heading(info, tracker))
-        error = signed_angle(tel.tip_direction, np.array([np.cos(self._aim), np.sin(self._aim)]))
+        aim = self._aim
+        if aim is None:
+            aim = self._aim_heading(info, tracker)
+            self._new_aim(aim)
+        error = signed_angle(tel.tip_direction, np.array([np.cos(aim), np.sin(aim)]))
         self._best_err = min(self._best_err, abs(error))
         if self._searched > self.search_steps and not self._relaxed:
             # No roll reaches the aim here (a tip pressed flat against the wall): go back to
@@ -116,7 +124,7 @@ class ExpertPolicy:
             self._tol, self._relaxed, self._searched = self._best_err + 0.5 * self.align, True, 0
         if abs(error) < self._tol or self._searched > self.search_steps:
             # aligned (or not even the closest roll is found again): push, then aim afresh
-            self._last_aim, self._aim, self._last_error, self._pushed = self._aim, None, None, True
+            self._last_aim, self._aim, self._last_error, self._pushed = aim, None, None, True
             return self._action(1.0, 0)
         if self._last_error is not None and abs(error) > abs(self._last_error) + 0.02:
             self._worse += 1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -11,6 +12,9 @@ from ..algos import Agent
 from ..env.make import make_env
 from ..env.spaces import BACKWARD, FORWARD, ROTATION_OFFSET
 from .expert import ExpertPolicy
+
+if TYPE_CHECKING:
+    from ..config.schema import Config
 
 Policy = Callable[[np.ndarray], object]
 SCRIPTED = ("forward", "backward", "random", "forward_turning", "expert")
@@ -55,7 +59,7 @@ def agent_policy(agent: Agent, discrete: bool, stochastic: bool = False) -> Poli
     return act
 
 
-def sample_observations(cfg, n: int, seed: int = 0, policy: str = "random") -> np.ndarray:
+def sample_observations(cfg: Config, n: int, seed: int = 0, policy: str = "random") -> np.ndarray:
     """``n`` observations along episodes of a scripted policy (a new episode when one ends):
     realistic inputs for checking an exported actor or showing reconstructions."""
     env = make_env(cfg)

@@ -13,6 +13,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 from tqdm import tqdm
@@ -24,6 +25,9 @@ from .episodes import METRICS, run_episode
 from .interval import rate_with_interval
 from .policies import Policy
 from .video import EpisodeVideo
+
+if TYPE_CHECKING:
+    from ..config.schema import Config
 
 log = logging.getLogger(__name__)
 
@@ -38,7 +42,7 @@ class Case:
     seeds: tuple[int, ...]
 
 
-def cases(cfg, splits: list[str] | None = None) -> list[Case]:
+def cases(cfg: Config, splits: list[str] | None = None) -> list[Case]:
     ev = cfg.eval
     if ev.name == "paper":
         seeds = tuple(ev.seed + i for i in range(_replayable(cfg, ev.episodes)))
@@ -60,7 +64,7 @@ def split_set(anatomies: str, split: str) -> str:
     return split if anatomies == "thesis" else f"{anatomies}_{split}"
 
 
-def _replayable(cfg, episodes: int) -> int:
+def _replayable(cfg: Config, episodes: int) -> int:
     """On ``backend=replay``, no more episodes than the recording holds: the replay would
     serve the same ones again, and count repeats as new evidence."""
     held = episodes_held(cfg.backend)
@@ -75,7 +79,7 @@ def _replayable(cfg, episodes: int) -> int:
     return episodes
 
 
-def _case_config(cfg, case: Case):
+def _case_config(cfg: Config, case: Case) -> Config:
     phantom = dataclasses.replace(cfg.phantom, name=case.phantom, target=case.target)
     env = cfg.env
     if cfg.eval.max_steps > 0:
@@ -106,7 +110,7 @@ def run_cases(
                 for seed in case.seeds:
                     video = EpisodeVideo(env) if videos_left > 0 else None
                     rec = run_episode(env, policy, seed, video)
-                    if video is not None:
+                    if video is not None and video_dir is not None:
                         outcome = "success" if rec.success else "fail"
                         name = f"{case.split}_{case.phantom}_t{case.target}_seed{seed}_{outcome}"
                         video.write(video_dir / f"{name}.{cfg.eval.video_format}")

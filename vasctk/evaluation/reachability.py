@@ -40,7 +40,9 @@ def certify_anatomy(
     max_steps: int = MAX_STEPS,
 ) -> dict:
     """The expert's successes on each target of ``anat<seed>`` and the targets it kept."""
-    seed = int(re.fullmatch(r"anat(\d+)", name).group(1))
+    found = re.fullmatch(r"anat(\d+)", name)
+    assert found is not None, f"{name} is no generated anatomy (anat<seed>)"
+    seed = int(found.group(1))
     tree = generate_anatomy(seed)
     cfg = compose(["obs=state", f"env.max_steps={max_steps}", *overrides])
     env = assemble(tree, make_backend(cfg.backend, tree, cfg.action.kind), cfg)

@@ -6,22 +6,28 @@ import dataclasses
 import logging
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from omegaconf import OmegaConf
 from tqdm import tqdm
 
-from ..env.core import GuidewireEnv, StepResult
+from ..env.core import StepResult
 from ..env.make import make_env
+from ..env.multi import Env
 from ..physics.backend import Telemetry
 from ..recordings.format import RecordingWriter
 from .policies import start_episode
 
+if TYPE_CHECKING:
+    from ..config.schema import Config
+    from .policies import Policy
+
 log = logging.getLogger(__name__)
 
 
-def telemetry_arrays(tel: Telemetry) -> dict[str, np.ndarray]:
-    out = {
+def telemetry_arrays(tel: Telemetry) -> dict[str, np.ndarray | np.float64]:
+    out: dict[str, np.ndarray | np.float64] = {
         "tip": np.asarray(tel.tip, dtype=np.float64),
         "tip_direction": np.asarray(tel.tip_direction, dtype=np.float64),
         "force": np.float64(tel.force),
@@ -38,7 +44,7 @@ def telemetry_arrays(tel: Telemetry) -> dict[str, np.ndarray]:
     return out
 
 
-def recording_meta(cfg) -> dict:
+def recording_meta(cfg: Config) -> dict:
     """What a replay needs to know about how the recording was made."""
     phantom = dataclasses.asdict(cfg.phantom)
     return {
@@ -59,7 +65,7 @@ def recording_meta(cfg) -> dict:
 class RecordingEnv:
     """A GuidewireEnv that writes every finished episode to a recording folder."""
 
-    def __init__(self, env: GuidewireEnv, writer: RecordingWriter) -> None:
+    def __init__(self, env: Env, writer: RecordingWriter) -> None:
         self.env, self.writer = env, writer
         self._open = False
         self.write_seconds: list[float] = []  # per step, to show recording costs little
@@ -108,7 +114,7 @@ class RecordingEnv:
         self.env.close()
 
 
-def record(cfg, out: Path, policy, episodes: int, progress: bool = True) -> Path:
+def record(cfg: Config, out: Path, policy: Policy, episodes: int, progress: bool = True) -> Path:
     """Run ``episodes`` episodes of ``policy`` (obs → action) and record them into ``out``."""
     writer = RecordingWriter(out, recording_meta(cfg))
     first = writer.next_index

@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..env.core import GuidewireEnv
+from ..env.multi import Env
 
 SIZE = 480
 
@@ -26,7 +26,7 @@ VIDEO_FORMAT_HINT = "use webm (VP9: plays in browsers), mp4 or gif"
 class EpisodeVideo:
     """Collects frames of one episode; ``write`` saves them."""
 
-    def __init__(self, env: GuidewireEnv, size: int = SIZE) -> None:
+    def __init__(self, env: Env, size: int = SIZE) -> None:
         tree = env.phantom
         self.env, self.size = env, size
         self.sx = size / tree.plate_size[0]
@@ -81,7 +81,7 @@ class EpisodeVideo:
         if not fourcc:
             raise ValueError(f"{path}: eval.video_format: {VIDEO_FORMAT_HINT}")
         writer = cv2.VideoWriter(
-            str(path), cv2.VideoWriter_fourcc(*fourcc), fps, (self.size, self.size)
+            str(path), cv2.VideoWriter.fourcc(*fourcc), fps, (self.size, self.size)
         )
         if not writer.isOpened():
             raise RuntimeError(f"OpenCV cannot write {path}: use eval.video_format=gif")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from typing import TYPE_CHECKING, Any
 
 from .anatomies import generate_anatomy
 from .anatomy_sets import ANATOMY_SETS, anatomy_set, certified_targets, members
@@ -11,13 +12,16 @@ from .mask import from_mask
 from .procedural import GeneratorParams, generate
 from .tree import PhantomError, VesselTree
 
+if TYPE_CHECKING:
+    from ..config.schema import PhantomConfig
+
 __all__ = ["ANATOMY_SETS", "PhantomError", "VesselTree", "anatomy_set", "available", "load"]
 
 
-def pixel_pair(value: object, key: str) -> tuple[float, float]:
+def pixel_pair(value: Any, key: str) -> tuple[float, float]:
     """``[col, row]`` (ints or floats) → a float pair, or a PhantomError naming ``key``."""
     try:
-        col, row = (float(v) for v in value)  # type: ignore[union-attr]
+        col, row = (float(v) for v in value)
     except (TypeError, ValueError):
         raise PhantomError(f"{key}={value!r}: give [col,row] in image pixels") from None
     return col, row
@@ -29,7 +33,7 @@ def available() -> list[str]:
     return [*sorted(BUILTIN), "proc<seed>", "anat<seed>", *sets]
 
 
-def load(cfg) -> VesselTree:
+def load(cfg: PhantomConfig) -> VesselTree:
     """Build the phantom a [`PhantomConfig`][vasctk.config.schema.PhantomConfig] describes."""
     name = cfg.name
     if name in BUILTIN:
@@ -55,7 +59,7 @@ def load(cfg) -> VesselTree:
         targets = [pixel_pair(t, f"phantom.targets_px[{i}]") for i, t in enumerate(cfg.targets_px)]
         tree = from_mask(
             cfg.mask_path,
-            tuple(cfg.outset_px),
+            pixel_pair(cfg.outset_px, "phantom.outset_px"),
             targets,
             plate_width_mm=cfg.plate_width_mm,
         )

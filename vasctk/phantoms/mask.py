@@ -174,7 +174,7 @@ def from_mask(
         targets=targets,
         plate_size=(plate_width_mm, h_px * mm_per_px),
         depth=depth,
-        outset_direction=direction,
+        outset_direction=np.asarray(direction, dtype=np.float64),
     )
     for i in range(len(targets)):
         tree.correct_path(i)  # raises a clear error if a target is unreachable

@@ -11,6 +11,7 @@ from functools import cached_property
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
@@ -25,7 +26,7 @@ class PhantomError(ValueError):
     """A phantom definition or input file that cannot be used, with the reason and the fix."""
 
 
-@dataclass
+@dataclass(init=False)
 class Branch:
     """One vessel segment: a centerline polyline with a radius at each point (mm).
 
@@ -37,10 +38,14 @@ class Branch:
     radius: np.ndarray
     parent: int | None = None
 
-    def __post_init__(self) -> None:
-        self.points = np.asarray(self.points, dtype=np.float64).reshape(-1, 2)
-        self.radius = np.broadcast_to(np.asarray(self.radius, np.float64), (len(self.points),))
-        self.radius = np.array(self.radius)
+    def __init__(
+        self, points: ArrayLike, radius: ArrayLike | float, parent: int | None = None
+    ) -> None:
+        # one radius for every point, or one each
+        self.points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        r = np.broadcast_to(np.asarray(radius, np.float64), (len(self.points),))
+        self.radius = np.array(r)
+        self.parent = parent
 
 
 @dataclass
@@ -182,8 +187,7 @@ class VesselTree:
 
     def snap_target(self, xy: tuple[float, float], tolerance: float = 0.5) -> int:
         """Node index of a target given in mm; it must lie inside a vessel lumen."""
-        xy = np.asarray(xy, dtype=np.float64)
-        dist, i = self.kdtree.query(xy)
+        dist, i = self.kdtree.query(np.asarray(xy, dtype=np.float64))
         if dist > self.radius[i] + tolerance:
             raise PhantomError(
                 f"phantom '{self.name}': target ({xy[0]:.1f}, {xy[1]:.1f}) mm lies outside every "
@@ -280,7 +284,7 @@ class VesselTree:
         sy = height_px / self.plate_size[1]
         # Draw at 4x and reduce, so thin vessels keep their width at low resolution.
         k = 4 if width_px < 600 else 1
-        img = np.zeros((height_px * k, width_px * k), np.uint8)
+        img: np.ndarray = np.zeros((height_px * k, width_px * k), np.uint8)
         shift = 4  # sub-pixel precision for cv2 drawing
         px = self.to_pixels(self.nodes, sx * k, sy * k, height_px * k)
         fp = np.round(px * (1 << shift)).astype(np.int32)

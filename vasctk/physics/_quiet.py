@@ -10,6 +10,7 @@ import os
 import sys
 from collections.abc import Iterator
 
+_libc: ctypes.CDLL | None
 try:
     _libc = ctypes.CDLL(None)
 except OSError:  # no C library to flush (not Linux/macOS): say nothing, change nothing

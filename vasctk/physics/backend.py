@@ -117,7 +117,8 @@ def step_rerun_finer(
     for refinement in range(refinements + 1):
         tel = advance(substeps)
         jump = float(np.linalg.norm(tel.tip - last_tip))
-        blew_up = not np.all(np.isfinite(tel.wire_points)) or jump > reach or unstable()
+        points = tel.wire_points if tel.wire_points is not None else tel.tip
+        blew_up = not np.all(np.isfinite(points)) or jump > reach or unstable()
         if not blew_up or refinement == refinements:
             break
         log.debug(

@@ -19,11 +19,11 @@ Units inside the simulation: mm, g, s. Forces are reported in newtons.
 from __future__ import annotations
 
 import copy
-import typing
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+from typing_extensions import assert_never  # typing's from Python 3.11
 
 from ._quiet import c_output_silenced
 
@@ -102,7 +102,7 @@ class PyBulletBackend(Backend):
             )
             self.walls = [c.createMultiBody(0, walls)]
         else:
-            typing.assert_never(prm.walls)
+            assert_never(prm.walls)
         w, h = tree.plate_size
         extent = max(w, h) + 2 * intro_len
         half = [extent, extent, 1.0]
@@ -293,7 +293,7 @@ class PyBulletBackend(Backend):
         tel = self._telemetry(0.0)
         self._last_tip = tel.tip
         if self.params.wall_limit_mm is not None:
-            self._last_beyond = self.phantom.beyond_the_lumen(tel.wire_points)
+            self._last_beyond = self.phantom.beyond_the_lumen(_points(tel))
         return tel
 
     def _set_roll(self) -> None:
@@ -326,20 +326,21 @@ class PyBulletBackend(Backend):
         needs_start = prm.max_refinements > 0 or prm.wall_limit_mm is not None
         start = self._save_state() if needs_start else None
         tel = self._refined_step(command, duration, start)
-        if prm.wall_limit_mm is not None and not tel.diverged:
+        if prm.wall_limit_mm is not None and not tel.diverged and start is not None:
             tel = self._held_at_walls(tel, command, duration, start)
         self._last_tip = tel.tip
         return tel
 
     def _crosses(self, beyond: float) -> bool:
         """Whether a wire point went beyond the wall limit, and further than before."""
-        return beyond > self.params.wall_limit_mm and beyond > self._last_beyond + 1e-6
+        limit = self.params.wall_limit_mm
+        return limit is not None and beyond > limit and beyond > self._last_beyond + 1e-6
 
     def _held_at_walls(
         self, tel: Telemetry, command: RobotCommand, duration: float, start: tuple
     ) -> Telemetry:
         """The step, or what the robot does when the wire meets a wall that does not give."""
-        beyond = self.phantom.beyond_the_lumen(tel.wire_points)
+        beyond = self.phantom.beyond_the_lumen(_points(tel))
         if not self._crosses(beyond):
             self._last_beyond = beyond
             return tel
@@ -353,7 +354,7 @@ class PyBulletBackend(Backend):
         for held in (RobotCommand(0.0, command.rotation_speed), RobotCommand(0.0, 0.0)):
             self._restore_state(start)
             attempt = self._refined_step(held, duration, start)
-            b = self.phantom.beyond_the_lumen(attempt.wire_points)
+            b = self.phantom.beyond_the_lumen(_points(attempt))
             if not attempt.diverged and b < best[0]:
                 best = (b, self._save_state(), attempt)
             if not self._crosses(b):
@@ -368,12 +369,12 @@ class PyBulletBackend(Backend):
 
     def _refined_step(
         self, command: RobotCommand, duration: float, start: tuple | None
-    ) -> Telemetry:
+    ) -> Telemetry:  # start: None only with max_refinements=0 (a step never rerun)
         """The step, rerun at finer substeps from ``start`` while it blows up."""
         prm = self.params
         tel, substeps = step_rerun_finer(
             lambda n: self._advance(command, duration, n),
-            lambda: self._restore_state(start),
+            lambda: self._restore_state(start) if start is not None else None,
             prm, command, duration, self._last_tip,
         )  # fmt: skip
         self.refined_steps += substeps > prm.substeps
@@ -453,3 +454,9 @@ def _tip_gains(prm: WireParams) -> list[float]:
     if prm.tip_shape == "angled":
         return [prm.bend_position_gain] + [prm.tip_straight_gain] * (prm.tip_links - 1)
     return [prm.bend_position_gain] * prm.tip_links
+
+
+def _points(tel: Telemetry) -> np.ndarray:
+    """The wire's points, which this simulator always reports."""
+    assert tel.wire_points is not None
+    return tel.wire_points

@@ -9,10 +9,13 @@ from ..config.backends import MujocoWireParams, WireParams
 
 if TYPE_CHECKING:
     from ..phantoms.tree import VesselTree
-    from .backend import Backend
+    from .mujoco_backend import MujocoBackend
+    from .pybullet_backend import PyBulletBackend
 
 
-def make_simulator(tree: VesselTree, wire: WireParams | MujocoWireParams) -> Backend:
+def make_simulator(
+    tree: VesselTree, wire: WireParams | MujocoWireParams
+) -> PyBulletBackend | MujocoBackend:
     """PyBullet for [`WireParams`][vasctk.config.backends.WireParams], MuJoCo for
     [`MujocoWireParams`][vasctk.config.backends.MujocoWireParams]; each simulator is imported only
     when asked for."""

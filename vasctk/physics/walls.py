@@ -218,7 +218,7 @@ def _wedge_cores(
         if cos < np.cos(np.radians(50.0)) and not inside(mid):
             turn[k] = np.arccos(np.clip(cos, -1.0, 1.0))
     cores = []
-    for k in np.flatnonzero(turn):
+    for k in np.flatnonzero(turn).tolist():
         near = np.abs((arc[:-1] - arc[k] + total / 2) % total - total / 2) < 2.0
         if turn[k] < turn[near].max():
             continue  # one core per wedge: at its sharpest vertex

@@ -10,14 +10,24 @@ import numpy as np
 
 
 class WireLayout(Protocol):
-    link_length: float
-    proximal_link_length: float
-    distal_length: float
-    n_links: int
-    tip_links: int
-    tip_angle_deg: float
-    tip_shape: str
-    substeps: int
+    """What the layout reads of either wire's parameters (read-only here)."""
+
+    @property
+    def link_length(self) -> float: ...
+    @property
+    def proximal_link_length(self) -> float: ...
+    @property
+    def distal_length(self) -> float: ...
+    @property
+    def n_links(self) -> int: ...
+    @property
+    def tip_links(self) -> int: ...
+    @property
+    def tip_angle_deg(self) -> float: ...
+    @property
+    def tip_shape(self) -> str: ...
+    @property
+    def substeps(self) -> int: ...
 
 
 def shaft_lengths(prm: WireLayout, needed: float) -> np.ndarray:

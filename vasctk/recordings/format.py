@@ -89,7 +89,7 @@ class RecordingWriter:
         partial = [int(p.name[3:9]) for p in self.path.glob("ep_??????.partial")]
         self.next_index = max([*listed, *partial], default=-1) + 1
         self._steps: list[dict] | None = None
-        self._partial = None
+        self._partial: io.TextIOWrapper | None = None
 
     # one episode ------------------------------------------------------------------
 
@@ -103,19 +103,22 @@ class RecordingWriter:
         if self._steps is None:
             raise RecordingError("add() before begin()")
         self._steps.append(step)
+        assert self._partial is not None  # begin() opened it
         self._partial.write(json.dumps(log) + "\n")
         self._partial.flush()
 
     def end(self) -> Path:
         """Write the finished episode; returns its file."""
         steps, self._steps = self._steps, None
+        if steps is None or self._partial is None:
+            raise RecordingError("end() before begin()")
         arrays: dict[str, np.ndarray] = {}
         keys = {k for s in steps for k in s}
         for k in sorted(keys):
             vals = [s[k] for s in steps if k in s]
             arrays[k] = np.asarray(vals)
         buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
+        np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # stubs: allow_pickle=
         data = buf.getvalue()
         name = f"ep_{self.next_index:06d}.npz"
         _fsync_write(self.path / name, data)

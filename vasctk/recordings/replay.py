@@ -12,6 +12,7 @@ disagreement. A damaged episode is skipped with a warning and counted.
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +40,7 @@ class ReplayBackend(Backend):
             raise ValueError(
                 f"backend.on_mismatch='{on_mismatch}' is unknown: use follow or strict"
             )
-        self.recording = Recording(path)
+        self.recording = Recording(Path(path))
         meta = self.recording.meta
         recorded_on = meta["phantom"]["name"]
         if recorded_on != phantom.name:
@@ -105,6 +106,8 @@ class ReplayBackend(Backend):
         raise RecordingError(f"no readable episode left in {self.recording.path}")
 
     def _telemetry(self, t: int, end: bool, extras: dict) -> Telemetry:
+        if self.episode is None:
+            raise RuntimeError("reset() the replay backend first")
         a = self.episode.arrays
         return Telemetry(
             tip=a["tip"][t],

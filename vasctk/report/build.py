@@ -48,9 +48,15 @@ WINDOW = 10  # the paper's "mean reward of the last 10 trajectories"
 EVAL_SHOWN = ["success", "progress", "steps", "reward_per_step", "safety_violations"]
 
 
+def _metrics(run: Run) -> pd.DataFrame:
+    """The run's metrics (a run listed without them has none to draw)."""
+    return run.metrics if run.metrics is not None else pd.DataFrame(columns=["phase", "metric"])
+
+
 def episode_curve(run: Run, metric: str) -> pd.Series:
     """Rolling mean over the last 10 episodes of an episode metric, indexed by env step."""
-    ep = run.metrics[(run.metrics.phase == "episode") & (run.metrics.metric == metric)]
+    m = _metrics(run)
+    ep = m[(m.phase == "episode") & (m.metric == metric)]
     if ep.empty:
         return pd.Series(dtype=float)
     s = ep.set_index("step").value.sort_index()
@@ -58,13 +64,15 @@ def episode_curve(run: Run, metric: str) -> pd.Series:
 
 
 def train_curve(run: Run, metric: str) -> pd.Series:
-    tr = run.metrics[(run.metrics.phase == "train") & (run.metrics.metric == metric)]
+    m = _metrics(run)
+    tr = m[(m.phase == "train") & (m.metric == metric)]
     return tr.set_index("step").value.sort_index()
 
 
 def eval_curve(run: Run, metric: str) -> pd.Series:
     """An evaluation metric at each periodic evaluation during training, by env step."""
-    ev = run.metrics[(run.metrics.phase == "eval") & (run.metrics.metric == metric)]
+    m = _metrics(run)
+    ev = m[(m.phase == "eval") & (m.metric == metric)]
     return ev.set_index("step").value.sort_index()
 
 
@@ -258,9 +266,11 @@ def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
     agent, cfg = load_agent(run.path, "last")
     # every 8th frame of inserting while turning: the wire moves along between them
     frames = sample_observations(cfg, 8 * n, policy="forward_turning")[7::8]
-    x = torch.as_tensor(np.stack(frames))
+    x = torch.as_tensor(np.stack(list(frames)))
+    decoder = getattr(agent, "decoder", None)
+    assert decoder is not None, f"{run.path}: algo={agent.name} has no decoder"
     with torch.no_grad():
-        recon = torch.sigmoid(agent.decoder(agent.encoder(x))).numpy()
+        recon = torch.sigmoid(decoder(agent.encoder(x))).numpy()
     fig, axes = plt.subplots(2, n, figsize=(2.2 * n, 4.6))
     for i in range(n):
         for row, img in ((0, frames[i]), (1, recon[i])):

@@ -65,8 +65,8 @@ class Calibration:
     def phantom(self) -> VesselTree:
         tree = from_mask(
             self.lumen(),
-            tuple(self.outset_px),
-            [tuple(t) for t in self.targets_px],
+            (float(self.outset_px[0]), float(self.outset_px[1])),
+            [(float(t[0]), float(t[1])) for t in self.targets_px],
             plate_width_mm=self.plate_width_mm,
             name=self.plate,
         )

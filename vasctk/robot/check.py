@@ -17,7 +17,7 @@ log = logging.getLogger(__name__)
 MOTIONS = ((2.0, 0.0, "translation", 1.0), (0.0, 30.0, "rotation", 15.0))
 
 
-def check_robot(cfg) -> None:
+def check_robot(cfg: SerialBackendConfig) -> None:
     """Firmware and protocol, telemetry, the motion test against the encoders, the motor
     current during it, and (with ``cfg.camera``) one camera frame. Raises on any failure:
     ``RobotLinkError``, ``RobotFault`` or ``CameraError``, each naming what failed."""

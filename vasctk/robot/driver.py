@@ -16,10 +16,14 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import serial
 
 from . import protocol as P
+
+if TYPE_CHECKING:
+    from ..config.backends import SerialBackendConfig
 
 log = logging.getLogger(__name__)
 
@@ -77,7 +81,7 @@ class SerialRobot:
         atexit.register(self.close)
 
     @classmethod
-    def from_config(cls, cfg) -> SerialRobot:
+    def from_config(cls, cfg: SerialBackendConfig) -> SerialRobot:
         """The robot a ``backend=serial`` config names (port, link settings, limits)."""
         return cls(cfg.port, cfg.baud, cfg.timeout_s, cfg.retries, cfg.keepalive_s,
                    Limits(cfg.max_translation_mm_s, cfg.max_rotation_deg_s))  # fmt: skip
@@ -158,7 +162,10 @@ class SerialRobot:
     def hello(self) -> dict[str, str]:
         reply = self.transact(P.HELLO, expect=(P.OK, 2))
         info = {"firmware": reply.args[0] if reply.args else "?"}
-        info.update(a.split("=", 1) for a in reply.args[1:] if "=" in a)
+        for arg in reply.args[1:]:
+            if "=" in arg:
+                key, value = arg.split("=", 1)
+                info[key] = value
         if info.get("proto") != str(P.PROTOCOL_VERSION):
             raise RobotLinkError(
                 f"robot on {self.port} speaks protocol {info.get('proto')}, this driver "
@@ -227,5 +234,5 @@ class SerialRobot:
             except (RobotLinkError, RobotFault) as e:
                 log.warning("%s", self.stop_outcome(e))
         self._closed = True
-        with contextlib.suppress(self._serial_error):
+        with contextlib.suppress(*self._serial_error):
             self._ser.close()

@@ -62,7 +62,7 @@ def crop(frame: np.ndarray, roi: list[int] | tuple[int, ...]) -> np.ndarray:
 def vessel_mask(reference: np.ndarray, seg: SegmentationConfig) -> np.ndarray:
     """Vessel pixels of a reference frame (BGR, ROI): saturated (dyed) and cleaned."""
     hsv = cv2.cvtColor(reference, cv2.COLOR_BGR2HSV)
-    mask = (hsv[..., 1] > seg.vessel_min_saturation).astype(np.uint8)
+    mask: np.ndarray = (hsv[..., 1] > seg.vessel_min_saturation).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _disk(max(1, seg.open_px)))
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _disk(max(1, seg.close_px)))
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)

@@ -60,7 +60,12 @@ def load_run_config(run_dir: Path, extra: list[str] | None = None):
             "%s has no config.yaml: recomposed from its overrides and today's conf/", run_dir
         )
         return validate(OmegaConf.to_object(node))
-    saved = migrate_saved(OmegaConf.load(saved_path))
+    loaded = OmegaConf.load(saved_path)
+    if not isinstance(loaded, DictConfig):
+        raise ckpt.CheckpointError(
+            f"{saved_path} holds no config (a list): delete it to recompose the run"
+        )
+    saved = migrate_saved(loaded)
     # a group this command switches (backend=mujoco, phantom=mask) brings keys the run's
     # own choice did not have: those take the new group's defaults, not because the run
     # predates them
@@ -128,7 +133,7 @@ def _why_no_best(run_dir: Path) -> str:
 
 def load_agent(
     run_dir: Path, checkpoint: str = "last", device: str = "cpu"
-) -> tuple[Agent, object]:
+) -> tuple[Agent, Config]:
     """The agent of ``checkpoints/<checkpoint>.pt`` (last, best or step_<N>) and the config."""
     run_dir = Path(run_dir)
     cfg = load_run_config(run_dir)
@@ -136,7 +141,7 @@ def load_agent(
     return agent_from(ckpt.read(path), path, cfg, device), cfg
 
 
-def agent_from(blob: dict, path: Path, cfg, device: str = "cpu") -> Agent:
+def agent_from(blob: dict, path: Path, cfg: Config, device: str = "cpu") -> Agent:
     """The agent a checkpoint ``blob`` (read from ``path``) holds, under the run's ``cfg``;
     a checkpoint of another algorithm or other networks is named as such."""
     run_dir = Path(path).parent.parent

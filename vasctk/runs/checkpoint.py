@@ -44,7 +44,8 @@ class Progress:
 
 def _rng_state() -> dict:
     """Every generator's state as tensors and numbers: nothing a weights-only load refuses."""
-    kind, keys, pos, has_gauss, cached = np.random.get_state()
+    kind, keys, pos, has_gauss, cached = np.random.get_state(legacy=True)  # the MT19937 tuple
+    assert not isinstance(keys, str)
     version, internal, gauss_next = random.getstate()
     return {
         "torch": torch.get_rng_state(),

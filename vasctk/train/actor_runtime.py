@@ -22,7 +22,7 @@ from collections.abc import Iterator
 import torch
 from torch import nn
 
-from ..algos.networks import for_export
+from ..algos.networks import GaussianActor, for_export
 
 log = logging.getLogger(__name__)
 RUNTIMES = ("auto", "torch", "onnxruntime")
@@ -88,7 +88,7 @@ class OnnxRuntimeForward:
             torch.onnx.export(
                 exported,
                 (example,),
-                buffer,
+                buffer,  # type: ignore[arg-type]  # a file object too, as its docs say
                 input_names=["observation"],
                 dynamic_axes={"observation": {0: "batch"}},
                 dynamo=False,  # the TorchScript exporter: fast; dynamo takes seconds
@@ -131,7 +131,7 @@ class GaussianParams(nn.Module):
     """``obs ↦ (μ, log σ)`` of a [`GaussianActor`][vasctk.train.actor_runtime.GaussianActor]: the
     part worth exporting; the sample is drawn in torch, with torch's random numbers."""
 
-    def __init__(self, actor: nn.Module) -> None:
+    def __init__(self, actor: GaussianActor) -> None:
         super().__init__()
         self.actor = actor
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -41,10 +42,11 @@ class RecordedTransitions:
         self.cfg, self.path = cfg, str(path)
         self.skipped = 0
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[dict[str, np.ndarray]]:
         cfg = self.cfg
         env = make_env(dataclasses.replace(cfg, backend=ReplayBackendConfig(path=self.path)))
-        backend: ReplayBackend = env.backend
+        backend = env.backend
+        assert isinstance(backend, ReplayBackend)
         keys = ("obs", "action", "reward", "next_obs", "terminated", "done")
         try:
             for k in range(len(backend.recording)):
@@ -56,6 +58,7 @@ class RecordedTransitions:
                     log.warning("prefill: skipping %s (%d skipped so far)", e, self.skipped)
                     continue
                 rows: dict[str, list] = {key: [] for key in keys}
+                assert backend.episode is not None  # the pinned one, after the reset
                 for a in backend.episode.arrays["action"]:
                     action = int(a) if cfg.action.kind == "discrete" else np.asarray(a, np.float32)
                     res = env.step(action)

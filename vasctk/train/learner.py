@@ -7,12 +7,14 @@ from __future__ import annotations
 import torch
 
 from ..algos import Agent
-from ..config.schema import LearnerOptions
+from ..config.schema import ContinuousSACConfig, DiscreteSACConfig
 from .replay_buffer import Replay
 
 
 class Learner:
-    def __init__(self, agent: Agent, replay: Replay, algo: LearnerOptions) -> None:
+    def __init__(
+        self, agent: Agent, replay: Replay, algo: DiscreteSACConfig | ContinuousSACConfig
+    ) -> None:
         self.agent, self.replay, self.algo = agent, replay, algo
         self._credit = 0.0
         self._loss_sums: dict[str, torch.Tensor] = {}  # summed on the learner's device

@@ -16,12 +16,14 @@ from .loggers import Trackers
 if TYPE_CHECKING:
     from tensordict import TensorDictBase
 
+    from ..config.schema import Config
+
 log = logging.getLogger(__name__)
 
 COLUMNS = ["step", "wall_time", "phase", "metric", "value"]
 
 
-def run_tags(cfg) -> dict[str, str | int]:
+def run_tags(cfg: Config) -> dict[str, str | int]:
     """The config choices a report groups runs by."""
     return {
         "algo": cfg.algo.name,

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import copy
 import logging
+import typing
 
 import torch
 import torch.nn.functional as F
 from tensordict.nn import TensorDictModule
 from torch import nn
 
-from ..algos import Agent, DiscreteSAC
-from ..algos.networks import PixelEncoder, resolve_precision
+from ..algos import Agent, ContinuousSAC, DiscreteSAC
+from ..algos.networks import GaussianActor, PixelEncoder, resolve_precision
 from .actor_runtime import GaussianParams, OnnxRuntimeForward, resolve_actor_runtime
 
 log = logging.getLogger(__name__)
@@ -21,7 +22,8 @@ def _weights_loaded(actor: nn.Module, incompatible_keys) -> None:
     """A state dict was loaded into the actor: its ONNX Runtime session is stale. The
     version travels with the weights to actor processes (it is a buffer, so
     ``TensorDict.from_module`` carries it), where ``ExplorationPolicy`` compares it."""
-    actor.weights_version += 1
+    version = actor.get_buffer("weights_version")
+    version += 1
 
 
 class ExplorationPolicy(nn.Module):
@@ -68,12 +70,16 @@ class ExplorationPolicy(nn.Module):
     def _fast_forward(self, obs: torch.Tensor) -> OnnxRuntimeForward | None:
         """The ONNX Runtime forward pass, rebuilt if the weights changed since; None where
         the export failed and ``fall_back`` allows torch to act instead (one warning)."""
-        version = int(self.actor.weights_version)
+        version = int(self.actor.get_buffer("weights_version"))
         if self._fast is not None and self._fast_version == version:
             return self._fast
         try:
             if self._fast is None:
-                target = self.actor if self.n_actions is not None else GaussianParams(self.actor)
+                target = (
+                    self.actor
+                    if self.n_actions is not None
+                    else GaussianParams(typing.cast(GaussianActor, self.actor))
+                )
                 with torch.inference_mode(False):  # tracing for the export needs autograd's
                     self._fast = OnnxRuntimeForward(target, obs[:1].float().clone())
             else:
@@ -94,7 +100,8 @@ class ExplorationPolicy(nn.Module):
             return fast(obs)
         if self.n_actions is not None:
             return self.actor(obs)
-        return self.actor.dist_params(self.actor.encoder(obs))
+        actor = typing.cast(GaussianActor, self.actor)
+        return actor.dist_params(actor.encoder(obs))
 
     @torch.inference_mode()
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
@@ -113,7 +120,8 @@ class ExplorationPolicy(nn.Module):
             idx = (logits - torch.empty_like(logits).exponential_().log()).argmax(-1)
             action = F.one_hot(idx, self.n_actions).to(torch.int64)
         else:
-            action, _, _ = self.actor.sample_from(*self._policy_outputs(obs))
+            actor = typing.cast(GaussianActor, self.actor)
+            action, _, _ = actor.sample_from(*self._policy_outputs(obs))
         self.steps_taken += n
         return action[0] if unbatched else action
 
@@ -140,7 +148,8 @@ def make_collector_policy(
     # weights stay in the standard layout: weight sync (Ray's among them) needs contiguous
     # tensors, and a channels-last input already takes oneDNN's faster path
     actor = copy.deepcopy(agent.actor).to("cpu").eval().requires_grad_(False)
-    actor.to(memory_format=torch.contiguous_format)  # the learner's copy is channels-last
+    # the learner's copy is channels-last (Module.to takes a memory format; its stubs do not)
+    actor.to(memory_format=torch.contiguous_format)  # type: ignore[call-overload]
     for m in actor.modules():
         if isinstance(m, PixelEncoder):
             # one image at a time the oneDNN post-op path is the slower one (0.98 against
@@ -153,6 +162,7 @@ def make_collector_policy(
             actor, obs_ndim, agent.n_actions, 1, random_steps, runtime=runtime, fall_back=fall_back
         )
     else:
+        assert isinstance(agent, ContinuousSAC)
         module = ExplorationPolicy(
             actor, obs_ndim, None, agent.action_dim, random_steps, forward_bias, runtime, fall_back
         )

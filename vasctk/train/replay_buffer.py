@@ -4,12 +4,12 @@ demonstrations' own buffer beside it, the k-step layout both keep, and the minib
 from __future__ import annotations
 
 import shutil
-import typing
 from pathlib import Path
 
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictReplayBuffer
+from typing_extensions import assert_never  # typing's from Python 3.11
 
 from ..algos import Agent, Batch
 from ..algos.returns import n_step_targets
@@ -39,7 +39,7 @@ def make_buffer(cfg: Config, run_dir: Path) -> TensorDictReplayBuffer:
         case "memory":
             storage = LazyTensorStorage(size, device="cpu")
         case _:
-            typing.assert_never(cfg.train.buffer_storage)
+            assert_never(cfg.train.buffer_storage)
     # no batch size here: each sample names its own (a batch may be split with demonstrations)
     return TensorDictReplayBuffer(storage=storage)
 

@@ -36,6 +36,7 @@ from ..algos import Agent, make_agent, resolve_device
 from ..config.schema import Config
 from ..config.validate import training_problems, validate
 from ..env.make import make_env
+from ..env.multi import AnatomySetEnv
 from ..evaluation import run_episodes, summarize
 from ..evaluation.policies import agent_policy
 from ..runs import checkpoint as ckpt
@@ -106,7 +107,9 @@ class Trainer:
         env = make_env(cfg)
         self.obs_shape, self.action_size = spaces(env, cfg)
         # across an anatomy set: its (anatomy, target) pairs, for the demonstrations
-        set_pairs = [(env.envs[i].phantom.name, t) for i, t in getattr(env, "pairs", [])]
+        set_pairs = []
+        if isinstance(env, AnatomySetEnv):
+            set_pairs = [(env.envs[i].phantom.name, t) for i, t in env.pairs]
         self._robot_env = env if cfg.backend.one_robot() else None
         self.eval_env = env if cfg.train.eval_every > 0 or self._robot_env is not None else None
         if self.eval_env is None:
@@ -177,6 +180,7 @@ class Trainer:
     def evaluate(self) -> dict[str, float]:
         """Deterministic episodes on fixed seeds (argmax / mean action), phase ``eval``; the
         best so far (success, then reward) is ``best.pt``."""
+        assert self.eval_env is not None, "train.eval_every=0: this run has no eval env"
         policy = agent_policy(self.agent, discrete=self.cfg.action.kind == "discrete")
         seeds = [self.cfg.eval.seed + i for i in range(self.cfg.train.eval_episodes)]
         summary = summarize(run_episodes(self.eval_env, policy, seeds))

@@ -7,12 +7,17 @@ import ctypes
 import os
 import signal
 import sys
+from typing import TYPE_CHECKING
 
 import torch
 from torchrl.envs import Compose, EnvBase, RewardSum, StepCounter, TransformedEnv
 
 from ..env.make import make_env
 from ..env.torchrl_env import GuidewireTorchEnv
+
+if TYPE_CHECKING:
+    from ..config.schema import Config
+    from ..env.multi import Env
 
 
 def _die_with(parent_pid: int) -> None:
@@ -38,7 +43,9 @@ class EnvFactory:
     collector and saves a checkpoint.
     """
 
-    def __init__(self, cfg, seed: int, main_pid: int | None = None, env=None) -> None:
+    def __init__(
+        self, cfg: Config, seed: int, main_pid: int | None = None, env: Env | None = None
+    ) -> None:
         # ``env``: an env already built in this process (sync mode), used instead of a new
         # one; a real robot can only be driven through one connection
         self.cfg, self.seed, self.main_pid, self.env = cfg, seed, main_pid, env
