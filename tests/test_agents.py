@@ -353,7 +353,7 @@ def test_fused_encoder_gives_the_unfused_numbers(precision):
 def test_up_conv_is_conv_transpose_with_a_faster_backward():
     """The decoder's UpConv: ConvTranspose2d's outputs and gradients (input, weight, bias),
     with the backward computed through the convolution it transposes."""
-    from vasctk.algos.networks import UpConv
+    from vasctk.algos.pixels import UpConv
 
     torch.manual_seed(0)
     up = UpConv(8, 4, 3, stride=2, output_padding=1)

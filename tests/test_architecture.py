@@ -133,3 +133,36 @@ def test_the_allowed_imports_have_no_cycle():
     for part in allowed:
         if part not in state:
             visit(part, [part])
+
+
+# one algorithm or one backend may be longer: each reads as one piece
+LONG_ALLOWED = {
+    "algos/discrete_sac.py",
+    "algos/continuous_sac.py",
+    "physics/pybullet_backend.py",
+    "physics/mujoco_backend.py",
+}
+
+
+def test_no_file_is_over_400_lines_but_one_algorithm_or_one_backend():
+    long = {
+        str(p.relative_to(PACKAGE)): n
+        for p in PACKAGE.rglob("*.py")
+        if (n := len(p.read_text().splitlines())) > 400
+    }
+    assert set(long) <= LONG_ALLOWED, f"split these files: {long}"
+
+
+def test_the_configs_name_no_implementation_and_no_class_is_found_by_a_built_name():
+    """config/ imports nothing of vasctk but config/ (and the package root's constants),
+    at module level or inside functions; no module finds a class by a name it builds."""
+    for path in (PACKAGE / "config").rglob("*.py"):
+        rel = path.relative_to(PACKAGE)
+        for node in _runtime_imports(ast.parse(path.read_text())):
+            module = getattr(node, "module", None) or ""
+            level = getattr(node, "level", 0)
+            assert level <= 1 or module == "", f"{rel} imports {'.' * level}{module}"
+            assert not module.startswith("vasctk.") or module.startswith("vasctk.config"), rel
+    for path in PACKAGE.rglob("*.py"):
+        text = path.read_text()
+        assert "__name__.replace(" not in text, f"{path.relative_to(PACKAGE)} builds a class name"

@@ -25,7 +25,7 @@ import torch
 import yaml
 from torch import nn
 
-from .algos.networks import for_export
+from .algos.pixels import for_export
 from .evaluation.policies import sample_observations
 from .runs import checkpoint as ckpt
 from .runs.artifacts import (

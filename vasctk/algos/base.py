@@ -13,7 +13,8 @@ from torch import nn
 
 if TYPE_CHECKING:
     from ..config.schema import LearnerOptions
-    from .networks import FlatEncoder, PixelEncoder, TwinQ
+    from .networks import FlatEncoder, TwinQ
+    from .pixels import PixelEncoder
 
 
 @dataclass

@@ -13,7 +13,8 @@ import torch
 from ..config.schema import ContinuousSACConfig
 from .base import Agent, Batch, adam, masked_mean
 from .discrete_sac import CriticLoss, td_error_loss
-from .networks import GaussianActor, TwinQ, make_encoder, resolve_precision
+from .networks import GaussianActor, TwinQ, make_encoder
+from .pixels import resolve_precision
 
 # ----------------------------------------------------------------------------- the equations
 

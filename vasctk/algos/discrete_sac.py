@@ -23,15 +23,8 @@ from typing_extensions import assert_never  # typing's from Python 3.11
 
 from ..config.schema import DiscreteSACConfig
 from .base import Agent, Batch, adam, masked_mean
-from .networks import (
-    DiscreteActor,
-    PixelDecoder,
-    PixelEncoder,
-    TwinQ,
-    make_encoder,
-    prepare,
-    resolve_precision,
-)
+from .networks import DiscreteActor, TwinQ, make_encoder, prepare
+from .pixels import PixelDecoder, PixelEncoder, resolve_precision
 
 CriticLoss = Literal["mse", "huber"]  # algo.critic_loss
 

@@ -39,7 +39,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from torchrl.data import LazyMemmapStorage, TensorDictReplayBuffer
 
 from ..algos import Batch, make_agent
-from ..algos.networks import PixelEncoder, bf16_runs_natively
+from ..algos.pixels import PixelEncoder, bf16_runs_natively
 from ..config.compose import compose
 from ..env.make import make_env
 from ..export import median_ms

@@ -16,25 +16,30 @@ directories are gone: ``vasctk report <out>/runs <new runs>``.
 
 from __future__ import annotations
 
-import base64
-import html
 import logging
-import re
 import shutil
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
-import markdown
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from .runs import ALGORITHMS, GROUP_KEYS, Run, find_runs
+from .archive import archive_runs
+from .curves import (
+    EVAL_SHOWN,
+    episode_curve,
+    group_curves,
+    group_eval_curves,
+    group_labels,
+    plot_curves,
+    train_curve,
+)
+from .markdown import _ci, _markdown_to_html, _md_table, held_out_markdown, improvement_markdown
+from .runs import Run, find_runs
 from .stats import (
-    RESAMPLES,
-    across_seeds,
     evaluation_label,
     held_out_episodes,
     improvement_table,
@@ -43,147 +48,6 @@ from .stats import (
 )
 
 log = logging.getLogger(__name__)
-
-WINDOW = 10  # the paper's "mean reward of the last 10 trajectories"
-EVAL_SHOWN = ["success", "progress", "steps", "reward_per_step", "safety_violations"]
-
-
-def _metrics(run: Run) -> pd.DataFrame:
-    """The run's metrics (a run listed without them has none to draw)."""
-    return run.metrics if run.metrics is not None else pd.DataFrame(columns=["phase", "metric"])
-
-
-def episode_curve(run: Run, metric: str) -> pd.Series:
-    """Rolling mean over the last 10 episodes of an episode metric, indexed by env step."""
-    m = _metrics(run)
-    ep = m[(m.phase == "episode") & (m.metric == metric)]
-    if ep.empty:
-        return pd.Series(dtype=float)
-    s = ep.set_index("step").value.sort_index()
-    return s.rolling(WINDOW, min_periods=1).mean()
-
-
-def train_curve(run: Run, metric: str) -> pd.Series:
-    m = _metrics(run)
-    tr = m[(m.phase == "train") & (m.metric == metric)]
-    return tr.set_index("step").value.sort_index()
-
-
-def eval_curve(run: Run, metric: str) -> pd.Series:
-    """An evaluation metric at each periodic evaluation during training, by env step."""
-    m = _metrics(run)
-    ev = m[(m.phase == "eval") & (m.metric == metric)]
-    return ev.set_index("step").value.sort_index()
-
-
-def _curve_rows(group: str, metric: str, steps, values: np.ndarray) -> list[dict]:
-    """One row per step of a group's curve: the mean over its seeds (``values``: seeds ×
-    steps) with the standard deviation and the mean's 95 % CI."""
-    agg = across_seeds(values)
-    return [{"group": group, "metric": metric, "step": x, **{k: v[i] for k, v in agg.items()},
-             "seeds": len(values)} for i, x in enumerate(steps)]  # fmt: skip
-
-
-def group_eval_curves(runs: list[Run], metric: str) -> pd.DataFrame:
-    """The mean across seeds with its 95 % CI at the evaluation steps every seed of a group
-    has (no interpolation: the points are the evaluations)."""
-    by_group: dict[str, list[pd.Series]] = {}
-    for r in runs:
-        if r.metrics is not None and len(s := eval_curve(r, metric)):
-            by_group.setdefault(r.group, []).append(s[~s.index.duplicated(keep="last")])
-    rows = []
-    for group, series in by_group.items():
-        steps = sorted(set.intersection(*(set(s.index) for s in series)))
-        if not steps:
-            continue
-        values = np.array([[s[x] for x in steps] for s in series], dtype=float)
-        rows += _curve_rows(group, f"eval_{metric}", steps, values)
-    return pd.DataFrame(rows)
-
-
-def group_curves(runs: list[Run], curve, metric: str, points: int = 50) -> pd.DataFrame:
-    """The mean across the runs (seeds) of each group with its 95 % CI, on a common step
-    grid."""
-    rows = []
-    by_group: dict[str, list[pd.Series]] = {}
-    for r in runs:
-        if r.metrics is None:
-            continue
-        s = curve(r, metric)
-        if len(s):
-            by_group.setdefault(r.group, []).append(s)
-    for group, series in by_group.items():
-        hi = min(s.index.max() for s in series)  # only where every seed has data
-        lo = max(s.index.min() for s in series)
-        grid = np.linspace(lo, hi, points) if hi > lo else np.array([hi])
-        values = np.stack([np.interp(grid, s.index.values, s.values) for s in series])
-        rows += _curve_rows(group, metric, grid, values)
-    return pd.DataFrame(rows)
-
-
-AUX_LOSSES = {"focal": "focal", "ce": "cross-entropy"}
-
-
-def group_labels(runs: list[Run]) -> dict[str, str]:
-    """A legend label per group: the algorithm by name ("DSAC-AE (focal)"), then whichever
-    of reward, phantom and observation differ between the groups of this report."""
-    groups = {r.group: r.tags for r in runs}
-    varying = [
-        k for k in ("reward", "phantom", "obs") if len({str(t.get(k)) for t in groups.values()}) > 1
-    ]
-    labels = {}
-    for group, tags in groups.items():
-        algo = str(tags.get("algo", "?"))
-        label = ALGORITHMS.get(algo, algo)
-        if algo == "dsac_ae":
-            aux = str(tags.get("aux_loss", "?"))
-            label += f" ({AUX_LOSSES.get(aux, aux)})"
-        labels[group] = ", ".join([label, *(f"{k}={tags.get(k)}" for k in varying)])
-    swept = {r.group: r.swept for r in runs}  # the settings that set a group apart
-    for group, settings in swept.items():
-        labels[group] = ", ".join([labels[group], *(f"{k}={v}" for k, v in settings.items())])
-    return labels
-
-
-def plot_curves(
-    curves: pd.DataFrame,
-    ylabel: str,
-    title: str,
-    out: Path,
-    markers: bool = False,
-    limits: tuple[float, float] | None = None,
-    labels: dict[str, str] | None = None,
-) -> Path | None:
-    """The mean over seeds per group, its 95 % confidence interval shaded (groups of one
-    seed: the line alone); ``limits`` clips the band (a rate stays in [0, 1]). Written as
-    PNG and, beside it, PDF (vector, for a paper)."""
-    if curves.empty:
-        return None
-    labels = labels or {}
-    with plt.style.context("seaborn-v0_8-colorblind"):
-        fig, ax = plt.subplots(figsize=(6.4, 3.8))
-        lo, hi = limits if limits is not None else (-np.inf, np.inf)
-        for group, g in curves.groupby("group"):
-            n = int(g.seeds.iloc[0])
-            seeds = f"{n} seeds" if n > 1 else "1 seed"
-            ax.plot(
-                g.step, g["mean"], marker="o" if markers else None, markersize=4,
-                label=f"{labels.get(group, group)} ({seeds})",
-            )  # fmt: skip
-            if n > 1:
-                ax.fill_between(g.step, g["low"].clip(lo, hi), g["high"].clip(lo, hi), alpha=0.2)
-        if limits is not None:
-            ax.set_ylim(limits[0] - 0.03, limits[1] + 0.03)
-        ax.set_xlabel("environment steps")
-        ax.set_ylabel(ylabel)
-        ax.set_title(title, fontsize=10)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out, dpi=130)
-        fig.savefig(out.with_suffix(".pdf"))
-        plt.close(fig)
-    return out
 
 
 def run_table(runs: list[Run]) -> pd.DataFrame:
@@ -294,99 +158,6 @@ def reconstruction_pairs(runs: list[Run], out: Path, n: int = 4) -> Path | None:
 # What a run directory needs to be reported on again: its composed config (``config.yaml``,
 # read by evaluation and the report), Hydra's record of it, the metrics and every
 # evaluation summary. Buffers, demonstrations and checkpoints are MBs to GBs and are left.
-ARCHIVED = ("config.yaml", ".hydra/config.yaml", ".hydra/overrides.yaml", ".hydra/hydra.yaml")
-ARCHIVED_GLOBS = (
-    "metrics.parquet",
-    "eval/*/summary.csv",
-    "eval/*/episodes.csv",
-    "eval/*/selection.csv",
-)
-
-
-def archive_name(run: Run) -> str:
-    """``dsac_ae-focal-dense-fig1-image-seed0``: the group and seed, readable in a listing."""
-    parts = [re.sub(r"[^\w.+-]", "_", str(run.tags.get(k, "unknown"))) for k in GROUP_KEYS]
-    # a swept setting by its last name: algo.precision=bf16 → precision_bf16
-    parts += [re.sub(r"[^\w.+-]", "_", f"{k.split('.')[-1]}_{v}") for k, v in run.swept.items()]
-    return "-".join([*parts, f"seed{run.tags.get('seed', 'unknown')}"])
-
-
-def archive_runs(runs: list[Run], out_dir: Path) -> Path:
-    """Copy the tidy data of each run into ``out_dir/runs/<group>-seed<s>/`` (replacing an
-    earlier archive of the same name); returns the archive folder."""
-    root = out_dir / "runs"
-    taken: set[str] = set()
-    for run in runs:
-        name = base = archive_name(run)
-        n = 1
-        while name in taken:  # two runs of one group and seed (a repeat): keep both
-            n += 1
-            name = f"{base}-{n}"
-        taken.add(name)
-        dest = root / name
-        if run.path.resolve() == dest.resolve():
-            continue  # reporting on the archive itself
-        if dest.exists():
-            shutil.rmtree(dest)
-        files = [run.path / f for f in ARCHIVED if (run.path / f).is_file()]
-        for pattern in ARCHIVED_GLOBS:
-            files += sorted(run.path.glob(pattern))
-        for f in files:
-            target = dest / f.relative_to(run.path)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(f, target)
-    log.info("tidy data of %d runs archived -> %s", len(runs), root)
-    return root
-
-
-def _ci(df: pd.DataFrame, col: str, percent: bool) -> pd.Series:
-    """``col`` with its interval (``col``_low, ``col``_high) as text: "95 % [90, 100]"; an
-    interval that cannot be resampled (a group of one seed) reads "[no interval: one seed]"."""
-
-    def text(r: pd.Series) -> str:
-        scale, fmt, unit = (100, ".0f", " %") if percent else (1, ".2f", "")
-        point = f"{scale * r[col]:{fmt}}{unit}"
-        if np.isnan(r[col + "_low"]):
-            return f"{point} [no interval: one seed]"
-        return f"{point} [{scale * r[col + '_low']:{fmt}}, {scale * r[col + '_high']:{fmt}}]"
-
-    return df.apply(text, axis=1)
-
-
-def _md_table(df: pd.DataFrame) -> str:
-    if df.empty:
-        return "(none)\n"
-    cols = list(df.columns)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for _, row in df.iterrows():
-        cells = []
-        for c in cols:
-            v = row[c]
-            cells.append(f"{v:.3g}" if isinstance(v, float) else str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def _markdown_to_html(md: str, out_dir: Path) -> str:
-    """A standalone page: Python-Markdown with tables, each image inlined as a data URI so
-    the page can be mailed or attached on its own."""
-
-    def inline(m: re.Match) -> str:
-        data = base64.b64encode((out_dir / html.unescape(m.group(1))).read_bytes()).decode()
-        return f'src="data:image/png;base64,{data}"'
-
-    # the report holds no HTML of its own: a "<run dir>" in a note or an override is text
-    page = markdown.markdown(md.replace("<", "&lt;"), extensions=["tables"])
-    body = re.sub(r'src="([^":]+\.png)"', inline, page)
-    style = (
-        "body{font-family:sans-serif;max-width:1000px;margin:2em auto}"
-        "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:3px 6px}"
-        "img{max-width:100%}"
-    )
-    head = f"<meta charset='utf-8'><title>vasctk report</title><style>{style}</style>"
-    return f"<!doctype html><html><head>{head}</head><body>{body}</body></html>\n"
-
-
 def baseline_files(paths: list[Path]) -> list[Path]:
     """The scripted policies' episode tables beside the runs (``<path>/baselines/<policy>/``,
     as ``ReportWhenSweepEnds(baselines=...)`` writes them)."""
@@ -407,50 +178,6 @@ def baseline_table(files: list[Path]) -> pd.DataFrame:
                          "mean_high": s["mean_high"]})  # fmt: skip
     return pd.DataFrame(rows, columns=["policy", "split", "episodes", "mean", "mean_low",
                                        "mean_high"])  # fmt: skip
-
-
-def held_out_markdown(held_stats: pd.DataFrame, labels: dict[str, str]) -> list[str]:
-    """The report's section on held-out success across seeds: mean and IQM with CIs."""
-    if held_stats.empty:
-        return []
-    shown_stats = held_stats.assign(
-        group=held_stats.group.map(labels),
-        mean=_ci(held_stats, "mean", percent=True),
-        iqm=_ci(held_stats, "iqm", percent=True),
-    ).rename(columns={"mean": "mean success [95 % CI]", "iqm": "IQM [95 % CI]"})
-    shown_stats = shown_stats[["group", "evaluation", "split", "seeds", "episodes",
-                               "mean success [95 % CI]", "IQM [95 % CI]"]]  # fmt: skip
-    return [
-        "## Held-out success across seeds",
-        "",
-        "The mean and the interquartile mean (IQM) of the seeds' held-out success rates, "
-        "each with a 95 % stratified bootstrap confidence interval (episodes resampled "
-        f"within each seed, scipy, {RESAMPLES} resamples); held_out_stats.csv.",
-        "",
-        _md_table(shown_stats),
-    ]
-
-
-def improvement_markdown(improvement: pd.DataFrame, labels: dict[str, str]) -> list[str]:
-    """The report's section on the probability of improvement between its groups."""
-    if improvement.empty:
-        return []
-    shown_pairs = pd.DataFrame({
-        "X": improvement.X.map(labels), "Y": improvement.Y.map(labels),
-        "evaluation": improvement.evaluation, "split": improvement.split,
-        "seeds X / Y": [f"{a} / {b}" for a, b in zip(improvement.seeds_x,
-                                                     improvement.seeds_y, strict=True)],
-        "P(X > Y) [95 % CI]": _ci(improvement, "p", percent=False),
-    })  # fmt: skip
-    return [
-        "## Probability of improvement",
-        "",
-        "P(X > Y): the chance that a seed of X scores above a seed of Y on the same "
-        "evaluation (ties count half), with its 95 % bootstrap CI over the seeds; "
-        "improvement.csv.",
-        "",
-        _md_table(shown_pairs),
-    ]
 
 
 def build_report(paths: list[Path], out_dir: Path, note: str = "", archive: bool = False) -> Path:

@@ -22,7 +22,8 @@ from collections.abc import Iterator
 import torch
 from torch import nn
 
-from ..algos.networks import GaussianActor, for_export
+from ..algos.networks import GaussianActor
+from ..algos.pixels import for_export
 
 log = logging.getLogger(__name__)
 RUNTIMES = ("auto", "torch", "onnxruntime")

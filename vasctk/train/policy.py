@@ -12,7 +12,8 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 
 from ..algos import Agent, ContinuousSAC, DiscreteSAC
-from ..algos.networks import GaussianActor, PixelEncoder, resolve_precision
+from ..algos.networks import GaussianActor
+from ..algos.pixels import PixelEncoder, resolve_precision
 from .actor_runtime import GaussianParams, OnnxRuntimeForward, resolve_actor_runtime
 
 log = logging.getLogger(__name__)
