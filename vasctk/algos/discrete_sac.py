@@ -14,12 +14,12 @@ being shared.
 from __future__ import annotations
 
 import math
+import typing
 from typing import Literal
 
 import torch
 import torch.nn.functional as F
 from torch import nn
-from typing_extensions import assert_never  # typing's from Python 3.11
 
 from ..config.schema import DiscreteSACConfig
 from .base import Agent, Batch, adam, masked_mean
@@ -64,7 +64,9 @@ def td_error_loss(q: torch.Tensor, y: torch.Tensor, kind: CriticLoss) -> torch.T
             return F.mse_loss(q, y)
         case "huber":
             return F.smooth_l1_loss(q, y, beta=1.0)
-    assert_never(kind)
+    # a loss called directly, with a kind no config checked
+    words = " or ".join(typing.get_args(CriticLoss))
+    raise ValueError(f"algo.critic_loss={kind!r} is unknown: use {words}")
 
 
 def policy_loss(

@@ -22,6 +22,7 @@ from torch import nn
 
 log = logging.getLogger(__name__)
 
+
 def resolve_precision(precision: str, device: torch.device) -> str:
     """``auto``: bf16 on a GPU that supports it and on a CPU with AMX tiles (measured there:
     2.1x the fp32 update at Table I, `make bench`), fp32 elsewhere. On CPUs with AVX-512 BF16

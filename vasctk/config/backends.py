@@ -90,9 +90,8 @@ class WireParams:
     distal_length: float = ranged(30.0, NON_NEGATIVE)
     distal_position_gain: float = ranged(0.015, OPEN_FRACTION)
     friction: float = ranged(0.1, NON_NEGATIVE)
-    robot_max_force: float = (
-        5.0e5  # 0.5 N: the robot stalls rather than push the tip through a wall
-    )
+    # 0.5 N: the robot stalls rather than push the tip through a wall
+    robot_max_force: float = 5.0e5
     # 8 (62 ms steps) made a jammed wire explode in tortuous vessels
     substeps: int = ranged(12, AT_LEAST_1)
     solver_iterations: int = ranged(10, AT_LEAST_1)
@@ -145,9 +144,8 @@ class WireParams:
     # 0.5) they give under the wall's load and the tip no longer springs into an ostium
     # (docs/physics.md); softer only for experiments.
     tip_straight_gain: float = 0.5
-    walls: Literal["slab", "mesh"] = (
-        "slab"  # slab: a solid box behind each wall segment | mesh: bare triangles
-    )
+    # slab: a solid box behind each wall segment | mesh: bare triangles
+    walls: Literal["slab", "mesh"] = "slab"
     # mm, of each slab at most (less where another lumen is near)
     wall_thickness: float = ranged(2.5, POSITIVE)
 
@@ -212,9 +210,8 @@ class MujocoWireParams:
     # past a sharp corner's wall within one step before its contact held it (0.31 mm beyond
     # the lumen, the expert on sharp-cornered masks; 0.15 at 30 and 40)
     substeps: int = ranged(30, AT_LEAST_1)
-    integrator: Literal["discrete", "implicitfast"] = (
-        "discrete"  # discrete | implicitfast (MuJoCo's names)
-    )
+    # discrete | implicitfast (MuJoCo's names)
+    integrator: Literal["discrete", "implicitfast"] = "discrete"
     # Contact softness: MuJoCo's solref (time constant s, damping ratio) and solimp (dmin,
     # dmax, width mm). The time constant is not clamped to twice the time step (refsafe
     # off), so the walls stay stiff at coarse steps.
@@ -230,9 +227,8 @@ class MujocoWireParams:
     # it jammed in the introducer)
     margin: float = 0.1
     solver_iterations: int = ranged(50, AT_LEAST_1)
-    walls: Literal["box", "mesh"] = (
-        "box"  # box: a box behind each wall segment | mesh: the slabs' convex hulls
-    )
+    # box: a box behind each wall segment | mesh: the slabs' convex hulls
+    walls: Literal["box", "mesh"] = "box"
     # mm, of each wall piece at most (less where a lumen is near)
     wall_thickness: float = ranged(2.5, POSITIVE)
     # The introducer's half-width is the wire's radius + this. At PyBullet's 0.3 the outline's

@@ -32,9 +32,8 @@ class PhantomConfig:
 
     name: str = "fig1"
     target: int = 0
-    set_order: Literal["cycle", "random"] = (
-        "random"  # name=set:*: random | cycle over (anatomy, target) pairs
-    )
+    # name=set:*: random | cycle over (anatomy, target) pairs
+    set_order: Literal["cycle", "random"] = "random"
     set_targets: int = 5  # name=set:*: targets used per anatomy (at most)
     depth: float = 3.0
     # name=mask: a PNG of white vessels on black, with outset and targets in pixels
@@ -82,12 +81,10 @@ class ReplayBackendConfig(BackendOptions):
 
     name: str = "replay"
     path: str = ""
-    order: Literal["sequential", "shuffle"] = (
-        "sequential"  # sequential | shuffle (seeded by the episode seed)
-    )
-    on_mismatch: Literal["follow", "strict"] = (
-        "follow"  # follow: ignore the agent, report agreement | strict: end
-    )
+    # sequential | shuffle (seeded by the episode seed)
+    order: Literal["sequential", "shuffle"] = "sequential"
+    # follow: ignore the agent, report agreement | strict: end
+    on_mismatch: Literal["follow", "strict"] = "follow"
 
 
 @choices
@@ -195,9 +192,8 @@ class DiscreteSACConfig(LearnerOptions):
     """``algo=dsac_ae`` / ``algo=sac_discrete``. Defaults are Table I of the DSAC-AE paper."""
 
     name: Literal["dsac_ae", "sac_discrete"] = "dsac_ae"
-    aux_loss: Literal["focal", "ce", "none"] = (
-        "focal"  # focal (Eq. 8) | ce (binary cross-entropy) | none (sac_discrete)
-    )
+    # focal (Eq. 8) | ce (binary cross-entropy) | none (sac_discrete)
+    aux_loss: Literal["focal", "ce", "none"] = "focal"
     focal_tau: float = ranged(2.0, NON_NEGATIVE)
     # weight of the reconstruction loss next to J(Q) on the encoder
     aux_weight: float = ranged(1.0, NON_NEGATIVE)
@@ -294,9 +290,8 @@ class TrainConfig:
     eval_episodes: int = ranged(10, AT_LEAST_1)
     checkpoint_every: int = ranged(10_000, NON_NEGATIVE)  # env steps; 0 = only last and best
     log_every: int = ranged(500, AT_LEAST_1)  # env steps between metric rows
-    buffer_storage: Literal["memmap", "memory"] = (
-        "memmap"  # memmap (on disk, under the run dir) | memory
-    )
+    # memmap (on disk, under the run dir) | memory
+    buffer_storage: Literal["memmap", "memory"] = "memmap"
     # resume= reads checkpoints/replay back only if it verifies against the digests in
     # last.pt; false resumes with an empty buffer instead (the way out of a damaged one)
     resume_buffer: bool = True
@@ -339,8 +334,9 @@ class EvalConfig:
     checkpoint: str = "best"  # best, last or step_<N> (when not selecting)
     # with video=true: the first this many episodes; 0: every one
     video_episodes: int = ranged(3, NON_NEGATIVE)
-    video_format: Literal["webm", "mp4", "gif"] = (
-        "webm"  # webm (VP9: plays in browsers) | mp4 (mp4v) | gif
+    # webm (VP9: plays in browsers) | mp4 (mp4v) | gif
+    video_format: Literal["webm", "mp4", "gif"] = field(
+        default="webm", metadata={"hint": "use webm (VP9: plays in browsers), mp4 or gif"}
     )
 
 

@@ -54,6 +54,8 @@ def field_problems(node: Any, prefix: str = "") -> list[str]:
         elif isinstance(value, list):
             bad += [f"{key}={value!r}: {v!r} is unknown: use {_one_of(words)}"
                     for v in value if v not in words]  # fmt: skip
+        elif value not in words and "hint" in f.metadata:
+            bad.append(f"{key}={value!r}: {f.metadata['hint']}")
         elif value not in words:
             bad.append(f"{key}={value!r} is unknown: use {_one_of(words)}")
     return bad
