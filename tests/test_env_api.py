@@ -307,3 +307,25 @@ def test_render_draws_the_plate_wire_and_target_whatever_the_observation(obs):
     assert img.shape == (256, 256, 3) and img.dtype == np.uint8
     colours = {tuple(c) for c in img.reshape(-1, 3)}
     assert {(90, 90, 90), (255, 60, 60), (60, 220, 60)} <= colours
+
+
+def test_a_command_runs_through_hydra_without_touching_sys_argv(tmp_path, monkeypatch, capsys):
+    """In process, as a notebook or a launcher calls it: the command line reaches Hydra as
+    arguments, and sys.argv is left as it was."""
+    from vasctk.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    before = list(sys.argv)
+    assert main(["phantom", "show", "phantom=fork", f"out={tmp_path / 'fork.png'}"]) == 0
+    assert sys.argv == before and (tmp_path / "fork.png").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fork.png"]  # no run folder
+
+
+def test_a_one_job_command_sweeps_when_asked_without_hydras_warning(tmp_path):
+    """`vasctk eval` runs one job (its primary config says hydra.mode=RUN), and `-m` still
+    sweeps, without Hydra's warning that -m overrides the command's mode."""
+    res = run_cli("eval", "-m", "policy=forward,random", "phantom=straight", "obs=state",
+                  "eval.episodes=1", f"hydra.sweep.dir={tmp_path}")  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_dir()) == ["0", "1"]
+    assert "Warning" not in res.stderr, res.stderr[-2000:]

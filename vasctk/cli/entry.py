@@ -71,7 +71,12 @@ def primary_config(cmd: Command) -> dict[str, Any]:
     A ``one_job`` command runs one job unless the command line asks for a sweep (``-m``): an
     experiment preset's seed sweep is for training; under ``vasctk eval policy=expert`` or
     ``record`` it ran the same episodes once per seed."""
-    hydra: dict[str, Any] = {"run": {"dir": RUN_DIR}, "job": {"name": "cli"}}
+    # the job is "cli" (its log cli.log), its help names the command
+    hydra: dict[str, Any] = {
+        "run": {"dir": RUN_DIR},
+        "job": {"name": "cli"},
+        "help": {"app_name": f"vasctk {cmd.name}"},
+    }
     if cmd.one_job:
         hydra["mode"] = "RUN"
     elsewhere = cmd.writes_elsewhere
@@ -142,7 +147,7 @@ def run_experiment_command(cmd: Command, args: list[str]) -> int:
     parsed = parser.parse_args(args)
     # a one-job command given -m: the sweep the user asked for, without Hydra's warning that
     # the command's own hydra.mode=RUN gives way to it
-    warnings.filterwarnings("ignore", message=".*Running Hydra app with --multirun")
+    warnings.filterwarnings("ignore", message=r"(?s).*Running Hydra app with --multirun")
     try:
         _run_hydra(args=parsed, args_parser=parser, task_function=_task(cmd),
                    config_path=str(CONF_DIR), config_name=name)  # fmt: skip
