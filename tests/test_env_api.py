@@ -329,3 +329,9 @@ def test_a_one_job_command_sweeps_when_asked_without_hydras_warning(tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_dir()) == ["0", "1"]
     assert "Warning" not in res.stderr, res.stderr[-2000:]
+
+
+def test_an_experiment_commands_switch_takes_true_or_false_and_nothing_is_written(tmp_path):
+    res = run_cli("eval", "policy=expert", "video=yes", f"hydra.run.dir={tmp_path / 'run'}")
+    assert res.returncode == 2 and "video=yes: use true or false" in res.stderr, res.stderr
+    assert not (tmp_path / "run").exists()

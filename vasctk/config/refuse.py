@@ -27,6 +27,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from .commands import TrainCommand, own_keys
 from .compose import override_key
+from .schema import Config
 from .validate import ConfigError, plate_problem, training_problems, validate
 
 
@@ -56,15 +57,12 @@ def _is_a_run(path: str) -> bool:
     return (Path(path) / "checkpoints" / "last.pt").is_file()
 
 
-def _loose_switch(cfg: object, overrides: list[str]) -> str | None:
+def _loose_switch(cfg: Config, overrides: list[str]) -> str | None:
     """A command's own switches take true or false (OmegaConf would read ``yes`` too)."""
     schema = type(cfg)
     hints = typing.get_type_hints(schema)
-    switches = {
-        f.name
-        for f in dataclasses.fields(schema)  # type: ignore[arg-type]
-        if hints[f.name] is bool and f.name in own_keys(schema)
-    }
+    own = own_keys(schema)
+    switches = {f.name for f in dataclasses.fields(cfg) if hints[f.name] is bool and f.name in own}
     for o in overrides:
         key, eq, value = o.partition("=")
         if eq and override_key(o) in switches and value.lower() not in ("true", "false"):
