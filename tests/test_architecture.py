@@ -163,6 +163,30 @@ def test_the_configs_name_no_implementation_and_no_class_is_found_by_a_built_nam
             level = getattr(node, "level", 0)
             assert level <= 1 or module == "", f"{rel} imports {'.' * level}{module}"
             assert not module.startswith("vasctk.") or module.startswith("vasctk.config"), rel
-    for path in PACKAGE.rglob("*.py"):
-        text = path.read_text()
-        assert "__name__.replace(" not in text, f"{path.relative_to(PACKAGE)} builds a class name"
+    built = [
+        f"{path.relative_to(PACKAGE)}:{line}"
+        for path in PACKAGE.rglob("*.py")
+        for line in _built_lookups(ast.parse(path.read_text()))
+    ]
+    assert not built, f"a name built at run time looked up: {built}"
+
+
+def _built_lookups(tree: ast.Module) -> list[int]:
+    """Lines of ``getattr`` / ``hasattr`` given a name built at run time (an f-string, a
+    concatenation, a call)."""
+    return [
+        node.lineno
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id in ("getattr", "hasattr")
+        and len(node.args) > 1
+        and isinstance(node.args[1], (ast.JoinedStr, ast.BinOp, ast.Call))
+    ]
+
+
+def test_the_lookup_check_sees_a_name_built_at_run_time():
+    """What the configs did before, and lookups of a name given as it is."""
+    old = 'getattr(rewards, type(self).__name__.replace("Term", "Reward"))(**asdict(self))'
+    assert _built_lookups(ast.parse(old)) == [1]
+    assert _built_lookups(ast.parse('getattr(self, "x"), getattr(self, term)')) == []

@@ -29,7 +29,8 @@ class Command:
     ``needs``: the key that must be given, and what to give (the commands that read
     results). ``writes_elsewhere``: its results go to a place of their own, so no run
     directory is made just for its log: always (True), or when this key is given (``out``,
-    ``run``)."""
+    ``run``). ``continues``: the key naming a run this command goes on with, in whose
+    directory it runs (train's ``resume``)."""
 
     words: tuple[str, ...]
     run: Callable[[Any], int | None]
@@ -40,6 +41,7 @@ class Command:
     positional: str | None = None
     needs: tuple[str, str] | None = None
     writes_elsewhere: bool | str = False
+    continues: str | None = None
 
     @property
     def name(self) -> str:
@@ -47,7 +49,7 @@ class Command:
 
     @property
     def key(self) -> str:
-        """The command's ``schema/command`` option (and the name of its primary config)."""
+        """The name of the command's primary config (``vasctk_<key>``)."""
         return "_".join(self.words)
 
     def usage(self) -> str:
@@ -66,7 +68,8 @@ COMMANDS: list[Command] = [
     Command(("rollout",), A.rollout, C.RolloutCommand,
             "run the env with a scripted policy=random|forward|... episodes=N (PNG + CSV)"),
     Command(("train",), A.train, C.TrainCommand,
-            "train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues"),
+            "train an agent (DSAC-AE, SAC-Discrete, SAC); resume=<run dir> continues",
+            continues="resume"),
     Command(("eval",), A.eval, C.EvalCommand,
             "evaluate run=<dir> or a scripted policy=expert|forward|... (eval=paper|split)",
             one_job=True, writes_elsewhere="run"),

@@ -33,7 +33,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from .. import CONF_DIR
 from ..config.compose import override_key
-from ..config.store import ROOT_GROUP, register_configs
+from ..config.fields import switch
+from ..config.store import ROOT_GROUP, register_configs, register_root
 from .actions import exit_2_on, log
 
 if TYPE_CHECKING:
@@ -67,7 +68,8 @@ def primary_config(cmd: Command) -> dict[str, Any]:
     A command whose results go elsewhere (``writes_elsewhere``: always, or when its ``out=``
     or ``run=`` is given) logs to the console only and leaves no ``outputs/<date>/<time>/``
     folder behind; a sweep, or a ``hydra.run.dir=`` given on the command line, keeps Hydra's
-    directories. ``resume=`` logs into the resumed run's directory, keeping its ``.hydra/``.
+    directories. A command that ``continues`` a run (train's ``resume=``) logs into that
+    run's directory, keeping its ``.hydra/``.
     A ``one_job`` command runs one job unless the command line asks for a sweep (``-m``): an
     experiment preset's seed sweep is for training; under ``vasctk eval policy=expert`` or
     ``record`` it ran the same episodes once per seed."""
@@ -88,10 +90,12 @@ def primary_config(cmd: Command) -> dict[str, Any]:
         log_file = "'${hydra.runtime.output_dir}/${hydra.job.name}.log'"
         hydra["job_logging"] = {"handlers": {"file": {
             "filename": f"${{vasctk.elsewhere:{where},'{os.devnull}',{log_file}}}"}}}  # fmt: skip
-    if cmd.words == ("train",):
-        hydra["run"]["dir"] = f"${{vasctk.if_given:${{resume}},${{resume}},'{RUN_DIR}'}}"
-        hydra["output_subdir"] = "${vasctk.if_given:${resume},.hydra_resume,.hydra}"
-    return {"defaults": ["config", {f"override /{ROOT_GROUP}": cmd.key}, "_self_"], "hydra": hydra}
+    if cmd.continues:  # its run directory: the run this key names, whose .hydra/ is kept
+        run = f"${{{cmd.continues}}}"
+        hydra["run"]["dir"] = f"${{vasctk.if_given:{run},{run},'{RUN_DIR}'}}"
+        hydra["output_subdir"] = f"${{vasctk.if_given:{run},.hydra_resume,.hydra}}"
+    root = {f"override /{ROOT_GROUP}": register_root(cmd.schema)}
+    return {"defaults": ["config", root, "_self_"], "hydra": hydra}
 
 
 class _Terminated(KeyboardInterrupt):
@@ -167,9 +171,7 @@ def _usage_error(cmd: Command, problem: str) -> int:
 def _value(key: str, text: str, kind: Any) -> Any:
     """``text`` as a value of the field's type; ValueError naming the key and what it takes."""
     if kind is bool:
-        if text.lower() not in ("true", "false"):
-            raise ValueError(f"{key}={text}: use true or false")
-        return text.lower() == "true"
+        return switch(key, text)
     if kind in (int, float):
         try:
             return kind(text)

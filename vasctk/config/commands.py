@@ -146,20 +146,6 @@ class RecordInspectCommand:
     path: str = ""
 
 
-EXPERIMENT_COMMANDS: dict[str, type[Config]] = {
-    "train": TrainCommand,
-    "eval": EvalCommand,
-    "record": RecordCommand,
-    "rollout": RolloutCommand,
-    "phantom_show": PhantomShowCommand,
-    "phantom_list": PhantomListCommand,
-    "robot_emulate": RobotEmulateCommand,
-    "robot_calibrate": RobotCalibrateCommand,
-    "robot_check": RobotCheckCommand,
-}
-"""The nodes of the commands that run an experiment, by their ``schema/command`` option."""
-
-
 def experiment_of(c: Config) -> Config:
     """The experiment in a command's node, its arguments left out: what a run saves."""
     return Config(**{f.name: copy.deepcopy(getattr(c, f.name)) for f in fields(Config)})

@@ -9,7 +9,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from .. import CONF_DIR
 from .schema import Config
-from .store import ROOT_GROUP, register_configs, root_option
+from .store import ROOT_GROUP, register_configs, register_root
 from .validate import validate
 
 
@@ -24,8 +24,7 @@ def compose_node(overrides: list[str] | None = None, schema: type = Config) -> D
     experiment's [`Config`][vasctk.config.schema.Config] or a command's node that extends it
     ([`vasctk.config.commands`][vasctk.config.commands]), chosen as the root's option."""
     register_configs()
-    chosen = [f"{ROOT_GROUP}={root_option(schema)}"] if schema is not Config else []
-    overrides = chosen + list(overrides or [])
+    overrides = [f"{ROOT_GROUP}={register_root(schema)}", *(overrides or [])]
     if GlobalHydra.instance().is_initialized():  # inside a running `vasctk` command
         return hydra_compose(config_name="config", overrides=overrides)
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):

@@ -54,6 +54,14 @@ def ranged(default: Any, rule: Range) -> Any:
     return field(default=default, metadata={"range": rule})
 
 
+def switch(key: str, text: str) -> bool:
+    """A command line's ``key=text`` for a switch: true or false, nothing else (OmegaConf
+    would read ``yes`` too); ValueError naming the key otherwise."""
+    if text.lower() not in ("true", "false"):
+        raise ValueError(f"{key}={text}: use true or false")
+    return text.lower() == "true"
+
+
 T = TypeVar("T", bound=type)
 
 

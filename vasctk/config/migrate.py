@@ -12,6 +12,7 @@ the observation had); ``algo.conv_channels`` and ``algo.deconv_channels`` leave 
 
 from __future__ import annotations
 
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import DictConfig, OmegaConf
 
 # the old switches, in the order the old reward summed its terms
@@ -100,8 +101,11 @@ def migrate_overrides(overrides: list[str]) -> tuple[list[str], dict[str, bool]]
         old = bare.removeprefix("algo.")
         if eq and bare.startswith("algo.") and old in CHANNELS:
             new, kept = CHANNELS[old]
-            entries = [e.strip() for e in value.strip().strip("[]").split(",") if e.strip()]
-            o = f"{key[: len(key) - len(bare)]}algo.{new}=[{','.join(entries[kept])}]"
+            parsed = OverridesParser.create().parse_override(o).value()
+            if not isinstance(parsed, list):
+                raise ValueError(f"saved override {o}: a list of channels was expected")
+            entries = parsed[kept]
+            o = f"{key[: len(key) - len(bare)]}algo.{new}=[{','.join(map(str, entries))}]"
         out.append(o)
     return out, switches
 

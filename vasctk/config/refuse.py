@@ -27,6 +27,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from .commands import TrainCommand, own_keys
 from .compose import override_key
+from .fields import switch
 from .schema import Config
 from .validate import ConfigError, plate_problem, training_problems, validate
 
@@ -65,8 +66,11 @@ def _loose_switch(cfg: Config, overrides: list[str]) -> str | None:
     switches = {f.name for f in dataclasses.fields(cfg) if hints[f.name] is bool and f.name in own}
     for o in overrides:
         key, eq, value = o.partition("=")
-        if eq and override_key(o) in switches and value.lower() not in ("true", "false"):
-            return f"{key}={value}: use true or false"
+        if eq and override_key(o) in switches:
+            try:
+                switch(key, value)
+            except ValueError as e:
+                return str(e)
     return None
 
 
@@ -106,8 +110,8 @@ def _refuse(problems: list[str], job: list[str] | None, config: DictConfig) -> N
     if not problems:
         return
     where = f" (the sweep's job {' '.join(job)})" if job else ""
-    # the command's primary config is vasctk_<its words> (vasctk/cli/entry.py)
-    name = str(config.hydra.job.config_name or "")
-    command = name.replace("_", " ") if name.startswith("vasctk_") else "vasctk"
+    # each command's primary config names it in its help (vasctk/cli/entry.py)
+    name = str(config.hydra.help.app_name or "")
+    command = name if name.startswith("vasctk") else "vasctk"
     sys.stderr.write(f"{command}: {'; '.join(problems)}{where}\nnothing was written\n")
     raise SystemExit(2)  # not an Exception: Hydra would print it as a crash

@@ -359,7 +359,9 @@ class Config:
     budget_note: str = ""  # set by config group `budget`; printed at the top of reports
     # experiment trackers beside metrics.parquet: any of csv, tensorboard, wandb, mlflow
     # (vasctk/train/loggers.py), e.g. logger=[csv,wandb]; W&B project / MLflow experiment name
-    logger: list[Literal["csv", "tensorboard", "wandb", "mlflow"]] = field(default_factory=list)
+    logger: list[Literal["csv", "tensorboard", "wandb", "mlflow"]] = field(
+        default_factory=list, metadata={"hint": "e.g. logger=[csv,tensorboard]"}
+    )
     logger_project: str = "vasctk"
     seed: int = 0
     device: str = "auto"

@@ -11,7 +11,6 @@ from __future__ import annotations
 from hydra.core.config_store import ConfigStore
 
 from .backends import SerialBackendConfig
-from .commands import EXPERIMENT_COMMANDS
 from .rewards import RewardConfig
 from .schema import (
     ActionConfig,
@@ -30,12 +29,18 @@ ROOT_GROUP = "schema/command"
 EXPERIMENT = "experiment"  # the root option of the experiment alone
 
 
+def register_root(schema: type) -> str:
+    """Store ``schema`` (the experiment, or a command's node that extends it) as an option of
+    the root group, named after it; returns the option (idempotent)."""
+    name = EXPERIMENT if schema is Config else schema.__name__
+    ConfigStore.instance().store(group=ROOT_GROUP, name=name, node=schema, package="_global_")
+    return name
+
+
 def register_configs() -> None:
-    """Store the groups' schemas and every root option (idempotent)."""
+    """Store the groups' schemas and the experiment's root option (idempotent)."""
     cs = ConfigStore.instance()
-    cs.store(group=ROOT_GROUP, name=EXPERIMENT, node=Config, package="_global_")
-    for name, node in EXPERIMENT_COMMANDS.items():
-        cs.store(group=ROOT_GROUP, name=name, node=node, package="_global_")
+    register_root(Config)
     # under schema/<group>/, not <group>/: a group's option list (`algo=` in an error,
     # `--help`) offers what a user chooses, not the schemas its options extend
     for group, name, schema in (
@@ -52,13 +57,3 @@ def register_configs() -> None:
         ("eval", "eval", EvalConfig),
     ):
         cs.store(group=f"schema/{group}", name=name, node=schema)
-
-
-def root_option(schema: type) -> str:
-    """The ``schema/command`` option of ``schema`` (the experiment, or a command's node)."""
-    if schema is Config:
-        return EXPERIMENT
-    for name, node in EXPERIMENT_COMMANDS.items():
-        if node is schema:
-            return name
-    raise ValueError(f"{schema.__name__} is no root schema: the experiment or a command's node")

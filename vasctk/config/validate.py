@@ -44,18 +44,16 @@ def field_problems(node: Any, prefix: str = "") -> list[str]:
         words: tuple[str, ...] | None = f.metadata.get("choices")
         if words is None or value is None:
             continue
-        if f.name == "logger":
-            unknown = [v for v in value if v not in words]
+        hint = f.metadata.get("hint")
+        if isinstance(value, list):
+            unknown = [str(v) for v in value if v not in words]
             if unknown:
                 bad.append(
-                    f"logger={list(value)}: unknown logger(s) {', '.join(map(str, unknown))}; "
-                    f"choose from {', '.join(words)}, e.g. logger=[csv,tensorboard]"
+                    f"{key}={list(value)}: unknown {f.name}(s) {', '.join(unknown)}; choose from "
+                    f"{', '.join(words)}" + (f", {hint}" if hint else "")
                 )
-        elif isinstance(value, list):
-            bad += [f"{key}={value!r}: {v!r} is unknown: use {_one_of(words)}"
-                    for v in value if v not in words]  # fmt: skip
-        elif value not in words and "hint" in f.metadata:
-            bad.append(f"{key}={value!r}: {f.metadata['hint']}")
+        elif value not in words and hint:
+            bad.append(f"{key}={value!r}: {hint}")
         elif value not in words:
             bad.append(f"{key}={value!r} is unknown: use {_one_of(words)}")
     return bad
@@ -71,16 +69,13 @@ def wire_problems(wire: Any) -> list[str]:
     return []
 
 
-def check_node(node: Any, prefix: str) -> Any:
-    """Raise [`ConfigError`][vasctk.config.fields.ConfigError] for what one node of a config
-    (``prefix``: its key, e.g. ``backend.wire.``) may not hold: for a node built in code and
-    handed straight to its part (a backend's wire), which no composed config checked."""
-    bad = field_problems(node, prefix)
-    if prefix == "backend.wire.":
-        bad += wire_problems(node)
+def check_wire(wire: Any) -> None:
+    """Raise [`ConfigError`][vasctk.config.fields.ConfigError] for what a simulated wire's
+    parameters may not hold: for a wire built in code and handed straight to its backend,
+    which no composed config checked."""
+    bad = field_problems(wire, "backend.wire.") + wire_problems(wire)
     if bad:
         raise ConfigError("; ".join(bad))
-    return node
 
 
 def _across_fields(cfg: Any) -> list[str]:

@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 
 from ..config.backends import MujocoWireParams
-from ..config.validate import check_node
+from ..config.validate import check_wire
 from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_outline, wall_slabs
@@ -59,7 +59,7 @@ class MujocoBackend(Backend):
     def __init__(self, phantom: VesselTree, params: MujocoWireParams | None = None) -> None:
         self.phantom = phantom
         self.params = prm = params or MujocoWireParams()
-        check_node(prm, "backend.wire.")  # a wire built in code was never composed
+        check_wire(prm)  # a wire built in code was never composed
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         self._shaft = shaft_lengths(prm, longest + 10.0 - tip_len)

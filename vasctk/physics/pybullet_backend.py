@@ -32,7 +32,7 @@ with c_output_silenced():
     from pybullet_utils.bullet_client import BulletClient
 
 from ..config.backends import WireParams
-from ..config.validate import check_node
+from ..config.validate import check_wire
 from .backend import Backend, RobotCommand, StartState, Telemetry, step_rerun_finer
 from .torsion import TorsionChain
 from .walls import wall_mesh, wall_outline, wall_slabs
@@ -51,7 +51,7 @@ class PyBulletBackend(Backend):
     def __init__(self, phantom: VesselTree, params: WireParams | None = None) -> None:
         self.phantom = phantom
         self.params = prm = params or WireParams()
-        check_node(prm, "backend.wire.")  # a wire built in code was never composed
+        check_wire(prm)  # a wire built in code was never composed
         longest = max(phantom.correct_path(i).length for i in range(len(phantom.targets)))
         tip_len = (prm.tip_links + 1) * prm.tip_link_length
         needed = longest + 10.0 - tip_len

@@ -54,9 +54,6 @@ class Replay:
         self.buffer = make_buffer(cfg, run_dir)
         self.demo_buffer: TensorDictReplayBuffer | None = None
 
-    def __len__(self) -> int:
-        return len(self.buffer)
-
     def ready(self) -> bool:
         """Updates begin once the buffer holds ``algo.learning_starts`` (and a batch)."""
         return len(self.buffer) >= max(self.algo.learning_starts, self.algo.batch_size)

@@ -266,8 +266,9 @@ class Trainer:
             torch.set_num_threads(learner_threads_for(t, os.cpu_count() or 1))
         return collector, policy
 
-    def _log_train(self) -> tuple[float, float]:
-        """A train row: env steps/s and updates/s since the last row, mean losses."""
+    def _log_train(self) -> dict[str, float]:
+        """A train row: env steps/s and updates/s since the last row, mean losses, the last
+        10 episodes' means; returns it."""
         p = self.progress
         sps, ups = self.rates.read(p.env_steps, p.updates)
         values = {"steps_per_s": sps, "updates_per_s": ups}
@@ -275,19 +276,19 @@ class Trainer:
         values.update(self.episodes.last10())
         self.metrics.log(p.env_steps, "train", values)
         self.metrics.flush()
-        return sps, ups
+        return values
 
     def _periodic(self, bar: tqdm) -> None:
         """Logging, evaluation and checkpoints, each when its interval has passed."""
         steps = self.progress.env_steps
         if self.schedule.due("log", steps):
-            sps, ups = self._log_train()
-            returns, successes = self.episodes.returns, self.episodes.successes
+            row = self._log_train()
+            reward, success = row.get("mean_reward_last10"), row.get("success_rate_last10")
             bar.set_postfix(
-                steps_s=f"{sps:.0f}",
-                upd_s=f"{ups:.0f}",
-                R10=f"{np.mean(returns):.0f}" if returns else "-",
-                succ10=f"{np.mean(successes):.0%}" if successes else "-",
+                steps_s=f"{row['steps_per_s']:.0f}",
+                upd_s=f"{row['updates_per_s']:.0f}",
+                R10=f"{reward:.0f}" if reward is not None else "-",
+                succ10=f"{success:.0%}" if success is not None else "-",
             )
         if self.schedule.due("eval", steps):
             s = self.evaluate()
